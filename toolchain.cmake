@@ -26,9 +26,22 @@ set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
 set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)
 set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE ONLY)
 
-# Unit tests of the cross build run under user-mode qemu with the armhf sysroot.
+# Unit tests of the cross build run under user-mode qemu on the multiarch libc6:armhf, the same
+# Debian packages the BeagleBone runs: `-L /` (no path remapping), so the program interpreter
+# /lib/ld-linux-armhf.so.3 and libc.so.6 both come from /lib/arm-linux-gnueabihf.
+# Not `-L /usr/arm-linux-gnueabihf`: that prefix holds the cross libc (libc6-armhf-cross
+# 2.36-8), but it has no lib/arm-linux-gnueabihf, so qemu loads that prefix's ld.so (2.36-8) while
+# ld.so's search falls through to the host's /lib/arm-linux-gnueabihf/libc.so.6 (libc6:armhf
+# 2.36-9+deb12u15). The two disagree on ld.so's private data (readelf -Ws: _rtld_global is 2352
+# bytes in the cross ld.so, 2360 in the multiarch one), and libc reads it in pthread_create and in
+# the child after fork(): both died with SIGSEGV (even a 5-line program); -E LD_DEBUG=libs shows
+# the mixed pair, and forcing the matched cross pair (-E LD_LIBRARY_PATH=/lib) made them work too.
 find_program(CRAWL6_QEMU_ARM qemu-arm)
 if(NOT CRAWL6_QEMU_ARM)
   message(FATAL_ERROR "qemu-arm not found: install qemu-user (make deps)")
 endif()
-set(CMAKE_CROSSCOMPILING_EMULATOR ${CRAWL6_QEMU_ARM} -L /usr/${CRAWL6_TRIPLE})
+if(NOT EXISTS /lib/ld-linux-armhf.so.3 OR NOT EXISTS /lib/${CRAWL6_TRIPLE}/libc.so.6)
+  message(FATAL_ERROR "the armhf C library (libc6:armhf, /lib/ld-linux-armhf.so.3) is missing: "
+                      "qemu-arm runs the armhf tests on it (make deps)")
+endif()
+set(CMAKE_CROSSCOMPILING_EMULATOR ${CRAWL6_QEMU_ARM} -L /)

@@ -7,10 +7,9 @@ foreach(t gait_table interpolate loop deadband controller output_stage rt_core)
     crawl6_add_test(test_${t} SOURCES test_${t}.cpp LIBS crawl6_firmware_core crawl6_hal_sim)
   endif()
 endforeach()
-# qemu-arm user mode crashes on any std::thread here, so the two-thread test is host-only.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_rt_core_threads.cpp)
   crawl6_add_test(test_rt_core_threads SOURCES test_rt_core_threads.cpp
-                  LIBS crawl6_firmware_core crawl6_hal_sim HOST_ONLY)
+                  LIBS crawl6_firmware_core crawl6_hal_sim)
 endif()
 
 # --- io: config, calibration store, control protocol/socket, systemd notify, service unit ---
@@ -20,11 +19,6 @@ crawl6_add_test(test_calibration_store SOURCES test_calibration_store.cpp
 crawl6_add_test(test_control_protocol SOURCES test_control_protocol.cpp LIBS crawl6_firmware_control)
 crawl6_add_test(test_control_socket SOURCES test_control_socket.cpp LIBS crawl6_firmware_control)
 crawl6_add_test(test_sd_notify SOURCES test_sd_notify.cpp LIBS crawl6_firmware_control)
-# The toolchain's qemu-arm -L /usr/arm-linux-gnueabihf (libc6-armhf-cross) segfaults in
-# pthread_create under qemu 7.2; the multiarch libc6:armhf at / works. The test with threads uses it.
-if(CMAKE_CROSSCOMPILING AND CRAWL6_QEMU_ARM)
-  set_target_properties(test_control_socket PROPERTIES CROSSCOMPILING_EMULATOR "${CRAWL6_QEMU_ARM};-L;/")
-endif()
 # crawl6d end to end (spawns the host binary) and the systemd unit: host only.
 if(NOT CMAKE_CROSSCOMPILING)
   crawl6_add_test(test_daemon SOURCES test_daemon.cpp HOST_ONLY
