@@ -1,0 +1,183 @@
+// Tests of the spinning gaits (5.1.2): the sign of beta, time reversal of a spin cycle, and the
+// spin search's transition criterion checked by brute force against the cycle simulation.
+//
+// Why they exist: the 9^6 search finds clockwise [1,4,3,2] spins but no anticlockwise [1,2,3,4]
+// one. These tests separate a bug (sign, rotation, which triangle is checked) from the robot's
+// chirality: a quasi-static cycle played backwards is quasi-static with the same poses, but the
+// thesis's transition criterion (CoM at TP_k in SP of the next foot to lift) becomes "CoM at
+// touch-down in SP of the foot that just landed" -- the reverse fails where the forward tips.
+#include <cmath>
+#include <cstdlib>
+#include <string>
+
+#include "gait/kinematics.h"
+#include "gait/robot_description.h"
+#include "gait/search/config_eval.h"
+#include "gait/search/path_eval.h"
+#include "gait/search/stance_solver.h"
+#include "gait/statics.h"
+
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+extern "C" {
+#include <cmocka.h>
+}
+
+using namespace crawl6::gait::search;
+using crawl6::gait::IkResult;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+const crawl6::gait::Kinematics& kin() {
+  static const crawl6::gait::Kinematics k([] {
+    const char* dir = std::getenv("CRAWL6_SOURCE_DIR");
+    return crawl6::gait::load_robot_description(std::string(dir ? dir : ".") + "/gait/robots/reference.json");
+  }());
+  return k;
+}
+
+PathOptions quick() {
+  PathOptions o;
+  o.samples_per_part = 5;
+  return o;
+}
+
+IkResult stance(const std::array<Vec2, kFeet>& f) {
+  std::array<Eigen::Vector2d, 4> xy;
+  for (int i = 0; i < 4; ++i) xy[i] = {f[i].x, f[i].y};
+  return kin().solve_stance(crawl6::gait::feet_on_floor(xy, kin().description().rod.foot_radius_m));
+}
+
+double yaw_rad(const IkResult& r) { return std::atan2(r.base.rotation(1, 0), r.base.rotation(0, 0)); }
+
+// Independent of CycleMotion: p turned by angle about c, anticlockwise for angle > 0 (x to y).
+Vec2 turned(const Vec2& p, const Vec2& c, double angle) {
+  const double dx = p.x - c.x, dy = p.y - c.y;
+  return {c.x + dx * std::cos(angle) - dy * std::sin(angle), c.y + dx * std::sin(angle) + dy * std::cos(angle)};
+}
+
+void positive_beta_turns_anticlockwise_seen_from_above(void**) {
+  CycleMotion m;
+  m.spin = true;
+  m.beta_rad = kPi / 2;
+  m.centre_m = {0.01, -0.02};
+  const Vec2 l = m.land({0.11, -0.02});  // on +x of the centre -> on +y of it
+  assert_true(std::fabs(l.x - 0.01) < 1e-12 && std::fabs(l.y - 0.08) < 1e-12);
+  // The whole stance turned by +beta: the base yaws by +beta about +z (z up), same motor angles.
+  const std::array<Vec2, kFeet> home{{{0.11, 0.11}, {-0.11, 0.11}, {-0.11, -0.11}, {0.11, -0.11}}};
+  std::array<Vec2, kFeet> t = home;
+  m.beta_rad = 0.2;
+  for (Vec2& f : t) f = m.land(f);
+  const IkResult a = stance(home), b = stance(t);
+  assert_true(a.feasible() && b.feasible());
+  assert_true(std::fabs(yaw_rad(b) - yaw_rad(a) - 0.2) < 1e-9);
+  for (int j = 0; j < 6; ++j) assert_true(std::fabs(a.q_rad[j] - b.q_rad[j]) < 1e-9);
+}
+
+// The clockwise spin of test_search_path (from `crawl6-gait spin --beta-deg 22.5`).
+std::array<Vec2, kFeet> clockwise_feet() {
+  return make_grid(kin().description(), GridParams{}).feet_xy_m(GridCoords{5, 1, 4, 2, 6, 5});
+}
+
+void time_reversed_clockwise_spin_is_the_same_motion_anticlockwise(void**) {
+  const std::array<Vec2, kFeet> f0 = clockwise_feet();
+  const GaitSequence cw{1, 4, 3, 2}, ccw{1, 2, 3, 4};
+  CycleMotion m;
+  m.spin = true;
+  m.beta_rad = -kPi / 8;
+  const PathResult fwd = evaluate_cycle(kin(), f0, cw, m, quick());
+  if (!fwd.feasible) fail_msg("forward: %s", fwd.failure.c_str());
+  // Played backwards the cycle starts at TP1 (foot 1 already turned), lifts 1, 2, 3, 4 and turns
+  // each by +beta: [1,2,3,4] anticlockwise.
+  std::array<Vec2, kFeet> f1 = f0;
+  f1[0] = turned(f0[0], {0, 0}, -kPi / 8);
+  CycleMotion r = m;
+  r.beta_rad = kPi / 8;
+  const PathResult rev = evaluate_cycle(kin(), f1, ccw, r, quick());
+  if (!rev.feasible) fail_msg("reversed: %s", rev.failure.c_str());
+  const int n = static_cast<int>(fwd.samples.size()) - 1;  // samples per cycle, last = first
+  const int per_step = n / 4;
+  assert_int_equal(rev.samples.size(), fwd.samples.size());
+  for (int i = 0; i <= n; ++i) {
+    const PathSample& a = rev.samples[i];
+    const PathSample& b = fwd.samples[((per_step - i) % n + n) % n];
+    for (int j = 0; j < 6; ++j)
+      if (std::fabs(a.q_rad[j] - b.q_rad[j]) > 1e-8) fail_msg("sample %d servo %d: %.12f vs %.12f", i, j + 1, a.q_rad[j], b.q_rad[j]);
+    // Between transitions the same foot is in the air: same support triangle, same margin.
+    if (i % per_step != 0) {
+      assert_int_equal(a.swing_foot, b.swing_foot);
+      assert_true(std::fabs(a.margin_m - b.margin_m) < 1e-9);
+      assert_int_equal(a.tipping, b.tipping);
+    }
+  }
+  // The transition criterion does not survive the reversal: at TP_k the reversed gait lifts the
+  // foot the forward one just landed, so it needs the forward's touch-down to be tip-free.
+  std::array<Vec2, kFeet> feet = f0;
+  double fwd_lift = 1, fwd_touchdown = 1;
+  for (int k = 1; k <= 4; ++k) {
+    feet[cw[k - 1] - 1] = turned(feet[cw[k - 1] - 1], {0, 0}, -kPi / 8);
+    const auto st = crawl6::gait::stability(kin().description(), stance(feet));
+    fwd_lift = std::min(fwd_lift, st.sp[cw[k % 4] - 1].margin_m);
+    fwd_touchdown = std::min(fwd_touchdown, st.sp[cw[k - 1] - 1].margin_m);
+  }
+  assert_true(fwd_lift > 0);        // forward: the thesis criterion holds (it was found by it)
+  assert_true(fwd_touchdown < -0.01);  // ... because it tips onto every landing foot
+}
+
+// search_spin's transition criterion, recomputed from scratch on a small real table: the same
+// number of trials pass, and each simulated candidate's margin is the brute-force one.
+void spin_search_transition_criterion_matches_brute_force(void**) {
+  GridParams p;
+  p.n = 3;
+  const GridDefinition g = make_grid(kin().description(), p);
+  ConfigTable t = make_table(TableIdentity{kin().description().content_hash, g});
+  EvalOptions eo;
+  eo.threads = 1;
+  evaluate_configs(&t, stance_solver_factory(kin()), eo);
+  const auto& d = kin().description();
+  for (const char* name : {"1432", "1234"}) {
+    const GaitSequence seq = parse_gait(name);
+    const double sign = seq[1] == 2 ? 1.0 : -1.0;
+    const std::vector<double> betas{sign * 0.1, sign * 0.3};
+    const std::vector<Vec2> centres{{0, 0}, {g.spacing_m, -g.spacing_m}};
+    uint64_t expect = 0, trials = 0;
+    for (double beta : betas)
+      for (const Vec2& c : centres)
+        for (uint32_t I = 0; I < t.records.size(); ++I) {
+          std::array<Vec2, kFeet> f = g.feet_xy_m(grid_coords(I, g.n));
+          // The initial layout as the search defines it: feasible on the table with the CoM in SP_1
+          // (symmetric layouts put the CoM on a diagonal, margin +-1e-17: the record decides).
+          if (!t.records[I].has(kFeasible) || !t.records[I].in_support(1)) continue;
+          ++trials;
+          bool ok = true;
+          for (int k = 1; k < 4 && ok; ++k) {
+            f[seq[k - 1] - 1] = turned(f[seq[k - 1] - 1], c, beta);
+            const IkResult s = stance(f);
+            ok = s.feasible() && crawl6::gait::self_clearance(d, s.legs).ok &&
+                 crawl6::gait::stability(d, s).sp[seq[k] - 1].contains_com;
+          }
+          expect += ok;
+        }
+    const SpinSearch s = search_spin(kin(), t, seq, betas, centres, 1000, quick(), 1);
+    print_message("%s: %llu trials, %llu pass the transition criterion\n", name, static_cast<unsigned long long>(s.trials),
+                  static_cast<unsigned long long>(s.transition_feasible));
+    assert_int_equal(s.trials, trials);
+    assert_int_equal(s.transition_feasible, expect);
+    assert_int_equal(s.paths.size(), expect);
+  }
+}
+
+}  // namespace
+
+int main() {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(positive_beta_turns_anticlockwise_seen_from_above),
+      cmocka_unit_test(time_reversed_clockwise_spin_is_the_same_motion_anticlockwise),
+      cmocka_unit_test(spin_search_transition_criterion_matches_brute_force),
+  };
+  return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
