@@ -1,11 +1,28 @@
-# Benchmarks run by `make bench`: every executable named bench_* (host build only).
+# Benchmarks run by `make bench`: every executable named bench_* of the host build. The armhf
+# build has only bench_daemon, whose --ticks-only mode the host bench_daemon runs under qemu-arm
+# to count guest instructions per tick.
+
+# --- core: crawl6d real-time core (tick time, deadband naive vs shaped, real loop period error,
+# instructions per tick: x86 under callgrind, armhf under qemu-arm with the qemu_insn_count plugin) ---
+add_executable(bench_daemon bench_daemon.cpp)
+target_link_libraries(bench_daemon PRIVATE crawl6_firmware_core crawl6_hal_sim crawl6_hal_linux)
 if(CMAKE_CROSSCOMPILING)
   return()
 endif()
-
-# --- core: crawl6d real-time core (tick time, deadband naive vs shaped, real loop period error) ---
-add_executable(bench_daemon bench_daemon.cpp)
-target_link_libraries(bench_daemon PRIVATE crawl6_firmware_core crawl6_hal_sim crawl6_hal_linux)
+find_program(CRAWL6_VALGRIND valgrind)
+find_program(CRAWL6_BENCH_QEMU_ARM qemu-arm)
+set(insn_plugin "")
+if(CRAWL6_BENCH_QEMU_ARM AND NOT CRAWL6_SANITIZE)
+  # Loaded into qemu-arm (a host process): a plain C module, never sanitized.
+  add_library(qemu_insn_count MODULE qemu_insn_count.c)
+  set_target_properties(qemu_insn_count PROPERTIES C_VISIBILITY_PRESET hidden)
+  add_dependencies(bench_daemon qemu_insn_count)
+  set(insn_plugin $<TARGET_FILE:qemu_insn_count>)
+endif()
+target_compile_definitions(bench_daemon PRIVATE
+  CRAWL6_VALGRIND="$<$<BOOL:${CRAWL6_VALGRIND}>:${CRAWL6_VALGRIND}>"
+  CRAWL6_QEMU_ARM="$<$<BOOL:${CRAWL6_BENCH_QEMU_ARM}>:${CRAWL6_BENCH_QEMU_ARM}>"
+  CRAWL6_QEMU_INSN_PLUGIN="${insn_plugin}")
 
 # --- kin: closed-chain FK and transition-point IK (warm vs home start, nested FD-Jacobian baseline) ---
 add_executable(bench_kinematics bench_kinematics.cpp)

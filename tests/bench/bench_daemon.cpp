@@ -1,16 +1,23 @@
-// bench_daemon: tick compute time, deadband tracking error naive vs shaped, real loop period error.
+// bench_daemon: tick compute time and instructions per tick, deadband tracking error naive vs
+// shaped, real loop period error.
 //
 // Runs on the hand-made "wave" fixture (tests/firmware/core_fixture.h), not on generated gait
 // tables (those come from the gait search later), against the simulated bus + PCA9685 fake.
 // Usage: bench_daemon [--loop-seconds S]   (default 60; 0 skips the real-time loop part)
-//        bench_daemon --ticks-only N        (N walking ticks, no output; for callgrind)
+//        bench_daemon --ticks-only N        (N walking ticks, no output; for instruction counts)
+// Instructions per tick: x86 this binary under callgrind; armhf the cross build's bench_daemon
+// (path from CRAWL6_ARMHF_BUILD, the armhf build directory; `make bench` sets it) under qemu-arm
+// with the qemu_insn_count plugin. Both run --ticks-only for two N and divide the difference.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <string>
 #include <vector>
+
+#include <unistd.h>
 
 #include "firmware/deadband.h"
 #include "firmware/loop.h"
@@ -18,6 +25,17 @@
 #include "hal/linux/linux_clock.h"
 #include "tests/firmware/core_fixture.h"
 #include "tests/firmware/core_rig.h"
+
+// Tool paths from tests/bench/CMakeLists.txt ("" = not found; the armhf build has none).
+#ifndef CRAWL6_VALGRIND
+#define CRAWL6_VALGRIND ""
+#endif
+#ifndef CRAWL6_QEMU_ARM
+#define CRAWL6_QEMU_ARM ""
+#endif
+#ifndef CRAWL6_QEMU_INSN_PLUGIN
+#define CRAWL6_QEMU_INSN_PLUGIN ""
+#endif
 
 using namespace crawl6;
 using firmware::Command;
@@ -75,12 +93,99 @@ struct WalkingCore {
   void check_still_walking() { must(core.controller().state() == firmware::State::walking, "still walking"); }
 };
 
-// Only N walking ticks, nothing printed: for instruction counts per tick with callgrind
-// (run with N and with 0, divide the difference of "I refs" by N).
+// Only N walking ticks, nothing printed: for instruction counts per tick (see bench_insn_per_tick).
 void ticks_only(int n) {
   WalkingCore w;
   for (int i = 0; i < n; ++i) w.tick();
   w.check_still_walking();
+}
+
+// Runs a shell command; returns its stdout, or "" with *ok = false if it did not exit 0.
+std::string run(const std::string& cmd, bool* ok) {
+  std::string out;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (p == nullptr) {
+    *ok = false;
+    return out;
+  }
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, p) != nullptr) out += buf;
+  *ok = pclose(p) == 0;
+  return out;
+}
+
+std::string quoted(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += (c == '\'') ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// Instructions executed by `prog --ticks-only n` under a counting tool; -1 if it failed.
+using InsnCounter = double (*)(const std::string& prog, int n);
+
+// x86: callgrind's "Collected : <Ir>" line (stderr; the profile itself is thrown away).
+double callgrind_insns(const std::string& prog, int n) {
+  bool ok;
+  const std::string out = run(quoted(CRAWL6_VALGRIND) + " --tool=callgrind --callgrind-out-file=/dev/null " +
+                                  quoted(prog) + " --ticks-only " + std::to_string(n) + " 2>&1",
+                              &ok);
+  const std::size_t at = out.find("Collected :");
+  return ok && at != std::string::npos ? std::atof(out.c_str() + at + 11) : -1.0;
+}
+
+// armhf: guest instructions counted by the qemu_insn_count TCG plugin, qemu-arm -L / as the
+// armhf tests run (toolchain.cmake says why / and not the cross sysroot).
+double qemu_insns(const std::string& prog, int n) {
+  char path[] = "/tmp/crawl6-insn-XXXXXX";
+  const int fd = mkstemp(path);
+  if (fd < 0) return -1.0;
+  close(fd);
+  bool ok;
+  run(quoted(CRAWL6_QEMU_ARM) + " -L / -plugin " + quoted(std::string(CRAWL6_QEMU_INSN_PLUGIN) + ",out=" + path) +
+          " " + quoted(prog) + " --ticks-only " + std::to_string(n) + " 2>&1",
+      &ok);
+  double count = -1.0;
+  if (FILE* f = std::fopen(path, "r")) {
+    if (std::fscanf(f, "%lf", &count) != 1) count = -1.0;
+    std::fclose(f);
+  }
+  std::remove(path);
+  return ok ? count : -1.0;
+}
+
+void bench_insn_per_tick() {
+  // Both N whole wave cycles (100 ticks at 2 s) so the difference is whole cycles too.
+  const int kFew = 100, kMany = 1100;
+  std::printf("instructions per walking tick, (I(%d ticks) - I(%d ticks)) / %d, start-up cancelled:\n", kMany, kFew,
+              kMany - kFew);
+  auto line = [&](const char* what, const char* tool, InsnCounter count, const std::string& prog,
+                  const char* missing) {
+    if (missing != nullptr) {
+      std::printf("  %-24s not measured: %s\n", what, missing);
+      return;
+    }
+    const double few = count(prog, kFew), many = count(prog, kMany);
+    if (few < 0 || many < 0) {
+      std::printf("  %-24s not measured: %s on %s failed\n", what, tool, prog.c_str());
+      return;
+    }
+    std::printf("  %-24s %9.0f instructions/tick  (%s; start-up %.0f)\n", what, (many - few) / (kMany - kFew), tool,
+                few - kFew * (many - few) / (kMany - kFew));
+  };
+  char self[4096];
+  const ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
+  const std::string self_path = len > 0 ? std::string(self, static_cast<std::size_t>(len)) : std::string();
+  line("x86-64 (this build)", "callgrind Ir", callgrind_insns, self_path,
+       CRAWL6_VALGRIND[0] == '\0' ? "valgrind not found (apt-get install valgrind)"
+       : self_path.empty()       ? "cannot read /proc/self/exe"
+                                 : nullptr);
+  const char* armhf_dir = std::getenv("CRAWL6_ARMHF_BUILD");
+  const std::string armhf = armhf_dir != nullptr ? std::string(armhf_dir) + "/tests/bench/bench_daemon" : "";
+  line("armhf Thumb-2 (guest)", "qemu-arm + qemu_insn_count plugin", qemu_insns, armhf,
+       CRAWL6_QEMU_INSN_PLUGIN[0] == '\0' ? "qemu-arm not found or sanitized build (no plugin)"
+       : armhf_dir == nullptr            ? "CRAWL6_ARMHF_BUILD (armhf build dir) not set; make bench sets it"
+       : access(armhf.c_str(), X_OK) != 0 ? "armhf bench_daemon not built (make cross)"
+                                          : nullptr);
 }
 
 void bench_tick_compute() {
@@ -242,6 +347,7 @@ int main(int argc, char** argv) {
     }
   }
   bench_tick_compute();
+  bench_insn_per_tick();
   bench_deadband();
   bench_loop(loop_s);
   return 0;
