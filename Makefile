@@ -60,9 +60,11 @@ test-armhf: cross
 test: test-host test-asan test-armhf
 	@echo "make test: host, asan and armhf suites passed"
 
-bench: build
+# bench_daemon also counts the armhf build's instructions per tick under qemu-arm: needs `cross`.
+bench: build cross
 	@set -e; found=0; for b in $(HOST)/tests/bench/bench_*; do \
-	  [ -x "$$b" ] || continue; found=1; echo "== $$(basename $$b)"; "$$b"; done; \
+	  [ -x "$$b" ] || continue; found=1; echo "== $$(basename $$b)"; \
+	  CRAWL6_ARMHF_BUILD=$(abspath $(ARMHF)) "$$b"; done; \
 	[ $$found = 1 ] || echo "bench: no benchmarks built yet"
 
 sim: build
