@@ -85,12 +85,13 @@ VERSION := 0.1.0+git$(shell git rev-parse --short HEAD 2>/dev/null || echo unkno
 deb: cross
 	@sh tools/deb/build-deb.sh $(ARMHF) $(BUILD)/deb $(VERSION)
 
-# make deploy HOST=user@beaglebone.local: copy the package, install it (apt resolves its
-# dependencies), restart the service and show its state.
+# make deploy HOST=user@beaglebone.local [SSH="ssh -p 22"] [SCP="scp -P 22"]: check the host is
+# armhf, copy the package, install it (apt resolves its dependencies), restart the service and
+# show its state (tools/deb/deploy.sh). HOST must come from the command line: without it,
+# HOST is this Makefile's host build directory.
 deploy: deb
-	@[ -n "$(HOST)" ] || { echo "deploy: set HOST, e.g. make deploy HOST=debian@beaglebone.local" >&2; exit 2; }
-	scp $(BUILD)/deb/crawl6_$(VERSION)_armhf.deb $(HOST):/tmp/
-	ssh $(HOST) "sudo apt-get install -y --reinstall /tmp/crawl6_$(VERSION)_armhf.deb && sudo systemctl restart crawl6 && systemctl --no-pager status crawl6"
+	@[ "$(origin HOST)" = "command line" ] || { echo "deploy: set HOST, e.g. make deploy HOST=debian@beaglebone.local" >&2; exit 2; }
+	@SSH="$(SSH)" SCP="$(SCP)" sh tools/deb/deploy.sh "$(HOST)" $(BUILD)/deb/crawl6_$(VERSION)_armhf.deb
 
 clean:
 	rm -rf $(BUILD)

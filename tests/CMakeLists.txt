@@ -15,6 +15,9 @@ endif()
 if(CMAKE_CROSSCOMPILING AND TARGET crawl6d AND TARGET crawl6ctl)
   add_test(NAME deb_package_installs_into_a_throwaway_root
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/test_deb.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+  # make deploy against fake ssh/scp and a throwaway root (tests/packaging/test_deploy.sh).
+  add_test(NAME deb_deploy_installs_over_fake_ssh_and_stops_on_each_failure
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/test_deploy.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tools/CMakeLists.txt)
   add_subdirectory(tools)

@@ -6,10 +6,7 @@
 set -eu
 src=$1
 build=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fail() { echo "FAIL: $*" >&2; exit 1; }
-. "$src/tests/packaging/throwaway_root.sh"
+. "$src/tests/packaging/common.sh"
 
 deb=$(sh "$src/tools/deb/build-deb.sh" "$build" "$work/out" 0.0.0-test)
 [ -f "$deb" ] || fail "no package built"
