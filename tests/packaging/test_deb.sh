@@ -8,8 +8,12 @@ src=$1
 build=$2
 . "$src/tests/packaging/common.sh"
 
+export SOURCE_DATE_EPOCH=1765000000
 deb=$(sh "$src/tools/deb/build-deb.sh" "$build" "$work/out" 0.0.0-test)
 [ -f "$deb" ] || fail "no package built"
+# Reproducible: a second build from the same binaries (a moment later) gives the same bytes.
+again=$(sh "$src/tools/deb/build-deb.sh" "$build" "$work/again" 0.0.0-test)
+cmp -s "$deb" "$again" || fail "two builds from the same binaries differ: $deb $again"
 [ "$(basename "$deb")" = crawl6_0.0.0-test_armhf.deb ] || fail "package file name $(basename "$deb")"
 
 info=$(dpkg-deb -I "$deb")

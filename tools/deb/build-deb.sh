@@ -3,8 +3,8 @@
 # usage: build-deb.sh BUILD_DIR OUT_DIR VERSION
 # Writes OUT_DIR/crawl6_VERSION_armhf.deb (path printed on stdout) and the binaries' debug symbols
 # in OUT_DIR/debug/ (not packaged; gdb finds them through the binaries' .gnu_debuglink).
-# SOURCE_DATE_EPOCH (default: the last commit's time) dates the changelog and man pages, and
-# clamps file times, so one commit gives the same package bytes.
+# SOURCE_DATE_EPOCH (default: the last commit's time) dates the changelog, the man pages and every
+# file, so the same binaries give the same package bytes (tests/packaging/test_deb.sh checks).
 set -eu
 build=$1
 out=$2
@@ -109,7 +109,9 @@ Description: gait daemon and control tool for the crawl6 quadruped robot
  through a PCA9685 servo board on /dev/i2c-2; crawl6ctl jogs, calibrates and
  commands it over the daemon's control socket.
 CONTROL
-find "$stage" -newermt "@$SOURCE_DATE_EPOCH" -exec touch -h -d "@$SOURCE_DATE_EPOCH" {} +
+# Every file dated SOURCE_DATE_EPOCH (dpkg-deb itself only clamps newer ones): neither checkout
+# nor build times reach the package.
+find "$stage" -exec touch -h -d "@$SOURCE_DATE_EPOCH" {} +
 deb="$out/crawl6_${version}_armhf.deb"
 dpkg-deb --root-owner-group -Zxz --build "$stage" "$deb" >/dev/null
 echo "$deb"
