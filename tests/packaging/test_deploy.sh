@@ -59,14 +59,21 @@ dpkg_root "$FAKE_ROOT" "$@"
 EOF
 cat > "$remote_bin/apt-get" <<'EOF'
 #!/bin/sh
-# apt-get install -y --reinstall /PATH.deb: dpkg -i of that file in the throwaway root.
+# apt-get install -y --reinstall [-o Dpkg::Options::=OPT]... /PATH.deb: dpkg [OPT]... -i of that
+# file in the throwaway root (stdin is not a terminal: a conffile prompt would fail the install).
 echo "apt-get $*" >> "$FAKE_LOG"
 [ "$1 $2 $3" = "install -y --reinstall" ] || { echo "fake apt-get: unexpected arguments: $*" >&2; exit 100; }
+shift 3
+opts=
+while [ "$1" = -o ]; do
+  case $2 in Dpkg::Options::=*) opts="$opts ${2#Dpkg::Options::=}" ;; *) echo "fake apt-get: -o $2" >&2; exit 100 ;; esac
+  shift 2
+done
 if [ -n "${FAKE_APT_FAIL:-}" ]; then
   echo "E: Sub-process /usr/bin/dpkg returned an error code (1)" >&2
   exit 100
 fi
-dpkg -i "$FAKE_ROOT$4"
+dpkg $opts -i "$FAKE_ROOT$1"
 EOF
 cat > "$remote_bin/systemctl" <<'EOF'
 #!/bin/sh
@@ -107,11 +114,12 @@ make -s -C "$src" -o deb deploy BUILD="$work/build" VERSION=$version HOST=$FAKE_
   { cat "$case_dir/err" >&2; fail "make deploy exited $?"; }
 remote=/tmp/crawl6_${version}_armhf.deb
 cmp -s "$deb" "$FAKE_ROOT$remote" || fail "package not copied to $FAKE_HOST:$remote"
+apt="apt-get install -y --reinstall -o Dpkg::Options::=--force-confdef -o Dpkg::Options::=--force-confold $remote"
 expected="ssh $FAKE_HOST dpkg --print-architecture
 scp $deb $FAKE_HOST:$remote
-ssh $FAKE_HOST sudo sh -c 'apt-get install -y --reinstall $remote || exit 10; systemctl restart crawl6.service || exit 11'
-sudo sh -c apt-get install -y --reinstall $remote || exit 10; systemctl restart crawl6.service || exit 11
-apt-get install -y --reinstall $remote
+ssh $FAKE_HOST sudo sh -c '$apt || exit 10; systemctl restart crawl6.service || exit 11'
+sudo sh -c $apt || exit 10; systemctl restart crawl6.service || exit 11
+$apt
 systemctl restart crawl6.service
 ssh $FAKE_HOST systemctl --no-pager status crawl6.service
 systemctl --no-pager status crawl6.service"
@@ -124,6 +132,25 @@ for msg in "checking $FAKE_HOST" "copying crawl6_${version}_armhf.deb" "installi
            "crawl6 $version runs on $FAKE_HOST"; do
   grep -q "deploy: $msg" "$case_dir/out" || fail "deploy did not print '$msg'"
 done
+
+# An upgrade whose default config changed keeps the robot's edited config, without a prompt.
+conf="$FAKE_ROOT/etc/crawl6/crawl6d.toml"
+echo "# edited on the robot" >> "$conf"
+edited=$(cat "$conf")
+repack="$work/repack"
+dpkg-deb -R "$deb" "$repack"
+echo "# new default" >> "$repack/etc/crawl6/crawl6d.toml"
+sed -i 's/^Version: .*/Version: 0.0.1-test/' "$repack/DEBIAN/control"
+(cd "$repack" && md5sum etc/crawl6/crawl6d.toml > md5.new && grep -v ' etc/crawl6/crawl6d.toml$' DEBIAN/md5sums >> md5.new &&
+  LC_ALL=C sort -k2 md5.new > DEBIAN/md5sums && rm md5.new)
+upgrade="$work/build/deb/crawl6_0.0.1-test_armhf.deb"
+dpkg-deb --root-owner-group -b "$repack" "$upgrade" >/dev/null
+: > "$FAKE_LOG"
+deploy $FAKE_HOST "$upgrade" || { cat "$case_dir/err" >&2; fail "upgrade with an edited config failed"; }
+[ "$(cat "$conf")" = "$edited" ] || fail "upgrade replaced the robot's edited crawl6d.toml"
+grep -q '^# new default$' "$conf.dpkg-dist" || fail "upgrade did not leave the new default as crawl6d.toml.dpkg-dist"
+grep -q 'Keeping old config file' "$case_dir/out" "$case_dir/err" || fail "upgrade did not say it kept the config"
+grep -q '^systemctl restart' "$FAKE_LOG" || fail "upgrade did not restart"
 
 # make deploy without HOST= must not fall back to the Makefile's HOST (the host build directory).
 new_case nohost
