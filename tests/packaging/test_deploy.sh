@@ -59,11 +59,14 @@ dpkg_root "$FAKE_ROOT" "$@"
 EOF
 cat > "$remote_bin/apt-get" <<'EOF'
 #!/bin/sh
-# apt-get install -y --reinstall [-o Dpkg::Options::=OPT]... /PATH.deb: dpkg [OPT]... -i of that
-# file in the throwaway root (stdin is not a terminal: a conffile prompt would fail the install).
+# apt-get install -y --reinstall [--allow-downgrades] [-o Dpkg::Options::=OPT]... /PATH.deb: dpkg
+# [OPT]... -i of that file in the throwaway root (stdin is not a terminal: a conffile prompt would
+# fail the install). Like apt -y, refuses a lower version than the installed one unless allowed.
 echo "apt-get $*" >> "$FAKE_LOG"
 [ "$1 $2 $3" = "install -y --reinstall" ] || { echo "fake apt-get: unexpected arguments: $*" >&2; exit 100; }
 shift 3
+downgrade=no
+[ "$1" = --allow-downgrades ] && { downgrade=yes; shift; }
 opts=
 while [ "$1" = -o ]; do
   case $2 in Dpkg::Options::=*) opts="$opts ${2#Dpkg::Options::=}" ;; *) echo "fake apt-get: -o $2" >&2; exit 100 ;; esac
@@ -71,6 +74,12 @@ while [ "$1" = -o ]; do
 done
 if [ -n "${FAKE_APT_FAIL:-}" ]; then
   echo "E: Sub-process /usr/bin/dpkg returned an error code (1)" >&2
+  exit 100
+fi
+installed=$(dpkg-query --admindir="$FAKE_ROOT/var/lib/dpkg" -W -f='${Version}' crawl6 2>/dev/null || true)
+if [ -n "$installed" ] && [ $downgrade = no ] &&
+   dpkg --compare-versions "$(dpkg-deb -f "$FAKE_ROOT$1" Version)" lt "$installed"; then
+  echo "E: Packages were downgraded and -y was used without --allow-downgrades." >&2
   exit 100
 fi
 dpkg $opts -i "$FAKE_ROOT$1"
@@ -114,7 +123,7 @@ make -s -C "$src" -o deb deploy BUILD="$work/build" VERSION=$version HOST=$FAKE_
   { cat "$case_dir/err" >&2; fail "make deploy exited $?"; }
 remote=/tmp/crawl6_${version}_armhf.deb
 cmp -s "$deb" "$FAKE_ROOT$remote" || fail "package not copied to $FAKE_HOST:$remote"
-apt="apt-get install -y --reinstall -o Dpkg::Options::=--force-confdef -o Dpkg::Options::=--force-confold $remote"
+apt="apt-get install -y --reinstall --allow-downgrades -o Dpkg::Options::=--force-confdef -o Dpkg::Options::=--force-confold $remote"
 expected="ssh $FAKE_HOST dpkg --print-architecture
 scp $deb $FAKE_HOST:$remote
 ssh $FAKE_HOST sudo sh -c '$apt || exit 10; systemctl restart crawl6.service || exit 11'
@@ -151,6 +160,10 @@ deploy $FAKE_HOST "$upgrade" || { cat "$case_dir/err" >&2; fail "upgrade with an
 grep -q '^# new default$' "$conf.dpkg-dist" || fail "upgrade did not leave the new default as crawl6d.toml.dpkg-dist"
 grep -q 'Keeping old config file' "$case_dir/out" "$case_dir/err" || fail "upgrade did not say it kept the config"
 grep -q '^systemctl restart' "$FAKE_LOG" || fail "upgrade did not restart"
+# Going back to the older build (bisecting on the robot) installs it too.
+deploy $FAKE_HOST "$deb" || { cat "$case_dir/err" >&2; fail "deploying an older version failed"; }
+[ "$(dpkg-query --admindir="$FAKE_ROOT/var/lib/dpkg" -W -f='${Version}' crawl6)" = $version ] ||
+  fail "older version not installed"
 
 # make deploy without HOST= must not fall back to the Makefile's HOST (the host build directory).
 new_case nohost

@@ -38,7 +38,9 @@ $scp_cmd "$deb" "$host:$remote" || fail "copying $deb to $host:$remote failed (e
 echo "deploy: installing it on $host and restarting crawl6"
 # An edited /etc/crawl6/crawl6d.toml on the robot is kept (the package's new default lands beside
 # it as crawl6d.toml.dpkg-dist, and dpkg says so) rather than a conffile prompt stalling the deploy.
-apt="apt-get install -y --reinstall -o Dpkg::Options::=--force-confdef -o Dpkg::Options::=--force-confold $remote"
+# --allow-downgrades: the build being deployed is the one wanted, even if its version sorts lower
+# (an older commit, or git hashes that do not sort); apt -y refuses a downgrade without it.
+apt="apt-get install -y --reinstall --allow-downgrades -o Dpkg::Options::=--force-confdef -o Dpkg::Options::=--force-confold $remote"
 # One session so that sudo asks at most once; exit 10/11 say which step failed. The restart
 # waits for crawl6d's READY=1 (Type=notify), so a daemon that exits at start fails it.
 $ssh_cmd $tty "$host" "sudo sh -c '$apt || exit 10; systemctl restart crawl6.service || exit 11'"
