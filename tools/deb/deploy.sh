@@ -41,8 +41,9 @@ echo "deploy: installing it on $host and restarting crawl6"
 # --allow-downgrades: the build being deployed is the one wanted, even if its version sorts lower
 # (an older commit, or git hashes that do not sort); apt -y refuses a downgrade without it.
 apt="apt-get install -y --reinstall --allow-downgrades -o Dpkg::Options::=--force-confdef -o Dpkg::Options::=--force-confold $remote"
-# One session so that sudo asks at most once; exit 10/11 say which step failed. The restart
-# waits for crawl6d's READY=1 (Type=notify), so a daemon that exits at start fails it.
+# One session so that sudo asks at most once; exit 10/11 say which step failed. The postinst has
+# (re)started crawl6 already but only warns when that fails; this restart (of a daemon that just
+# came up with its outputs off) waits for READY=1 (Type=notify), so a failed start fails the deploy.
 $ssh_cmd $tty "$host" "sudo sh -c '$apt || exit 10; systemctl restart crawl6.service || exit 11'"
 status=$?
 case $status in
@@ -50,7 +51,7 @@ case $status in
   10) fail "installing $remote on $host failed (apt-get's message is above); the service was not restarted" ;;
   255) fail "lost the ssh connection to $host during the install; check its state with: ssh $host dpkg -s crawl6" ;;
   11) fail "crawl6 did not start on $host after the install; see: ssh $host journalctl -u crawl6" ;;
-  *) fail "install and restart on $host failed (exit $status)" ;;
+  *) fail "install and restart on $host failed (exit $status; a wrong sudo password exits 1)" ;;
 esac
 
 $ssh_cmd "$host" systemctl --no-pager status crawl6.service ||
