@@ -2,7 +2,7 @@
 # Installs crawl6's Debian build and test dependencies when missing; silent when all are present.
 set -eu
 
-HOST_PKGS="cmake ninja-build g++ pkg-config libeigen3-dev libgpiod-dev libi2c-dev libcmocka-dev \
+HOST_PKGS="make cmake ninja-build g++ pkg-config dpkg-dev libeigen3-dev libgpiod-dev libi2c-dev libcmocka-dev \
 libmujoco-dev nlohmann-json3-dev libcli11-dev libtomlplusplus-dev libsystemd-dev \
 crossbuild-essential-armhf qemu-user gnuplot-nox systemd file libegl-dev libegl-mesa0 zlib1g-dev \
 lintian ffmpeg"
