@@ -27,6 +27,9 @@ constexpr Usage kUsages[] = {
     {CommandKind::reset, "reset", "reset"},
     {CommandKind::jog, "jog", "jog SERVO DELTA_DEG"},
     {CommandKind::set, "set", "set SERVO DEG"},
+    {CommandKind::period, "period", "period S"},
+    {CommandKind::relax, "relax", "relax SERVO"},
+    {CommandKind::hold, "hold", "hold SERVO"},
     {CommandKind::calib_zero, "calib zero", "calib zero SERVO"},
     {CommandKind::calib_show, "calib show", "calib show"},
     {CommandKind::calib_save, "calib save", "calib save"},
@@ -202,6 +205,15 @@ void parse_set(Parser& p) {
   p.end();
 }
 
+// The range depends on the gait being walked, which only the daemon knows.
+void parse_period(Parser& p) {
+  Command& c = p.cmd();
+  const double v = p.number("period");
+  if (!(v > 0)) p.fail("period " + format_value(v) + " must be > 0 s");
+  c.period_s = v;
+  p.end();
+}
+
 Command parse_tokens(const std::vector<std::string_view>& tokens, const ProtocolLimits& limits) {
   const std::string_view word = tokens[0];
   if (word == "calib") {
@@ -225,6 +237,12 @@ Command parse_tokens(const std::vector<std::string_view>& tokens, const Protocol
       case CommandKind::walk: parse_walk(p); break;
       case CommandKind::jog: parse_jog(p); break;
       case CommandKind::set: parse_set(p); break;
+      case CommandKind::period: parse_period(p); break;
+      case CommandKind::relax:
+      case CommandKind::hold:
+        p.cmd().servo = p.servo();
+        p.end();
+        break;
       default: p.end(); break;
     }
     return p.cmd();
@@ -305,10 +323,12 @@ std::string format_status_json(const StatusSnapshot& s) {
   j["gait"] = s.gait;
   j["next_gait"] = s.next_gait;
   j["period_s"] = s.period_s;
+  j["period_target_s"] = s.period_target_s;
   j["phase"] = s.phase;
   j["cycle"] = s.cycle;
   j["cycles_target"] = s.cycles_target ? nlohmann::json(*s.cycles_target) : nlohmann::json(nullptr);
   j["commanded_deg"] = s.commanded_deg;
+  j["relaxed"] = s.relaxed;
   j["outputs_on"] = s.outputs_on;
   j["estop_active"] = s.estop_active;
   j["bus_failures"] = s.bus_failures;

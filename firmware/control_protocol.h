@@ -4,19 +4,30 @@
 // a trailing '\r' is ignored):
 //   status                               -> OK {"state":...}        (one JSON line, StatusSnapshot)
 //   gaits                                -> OK {"gaits":[...]}      (names, periods, descriptions)
-//   walk GAIT [period S] [cycles N]      start/switch gait at its next transition point;
+//   walk GAIT [period S] [cycles N]      start, or switch to, a gait (a switch stops the
+//                                           present one at its next transition point with an
+//                                           exit, plays that exit, then the new gait's entry);
 //                                           no cycles = until stop
-//   stop                                 finish to the next transition point, then stand
+//   period S                             while walking: the cycle period becomes S seconds
+//                                           (within the gait's range), eased in over ~0.5 s
+//                                           keeping the phase, so no commanded angle jumps
+//   stop                                 finish to the next transition point with an exit,
+//                                           play that exit, stand
 //   stand                                ramp to the stand pose
 //   off                                  all outputs full-off (servos limp); also clears a fault
 //   reset                                clear a latched fault (outputs stay off)
 //   jog SERVO DELTA_DEG                  move one servo relative to its setpoint
 //   set SERVO DEG                        move one servo to an absolute joint angle
+//   relax SERVO                          standing or jogging: that servo's channel full off
+//                                           (limp), the others keep holding
+//   hold SERVO                           a relaxed servo is driven again, at its last
+//                                           commanded angle (where it was when relaxed)
 //   calib zero SERVO                     present pulse becomes that servo's zero_pulse_us
-//   calib show                           -> OK {"servos":[...]}
-//   calib save | calib load              write / re-read the calibration file
-//                                           (crawl6d stages calibration edits: they take
-//                                           effect at its next start)
+//   calib show                           -> OK {"servos":[...]} (the calibration in use)
+//   calib save | calib load              write (atomically) / re-read the calibration file
+//                                           (calib zero and calib load take effect at once,
+//                                           not while walking; a held servo keeps its pulse
+//                                           and then ramps under the slew limit)
 //   help                                 -> OK commands: ...
 // Every reply is exactly one line starting "OK" or "ERR <command>: <reason>", so a client
 // sends a line and reads a line. A malformed or out-of-range request changes nothing.
@@ -45,6 +56,9 @@ enum class CommandKind {
   reset,
   jog,
   set,
+  period,
+  relax,
+  hold,
   calib_zero,
   calib_show,
   calib_save,
@@ -58,9 +72,9 @@ const char* command_name(CommandKind kind);
 struct Command {
   CommandKind kind = CommandKind::status;
   std::string gait;                 // walk
-  std::optional<double> period_s;   // walk; absent = the gait's default period
+  std::optional<double> period_s;   // walk (absent = the gait's default period), period
   std::optional<std::uint32_t> cycles;  // walk; absent = until stop
-  int servo = 0;                    // jog, set, calib zero: 1..6
+  int servo = 0;                    // jog, set, relax, hold, calib zero: 1..6
   double angle_deg = 0;             // jog: delta; set: absolute joint angle (robot description frame)
 };
 
@@ -136,11 +150,13 @@ struct StatusSnapshot {
   std::string stage;   // none, ramp, entry, cycle, exit, hold
   std::string gait;    // "" unless walking/stopping
   std::string next_gait;  // gait queued behind a switch through the stand pose, else ""
-  double period_s = 0;
+  double period_s = 0;         // effective period
+  double period_target_s = 0;  // requested (walk / period); period_s eases toward it
   double phase = 0;    // 0..1 within the cycle
   std::uint64_t cycle = 0;
   std::optional<std::uint32_t> cycles_target;  // absent = until stop
   std::array<double, kProtocolServos> commanded_deg{};
+  std::array<bool, kProtocolServos> relaxed{};  // channel full off while others hold
   bool outputs_on = false;
   bool estop_active = false;
   std::uint64_t bus_failures = 0;  // failed PCA9685 bursts since start

@@ -78,6 +78,8 @@ const char* to_string(CommandKind k) {
     case CommandKind::stop: return "stop";
     case CommandKind::jog: return "jog";
     case CommandKind::set_period: return "set_period";
+    case CommandKind::relax: return "relax";
+    case CommandKind::hold: return "hold";
   }
   return "?";
 }
@@ -109,6 +111,18 @@ Command Command::set_period(double period_s) {
   Command c;
   c.kind = CommandKind::set_period;
   c.period_s = period_s;
+  return c;
+}
+
+Command Command::relax(int servo) {
+  Command c = simple(CommandKind::relax);
+  c.servo = servo;
+  return c;
+}
+
+Command Command::hold(int servo) {
+  Command c = relax(servo);
+  c.kind = CommandKind::hold;
   return c;
 }
 
@@ -165,18 +179,19 @@ bool Controller::check(const Command& c, char* err, std::size_t n) const {
                                       static_cast<long long>(c.cycles));
       return true;
     }
-    case CommandKind::jog: {
+    case CommandKind::jog:
       if (c.servo < 1 || c.servo > static_cast<int>(kJoints)) return reject(err, n, "jog: servo %d outside 1..6", c.servo);
-      const std::size_t j = static_cast<std::size_t>(c.servo - 1);
-      if (!(c.angle_rad >= config_.min_angle_rad[j] && c.angle_rad <= config_.max_angle_rad[j])) {
-        return reject(err, n, "jog: servo %d angle %g rad beyond its joint limits [%g, %g] rad", c.servo, c.angle_rad,
-                      config_.min_angle_rad[j], config_.max_angle_rad[j]);
-      }
+      if (!std::isfinite(c.angle_rad)) return reject(err, n, "jog: servo %d angle %g rad beyond its joint limits", c.servo, c.angle_rad);
       return true;
-    }
     case CommandKind::set_period:
       if (!(c.period_s > 0) || !std::isfinite(c.period_s)) {
         return reject(err, n, "set_period: period_s %g must be a positive number", c.period_s);
+      }
+      return true;
+    case CommandKind::relax:
+    case CommandKind::hold:
+      if (c.servo < 1 || c.servo > static_cast<int>(kJoints)) {
+        return reject(err, n, "%s: servo %d outside 1..6", to_string(c.kind), c.servo);
       }
       return true;
     case CommandKind::off:
@@ -190,6 +205,13 @@ bool Controller::check(const Command& c, char* err, std::size_t n) const {
 
 bool Controller::apply(const Command& c, char* err, std::size_t n) {
   if (!check(c, err, n)) return false;
+  if (c.kind == CommandKind::jog) {
+    const std::size_t j = static_cast<std::size_t>(c.servo - 1);
+    if (!(c.angle_rad >= config_.min_angle_rad[j] && c.angle_rad <= config_.max_angle_rad[j])) {
+      return reject(err, n, "jog: servo %d angle %g rad beyond its joint limits [%g, %g] rad", c.servo, c.angle_rad,
+                    config_.min_angle_rad[j], config_.max_angle_rad[j]);
+    }
+  }
   const char* name = to_string(c.kind);
   const char* st = to_string(state_);
   if (state_ == State::fault && c.kind != CommandKind::off && c.kind != CommandKind::reset) {
@@ -205,6 +227,7 @@ bool Controller::apply(const Command& c, char* err, std::size_t n) {
       stage_ = Stage::none;
       gait_ = -1;
       pending_.valid = false;
+      clear_relaxed();
       parked_ = parking_;
       return true;
     case CommandKind::stand:
@@ -225,7 +248,7 @@ bool Controller::apply(const Command& c, char* err, std::size_t n) {
         // exit to standing, then enter the new gait.
         if (parking_) return reject(err, n, "walk: not allowed while shutting down");
         if (gi == gait_) {
-          return reject(err, n, "walk: already walking %s (use set_period to change its period)", c.gait);
+          return reject(err, n, "walk: already walking %s (use period S to change its period)", c.gait);
         }
         if (state_ == State::walking) begin_stop();
         pending_ = {true, gi, period, c.cycles};
@@ -246,10 +269,31 @@ bool Controller::apply(const Command& c, char* err, std::size_t n) {
         return reject(err, n, "jog: not allowed in state %s (send %s)", st,
                       state_ == State::off ? "stand first" : "stop and wait for standing");
       }
+      if (relaxed_[c.servo - 1]) {
+        return reject(err, n, "jog: servo %d is relaxed (send hold %d first)", c.servo, c.servo);
+      }
       if (state_ == State::standing) std::copy(cmd_, cmd_ + kJoints, target_);
       state_ = State::jog;
       stage_ = Stage::hold;
       target_[c.servo - 1] = c.angle_rad;
+      return true;
+    case CommandKind::relax:
+      if (state_ != State::jog && !(state_ == State::standing && stage_ == Stage::hold)) {
+        return reject(err, n, "relax: not allowed in state %s%s (only standing still or jogging)", st,
+                      state_ == State::standing ? " while ramping" : "");
+      }
+      if (state_ == State::standing) std::copy(cmd_, cmd_ + kJoints, target_);
+      state_ = State::jog;
+      stage_ = Stage::hold;
+      // Frozen where it was last commanded: that is where hold re-engages it.
+      target_[c.servo - 1] = cmd_[c.servo - 1];
+      relaxed_[c.servo - 1] = true;
+      return true;
+    case CommandKind::hold:
+      if (state_ != State::jog && state_ != State::standing) {
+        return reject(err, n, "hold: not allowed in state %s (no servo is relaxed)", st);
+      }
+      relaxed_[c.servo - 1] = false;
       return true;
     case CommandKind::set_period: {
       if (state_ != State::walking && state_ != State::stopping) {
@@ -257,14 +301,14 @@ bool Controller::apply(const Command& c, char* err, std::size_t n) {
       }
       const tables::GaitTable& gt = g();
       if (!(c.period_s >= gt.min_period_s && c.period_s <= gt.max_period_s)) {
-        return reject(err, n, "set_period: period_s %g outside gait %s's range [%g, %g] s", c.period_s, gt.name,
-                      gt.min_period_s, gt.max_period_s);
+        return reject(err, n, "set_period: period %g is outside [%g, %g] s for gait %s", c.period_s,
+                      gt.min_period_s, gt.max_period_s, gt.name);
       }
       const double need =
           std::max(max_rate_cycle_[gait_] / c.period_s, max_rate_seq_[gait_] * gt.default_period_s / c.period_s);
       if (need > config_.max_slew_rad_per_s) {
-        return reject(err, n, "set_period: period_s %g needs %.3g rad/s, above max_slew_rad_per_s %g", c.period_s,
-                      need, config_.max_slew_rad_per_s);
+        return reject(err, n, "set_period: period %g s needs %.3g rad/s, above max_slew_rad_per_s %g (use a longer period)",
+                      c.period_s, need, config_.max_slew_rad_per_s);
       }
       period_target_s_ = c.period_s;  // reached smoothly, see ease_period()
       return true;
@@ -295,12 +339,24 @@ void Controller::begin_stop() {
     stop_after_entry_ = true;
   } else {
     state_ = State::stopping;
-    stop_progress_ = next_stop_progress(true, &stop_transition_);
+    stop_progress_ = next_stop_progress(&stop_transition_);
   }
+}
+
+void Controller::rebase(const double* cmd_rad, const double* hold_rad, const double* min_rad, const double* max_rad) {
+  for (std::size_t j = 0; j < kJoints; ++j) {
+    config_.min_angle_rad[j] = min_rad[j];
+    config_.max_angle_rad[j] = max_rad[j];
+    cmd_[j] = cmd_rad[j];
+    if (state_ == State::jog) target_[j] = std::clamp(hold_rad[j], min_rad[j], max_rad[j]);
+  }
+  // The stand pose now means other pulses: ramp to it (stage hold again on arrival).
+  if (state_ == State::standing) stage_ = Stage::ramp;
 }
 
 void Controller::fault() {
   pending_.valid = false;
+  clear_relaxed();
   state_ = State::fault;
   stage_ = Stage::none;
   gait_ = -1;
@@ -318,8 +374,10 @@ void Controller::begin_park() {
       state_ = State::stopping;
       stop_after_entry_ = true;
     } else if (stage_ == Stage::cycle) {
+      // Like stop: a transition point with an exit, so the pose it is powered off in is one
+      // the tables can leave (one without may be nearer, but has no route to stand).
       state_ = State::stopping;
-      stop_progress_ = next_stop_progress(false, &stop_transition_);
+      stop_progress_ = next_stop_progress(&stop_transition_);
     }
     // Stage::exit finishes its sequence; Stage::hold means already at a transition point.
     if (stage_ == Stage::hold) parked_ = true;
@@ -353,13 +411,13 @@ double Controller::transition_progress(std::int64_t c, std::size_t k) const {
   return static_cast<double>(c) + base;
 }
 
-double Controller::next_stop_progress(bool need_exit, std::size_t* which) const {
+double Controller::next_stop_progress(std::size_t* which) const {
   const std::int64_t c0 = static_cast<std::int64_t>(std::floor(progress_));
   for (std::int64_t c = c0; c <= c0 + 2; ++c) {
     for (std::size_t k = 0; k < kTransitionPoints; ++k) {
       const double p = transition_progress(c, k);
       if (p + kProgressEps < progress_) continue;
-      if (need_exit && g().exit[k] == nullptr) continue;
+      if (g().exit[k] == nullptr) continue;
       *which = k;
       return p;
     }
@@ -368,7 +426,12 @@ double Controller::next_stop_progress(bool need_exit, std::size_t* which) const 
   return transition_progress(c0 + 1, 0);
 }
 
+void Controller::clear_relaxed() {
+  for (bool& r : relaxed_) r = false;
+}
+
 void Controller::go_standing_ramp() {
+  clear_relaxed();  // stand re-engages every servo, ramping from its last commanded angle
   state_ = State::standing;
   stage_ = Stage::ramp;
   gait_ = -1;
@@ -416,7 +479,7 @@ void Controller::advance_cycle(double dt_s) {
   if (state_ == State::walking && cycles_ > 0 && next >= static_cast<double>(cycles_)) {
     progress_ = static_cast<double>(cycles_);
     state_ = State::stopping;
-    stop_progress_ = next_stop_progress(!parking_, &stop_transition_);
+    stop_progress_ = next_stop_progress(&stop_transition_);
   }
   if (stop_progress_ >= 0 && next + kProgressEps >= stop_progress_) {
     arrive_at_stop(std::max(0.0, next - stop_progress_) * period_s_);
@@ -478,7 +541,7 @@ void Controller::compute_target(double dt_s) {
       progress_ = 0.0;
       if (stop_after_entry_) {
         stop_after_entry_ = false;
-        stop_progress_ = next_stop_progress(!parking_, &stop_transition_);
+        stop_progress_ = next_stop_progress(&stop_transition_);
         if (stop_progress_ <= kProgressEps) {
           arrive_at_stop(over_s);
           return;

@@ -1,6 +1,8 @@
 // Daemon state machine: off -> standing -> walking -> stopping -> standing, jog, fault.
 // A walk while walking another gait switches through the stand pose (stop at the next
-// transition point with an exit, exit, enter the new gait).
+// transition point with an exit, exit, enter the new gait). Every stop -- stop, the end of
+// `cycles`, a switch, SIGTERM's park -- ends on a transition point that has an exit, so the
+// robot never comes to rest in a pose it has no table route out of.
 //
 // Single-threaded and allocation-free after construction: the real-time core calls apply()
 // and step() from the tick; the thread-safe mailbox lives in rt_core.h.
@@ -22,7 +24,7 @@ enum class Stage : std::uint8_t { none, ramp, entry, cycle, exit, hold };
 const char* to_string(State s);
 const char* to_string(Stage s);
 
-enum class CommandKind : std::uint8_t { off, reset, stand, walk, stop, jog, set_period };
+enum class CommandKind : std::uint8_t { off, reset, stand, walk, stop, jog, set_period, relax, hold };
 const char* to_string(CommandKind k);
 
 constexpr std::size_t kGaitNameChars = 32;
@@ -34,13 +36,18 @@ struct Command {
   char gait[kGaitNameChars] = {};  // walk: gait name
   double period_s = 0.0;           // walk: 0 = the gait's default; set_period: new period
   std::int64_t cycles = 0;         // walk: 0 = until stop
-  int servo = 0;                   // jog: 1..6
+  int servo = 0;                   // jog, relax, hold: 1..6
   double angle_rad = 0.0;          // jog: absolute joint angle
 
   static Command simple(CommandKind k);
   static Command walk(const char* gait, double period_s = 0.0, std::int64_t cycles = 0);
   static Command jog(int servo, double angle_rad);
   static Command set_period(double period_s);
+  // relax: that servo's channel full off (limp), the others keep holding; standing or jog.
+  // hold: a relaxed servo takes its last commanded angle again. The daemon cannot know where
+  // a limp servo was moved to, so that first pulse is a step at the servo's own speed.
+  static Command relax(int servo);
+  static Command hold(int servo);
 };
 
 struct ControllerConfig {
@@ -60,11 +67,18 @@ class Controller {
   Controller(const tables::TableSet& tables, const ControllerConfig& config);
 
   // Checks that need only tables and config (gait known, period range, slew feasibility,
-  // servo index, joint limits). Thread-safe: reads immutable data only. On failure writes a
-  // clear message into err and returns false.
+  // servo index). Thread-safe: reads immutable data only (joint limits change with a live
+  // calibration, so apply() checks those). On failure writes a clear message into err and
+  // returns false.
   bool check(const Command& c, char* err, std::size_t err_size) const;
   // check() plus "allowed in this state", then applies. A rejected command changes nothing.
   bool apply(const Command& c, char* err, std::size_t err_size);
+
+  // A new calibration took effect: cmd_rad is the present command re-expressed in it (same
+  // pulses), hold_rad the same for the jog targets, min/max its joint limits. Standing ramps
+  // from there to the stand pose and jog holds, both under the slew limit; nothing jumps.
+  void rebase(const double* cmd_rad, const double* hold_rad, const double* min_rad, const double* max_rad);
+  const double* target_rad() const { return target_; }
 
   // Enter the latched fault state (outputs off). Only off/reset leave it.
   void fault();
@@ -77,6 +91,8 @@ class Controller {
   void step(double dt_s);
 
   bool outputs_enabled() const { return state_ != State::off && state_ != State::fault; }
+  // Servos whose channel is full off while the others are driven (relax); index servo-1.
+  const bool* relaxed() const { return relaxed_; }
   const double* angle_rad() const { return cmd_; }
   const double* rate_rad_s() const { return rate_; }
   State state() const { return state_; }
@@ -96,9 +112,10 @@ class Controller {
   double seq_scale() const { return period_s_ / g().default_period_s; }
   // Progress (cycles since the start transition point) of transition point k in cycle c.
   double transition_progress(std::int64_t c, std::size_t k) const;
-  // First transition-point progress >= progress_ that has an exit (or any, when parking).
-  double next_stop_progress(bool need_exit, std::size_t* which) const;
+  // First transition-point progress >= progress_ that has an exit.
+  double next_stop_progress(std::size_t* which) const;
   void go_standing_ramp();
+  void clear_relaxed();
   void start_walk(int gait, double period_s, std::int64_t cycles);
   void begin_stop();
   void start_exit(std::size_t transition);
@@ -146,6 +163,7 @@ class Controller {
   double target_[tables::kJoints] = {};
   double cmd_[tables::kJoints] = {};
   double rate_[tables::kJoints] = {};
+  bool relaxed_[tables::kJoints] = {};
 };
 
 }  // namespace crawl6::firmware

@@ -205,7 +205,6 @@ class CoreCommandHandler final : public ctl::CommandHandler {
       : core_(core),
         tables_(tables),
         active_(active),
-        pending_(active),
         calibration_path_(std::move(calibration_path)),
         loop_rate_hz_(loop_rate_hz),
         cache_(cache) {}
@@ -230,7 +229,20 @@ class CoreCommandHandler final : public ctl::CommandHandler {
       case K::off: return run(fw::Command::simple(fw::CommandKind::off), "outputs off");
       case K::reset: return run(fw::Command::simple(fw::CommandKind::reset), "fault cleared, outputs off");
       case K::stand: return run(fw::Command::simple(fw::CommandKind::stand), "standing");
-      case K::stop: return run(fw::Command::simple(fw::CommandKind::stop), "stopping at the next transition point");
+      case K::stop:
+        return run(fw::Command::simple(fw::CommandKind::stop), "stopping at the next transition point with an exit");
+      case K::period:
+        return run(fw::Command::set_period(*c.period_s),
+                   "period " + ctl::format_value(*c.period_s) + " s (eased in over ~0.5 s, phase kept)");
+      case K::relax:
+        return run(fw::Command::relax(c.servo),
+                   "servo " + std::to_string(c.servo) + " relaxed (channel full off; hold " + std::to_string(c.servo) +
+                       " drives it again)");
+      case K::hold: {
+        const double deg = cache_.latest().commanded_angle_rad[c.servo - 1] * kDegPerRad;
+        return run(fw::Command::hold(c.servo),
+                   "servo " + std::to_string(c.servo) + " holds " + ctl::format_value(deg) + " deg");
+      }
       case K::walk: {
         const fw::Command w = fw::Command::walk(c.gait.c_str(), c.period_s.value_or(0.0), c.cycles.value_or(0));
         std::string what = "walking " + c.gait;
@@ -252,19 +264,23 @@ class CoreCommandHandler final : public ctl::CommandHandler {
                    "servo " + std::to_string(c.servo) + " to " + ctl::format_value(target_rad * kDegPerRad) + " deg");
       }
       case K::calib_zero: return calib_zero(c.servo);
-      case K::calib_show: return {true, fw::calibration_json(pending_)};
+      case K::calib_show: return {true, fw::calibration_json(active_)};
       case K::calib_save: {
         std::string why;
-        if (!fw::save_calibration(calibration_path_, pending_, &why)) return {false, why};
-        return {true, "saved " + calibration_path_ + " (applies at the next start of crawl6d)"};
+        if (!fw::save_calibration(calibration_path_, active_, &why)) return {false, why};
+        return {true, "saved " + calibration_path_};
       }
-      case K::calib_load:
+      case K::calib_load: {
+        fw::CalibrationSet loaded;
         try {
-          pending_ = fw::load_calibration(calibration_path_);
+          loaded = fw::load_calibration(calibration_path_);
         } catch (const fw::ConfigError& e) {
-          return {false, e.what()};
+          return {false, std::string(e.what()) + " (the calibration in use is unchanged)"};
         }
-        return {true, "loaded " + calibration_path_ + " (applies at the next start of crawl6d)"};
+        const ctl::Reply r = apply_calibration(loaded, "loaded " + calibration_path_ + ", in use now");
+        if (!r.ok) return {false, calibration_path_ + ": " + r.text + " (the calibration in use is unchanged)"};
+        return r;
+      }
       case K::gaits:
       case K::help: break;  // answered by the protocol layer
     }
@@ -272,27 +288,44 @@ class CoreCommandHandler final : public ctl::CommandHandler {
   }
 
  private:
-  // The core owns the servos' calibration for its lifetime (RtCore holds a pointer), so
-  // calibration edits are staged here and take effect when the daemon restarts.
+  // Calibration edits go to the running core (RtCore::post_calibration decides whether they
+  // can apply without moving a servo at once); active_ follows only what the core took.
   ctl::Reply calib_zero(int servo) {
     const fw::StatusSnapshot s = cache_.latest();
     if (!s.outputs_live) return {false, "outputs are off: stand, then jog the servo to its mechanical zero first"};
-    const fw::ServoCalibration& now = active_.servos[servo - 1];
-    fw::ServoCalibration next = pending_.servos[servo - 1];
-    next.zero_pulse_us = fw::angle_to_pulse_us(now, s.commanded_angle_rad[servo - 1]);
+    if (s.relaxed[servo - 1]) {
+      return {false, "servo " + std::to_string(servo) + " is relaxed, its pulse is off: hold " + std::to_string(servo) +
+                         ", then jog it to its mechanical zero"};
+    }
+    fw::CalibrationSet next = active_;
+    next.servos[servo - 1].zero_pulse_us =
+        fw::angle_to_pulse_us(active_.servos[servo - 1], s.commanded_angle_rad[servo - 1]);
     std::string why;
-    if (!fw::validate(next, &why)) return {false, why};
-    pending_.servos[servo - 1] = next;
-    return {true, "servo " + std::to_string(servo) + " zero_pulse_us " + ctl::format_value(next.zero_pulse_us) +
-                      " (pending: calib save, then restart crawl6d)"};
+    if (!fw::validate(next.servos[servo - 1], &why)) return {false, why};
+    return apply_calibration(next, "servo " + std::to_string(servo) + " zero_pulse_us " +
+                                       ctl::format_value(next.servos[servo - 1].zero_pulse_us) +
+                                       " (in use now; calib save writes it to the file)");
+  }
+
+  ctl::Reply apply_calibration(const fw::CalibrationSet& next, const std::string& ok_text) {
+    const ctl::Reply r = run(
+        [&](std::uint32_t* seq, char* err, std::size_t n) { return core_.post_calibration(next.servos.data(), seq, err, n); },
+        ok_text);
+    if (r.ok) active_ = next;
+    return r;
+  }
+
+  ctl::Reply run(const fw::Command& c, const std::string& ok_text) {
+    return run([&](std::uint32_t* seq, char* err, std::size_t n) { return core_.post(c, seq, err, n); }, ok_text);
   }
 
   // Posts to the core's mailbox and waits for its reply; the loop answers within a tick.
-  ctl::Reply run(const fw::Command& c, const std::string& ok_text) {
+  template <typename Post>
+  ctl::Reply run(const Post& post, const std::string& ok_text) {
     char err[fw::kErrorChars] = {};
     std::uint32_t seq = 0;
     const std::int64_t tick_before = cache_.latest().tick;
-    if (!core_.post(c, &seq, err, sizeof err)) return {false, strip_kind(err)};
+    if (!post(&seq, err, sizeof err)) return {false, strip_kind(err)};
     const std::int64_t deadline = monotonic_ns() + kReplyTimeoutNs;
     fw::Reply r;
     while (monotonic_ns() < deadline) {
@@ -331,10 +364,14 @@ class CoreCommandHandler final : public ctl::CommandHandler {
     if (s.state == fw::State::walking || s.state == fw::State::stopping) o.gait = s.gait;
     o.next_gait = s.next_gait;
     o.period_s = s.period_s;
+    o.period_target_s = s.period_target_s;
     o.phase = s.phase;
     o.cycle = static_cast<std::uint64_t>(s.cycle < 0 ? 0 : s.cycle);
     if (s.cycles_requested > 0) o.cycles_target = static_cast<std::uint32_t>(s.cycles_requested);
-    for (int i = 0; i < ctl::kProtocolServos; ++i) o.commanded_deg[i] = s.commanded_angle_rad[i] * kDegPerRad;
+    for (int i = 0; i < ctl::kProtocolServos; ++i) {
+      o.commanded_deg[i] = s.commanded_angle_rad[i] * kDegPerRad;
+      o.relaxed[i] = s.relaxed[i];
+    }
     o.outputs_on = s.outputs_live;
     o.estop_active = s.estop_active;
     o.bus_failures = s.bus_failures;
@@ -355,8 +392,7 @@ class CoreCommandHandler final : public ctl::CommandHandler {
 
   fw::RtCore& core_;
   const crawl6::tables::TableSet& tables_;
-  const fw::CalibrationSet& active_;
-  fw::CalibrationSet pending_;
+  fw::CalibrationSet active_;  // what the core uses (socket thread only)
   std::string calibration_path_;
   double loop_rate_hz_;
   StatusCache& cache_;

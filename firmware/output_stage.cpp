@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace crawl6::firmware {
 
@@ -27,34 +28,91 @@ bool validate_calibrations(const ServoCalibration* cal, std::string* why) {
 }
 
 OutputStage::OutputStage(hal::pca9685::Driver& driver, const ServoCalibration* cal, const DeadbandConfig& deadband)
-    : driver_(driver), period_us_(driver.period_us()), us_per_count_(driver.period_us() / hal::pca9685::kCountsPerPeriod) {
+    : driver_(driver),
+      period_us_(driver.period_us()),
+      us_per_count_(driver.period_us() / hal::pca9685::kCountsPerPeriod),
+      deadband_(deadband) {
+  configure(cal);
+  for (std::size_t i = 0; i < kServos; ++i) last_[i] = lo_[i];
+  for (auto& b : burst_) b = hal::pca9685::ChannelCommand{};
+}
+
+void OutputStage::window(const ServoCalibration& c, std::uint16_t* lo, std::uint16_t* hi) const {
+  // Joint limits as pulses (direction may reverse them), intersected with the pulse limits.
+  const double pa = angle_to_pulse_us(c, c.min_angle_rad);
+  const double pb = angle_to_pulse_us(c, c.max_angle_rad);
+  const double pmin = std::max(std::min(pa, pb), c.min_pulse_us);
+  const double pmax = std::min(std::max(pa, pb), c.max_pulse_us);
+  // Inward rounding: every count in [lo, hi] is a pulse inside both windows.
+  *lo = static_cast<std::uint16_t>(std::ceil(pmin / us_per_count_ - 1e-9));
+  *hi = static_cast<std::uint16_t>(std::floor(pmax / us_per_count_ + 1e-9));
+}
+
+void OutputStage::configure(const ServoCalibration* cal) {
   unsigned lo_ch = hal::pca9685::kChannels, hi_ch = 0;
   for (std::size_t i = 0; i < kServos; ++i) {
     cal_[i] = cal[i];
     lo_ch = std::min(lo_ch, cal[i].channel);
     hi_ch = std::max(hi_ch, cal[i].channel);
-    // Joint limits as pulses (direction may reverse them), intersected with the pulse limits.
-    const double pa = angle_to_pulse_us(cal[i], cal[i].min_angle_rad);
-    const double pb = angle_to_pulse_us(cal[i], cal[i].max_angle_rad);
-    const double pmin = std::max(std::min(pa, pb), cal[i].min_pulse_us);
-    const double pmax = std::min(std::max(pa, pb), cal[i].max_pulse_us);
-    // Inward rounding: every count in [lo, hi] is a pulse inside both windows.
-    lo_[i] = static_cast<std::uint16_t>(std::ceil(pmin / us_per_count_ - 1e-9));
-    hi_[i] = static_cast<std::uint16_t>(std::floor(pmax / us_per_count_ + 1e-9));
-    const double db_counts = deadband.deadband_rad * cal[i].us_per_rad / us_per_count_;
-    const double margin_counts = deadband.margin_rad * cal[i].us_per_rad / us_per_count_;
-    shaper_[i].configure(db_counts, margin_counts, deadband.shaping);
-    last_[i] = lo_[i];
+    window(cal[i], &lo_[i], &hi_[i]);
+    const double db_counts = deadband_.deadband_rad * cal[i].us_per_rad / us_per_count_;
+    const double margin_counts = deadband_.margin_rad * cal[i].us_per_rad / us_per_count_;
+    shaper_[i].configure(db_counts, margin_counts, deadband_.shaping);
   }
   first_channel_ = lo_ch;
   channel_count_ = hi_ch - lo_ch + 1;
-  for (auto& b : burst_) b = hal::pca9685::ChannelCommand{};
 }
 
-hal::Status OutputStage::write(const double* angle_rad, const double* rate_rad_s, double dt_s) {
+bool OutputStage::accepts(const ServoCalibration* cal, bool live, const bool* relaxed, char* err,
+                          std::size_t err_size) const {
+  if (!live) return true;  // nothing is driven: any valid calibration applies
+  for (std::size_t i = 0; i < kServos; ++i) {
+    if (!sent_[i] || (relaxed && relaxed[i])) continue;
+    if (cal[i].channel != cal_[i].channel) {
+      std::snprintf(err, err_size, "servo %zu: channel %u -> %u cannot change while the outputs are on (send off first)",
+                    i + 1, cal_[i].channel, cal[i].channel);
+      return false;
+    }
+    std::uint16_t lo = 0, hi = 0;
+    window(cal[i], &lo, &hi);
+    if (last_[i] < lo || last_[i] > hi) {
+      std::snprintf(err, err_size,
+                    "servo %zu: its present pulse %.1f us is outside the new limits [%.1f, %.1f] us; move it inside "
+                    "first (set/jog) or send off",
+                    i + 1, counts_to_pulse_us(last_[i], period_us_), counts_to_pulse_us(lo, period_us_),
+                    counts_to_pulse_us(hi, period_us_));
+      return false;
+    }
+  }
+  return true;
+}
+
+void OutputStage::recalibrate(const ServoCalibration* cal) {
+  // The servo holds the same pulse whatever the calibration says it means: keep the shapers'
+  // model of that setpoint (configure() forgets it) for servos whose channel stays.
+  bool known[kServos];
+  std::uint16_t setpoint[kServos];
+  for (std::size_t i = 0; i < kServos; ++i) {
+    known[i] = shaper_[i].known() && cal[i].channel == cal_[i].channel;
+    setpoint[i] = shaper_[i].setpoint_counts();
+    if (cal[i].channel != cal_[i].channel) sent_[i] = false;
+  }
+  configure(cal);
+  for (std::size_t i = 0; i < kServos; ++i) {
+    if (known[i]) shaper_[i].commit(setpoint[i]);
+  }
+}
+
+hal::Status OutputStage::write(const double* angle_rad, const double* rate_rad_s, double dt_s, const bool* relaxed) {
   for (auto& b : burst_) b = hal::pca9685::ChannelCommand{};  // full_off by default
   for (std::size_t i = 0; i < kServos; ++i) {
     const ServoCalibration& c = cal_[i];
+    if (relaxed && relaxed[i]) {
+      // Limp: whatever moves it now, its setpoint is unknown when it is driven again.
+      shaper_[i].reset();
+      sent_[i] = false;
+      continue;
+    }
     std::uint16_t n = last_[i];  // a non-finite angle holds the last count...
     if (!std::isfinite(angle_rad[i]) && !sent_[i]) continue;  // ...or stays off if there is none
     if (std::isfinite(angle_rad[i])) {

@@ -37,8 +37,9 @@ class OutputStage {
   // the count window (joint limits AND calibrated pulse limits, rounded inward) ->
   // servo_map's pulse_us_to_counts clamp -> one burst over the channel span (channels in the
   // span that no servo uses are held full-off). A non-finite angle repeats the servo's last
-  // count, or keeps it full-off if it never had one. No allocation.
-  hal::Status write(const double* angle_rad, const double* rate_rad_s, double dt_s);
+  // count, or keeps it full-off if it never had one. relaxed (may be null): those servos'
+  // channels full-off this tick and their setpoints forgotten. No allocation.
+  hal::Status write(const double* angle_rad, const double* rate_rad_s, double dt_s, const bool* relaxed = nullptr);
   // Every output off (ALL_LED full-off) and servo setpoints forgotten.
   hal::Status all_off();
   // Servo setpoints unknown (someone else turned the outputs off): next command unshaped.
@@ -46,6 +47,17 @@ class OutputStage {
     for (auto& s : shaper_) s.reset();
     for (bool& s : sent_) s = false;
   }
+
+  // Live calibration change, in two steps so a refusal changes nothing. accepts(): false (err
+  // names servo and reason) when `cal` would move a servo that is being driven -- its channel
+  // changes, or the count it holds now lies outside the new window -- so applying it cannot
+  // make the output jump or leave the new limits. `live` = outputs are on; relaxed servos
+  // (may be null) are not driven. recalibrate(): takes `cal` (which passes
+  // validate_calibrations), keeping what the deadband shapers know of servos on unchanged
+  // channels. Neither allocates.
+  bool accepts(const ServoCalibration* cal, bool live, const bool* relaxed, char* err, std::size_t err_size) const;
+  void recalibrate(const ServoCalibration* cal);
+  const ServoCalibration& calibration(std::size_t i) const { return cal_[i]; }
 
   // Count window [lo, hi] of servo index i (0..5) and what was last sent.
   std::uint16_t min_counts(std::size_t i) const { return lo_[i]; }
@@ -65,6 +77,11 @@ class OutputStage {
   std::uint16_t hi_[kServos] = {};
   std::uint16_t last_[kServos] = {};
   bool sent_[kServos] = {};  // a count was ever emitted (a NaN before that keeps the channel off)
+  // Count window of a calibration (joint limits and pulse limits, rounded inward).
+  void window(const ServoCalibration& c, std::uint16_t* lo, std::uint16_t* hi) const;
+  void configure(const ServoCalibration* cal);
+
+  DeadbandConfig deadband_;
   DeadbandShaper shaper_[kServos];
   hal::pca9685::ChannelCommand burst_[hal::pca9685::kChannels];
 };

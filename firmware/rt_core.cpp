@@ -33,6 +33,55 @@ bool RtCore::post(const Command& c, std::uint32_t* seq, char* err, std::size_t e
   return true;
 }
 
+bool RtCore::post_calibration(const ServoCalibration* cal, std::uint32_t* seq, char* err, std::size_t err_size) {
+  std::string why;  // control thread: validate_calibrations may allocate
+  if (!validate_calibrations(cal, &why)) {
+    std::snprintf(err, err_size, "calibration: %s", why.c_str());
+    return false;
+  }
+  CalibrationRequest req;
+  req.seq = next_seq_;
+  std::copy(cal, cal + kServos, req.cal);
+  if (!calibration_mailbox_.push(req)) {
+    std::snprintf(err, err_size, "calibration: a calibration change is already pending, try again");
+    return false;
+  }
+  ++next_seq_;
+  if (seq) *seq = req.seq;
+  return true;
+}
+
+void RtCore::handle_calibration(const ServoCalibration* cal, Reply* r) {
+  r->ok = false;
+  const State st = controller_.state();
+  if (terminating_) {
+    std::snprintf(r->message, sizeof r->message, "calibration: daemon is shutting down (SIGTERM)");
+    return;
+  }
+  if (st == State::walking || st == State::stopping) {
+    // Gait playback would have to chase a shifted pose mid-step: only at rest.
+    std::snprintf(r->message, sizeof r->message, "calibration: not allowed in state %s (stop and wait for standing)",
+                  to_string(st));
+    return;
+  }
+  if (!output_.accepts(cal, outputs_live_, controller_.relaxed(), r->message, sizeof r->message)) return;
+  // Same pulse, new meaning: a' = angle of (old pulse of a) in the new calibration.
+  double cmd[kServos], hold[kServos], lo[kServos], hi[kServos];
+  for (std::size_t i = 0; i < kServos; ++i) {
+    const ServoCalibration& old_cal = output_.calibration(i);
+    const ServoCalibration& c = cal[i];
+    cmd[i] = std::clamp(pulse_us_to_angle_rad(c, angle_to_pulse_us(old_cal, controller_.angle_rad()[i])),
+                        c.min_angle_rad, c.max_angle_rad);
+    hold[i] = pulse_us_to_angle_rad(c, angle_to_pulse_us(old_cal, controller_.target_rad()[i]));
+    lo[i] = c.min_angle_rad;
+    hi[i] = c.max_angle_rad;
+  }
+  output_.recalibrate(cal);
+  controller_.rebase(cmd, hold, lo, hi);
+  r->ok = true;
+  r->message[0] = '\0';
+}
+
 void RtCore::enter_fault() {
   controller_.fault();
   output_.forget_setpoints();
@@ -80,6 +129,16 @@ bool RtCore::tick(const TickInfo& info) {
     replies_.push(r);
   }
 
+  {
+    CalibrationRequest req;
+    if (!replies_.full() && calibration_mailbox_.pop(&req)) {
+      Reply r;
+      r.seq = req.seq;
+      handle_calibration(req.cal, &r);
+      replies_.push(r);
+    }
+  }
+
   if (!terminating_ && terminate_.load(std::memory_order_acquire)) {
     terminating_ = true;
     terminate_while_moving_ = controller_.state() == State::walking || controller_.state() == State::stopping;
@@ -104,7 +163,7 @@ bool RtCore::tick(const TickInfo& info) {
   }
 
   if (controller_.outputs_enabled()) {
-    const hal::Status st = output_.write(controller_.angle_rad(), controller_.rate_rad_s(), info.dt_s);
+    const hal::Status st = output_.write(controller_.angle_rad(), controller_.rate_rad_s(), info.dt_s, controller_.relaxed());
     outputs_live_ = true;
     if (!safety_.note_bus(st)) enter_fault();
   } else if (outputs_live_) {
@@ -133,10 +192,12 @@ void RtCore::publish(const TickInfo& info) {
   s.cycle = controller_.cycle();
   s.cycles_requested = controller_.cycles_requested();
   s.period_s = controller_.period_s();
+  s.period_target_s = controller_.period_target_s();
   s.outputs_live = outputs_live_;
   for (std::size_t i = 0; i < kServos; ++i) {
     s.commanded_angle_rad[i] = controller_.angle_rad()[i];
-    s.counts[i] = outputs_live_ ? output_.last_counts(i) : 0;
+    s.relaxed[i] = controller_.relaxed()[i];
+    s.counts[i] = outputs_live_ && !s.relaxed[i] ? output_.last_counts(i) : 0;
   }
   s.period_error = period_summary_;
   s.compute = compute_summary_;

@@ -88,8 +88,10 @@ struct StatusSnapshot {
   double phase = 0.0;
   std::int64_t cycle = 0;
   std::int64_t cycles_requested = 0;
-  double period_s = 0.0;
+  double period_s = 0.0;         // effective; eases toward period_target_s after a period change
+  double period_target_s = 0.0;
   bool outputs_live = false;
+  bool relaxed[kServos] = {};    // channel full off while the others are driven
   double commanded_angle_rad[kServos] = {};
   std::uint16_t counts[kServos] = {};
   TimingSummary period_error;  // loop wake - deadline
@@ -125,6 +127,13 @@ class RtCore final : public LoopBody {
   // Static checks at once (err filled, false); else queued for the next tick, *seq set.
   // The tick checks the state and sends a Reply with the same seq.
   bool post(const Command& c, std::uint32_t* seq, char* err, std::size_t err_size);
+  // A new calibration for the running core (calib zero / calib load). Checked here with
+  // validate_calibrations (err names servo and field; nothing queued); the tick then applies
+  // it only where it moves nothing at once: not while walking, no channel change and no held
+  // pulse outside the new limits while the outputs are on (OutputStage::accepts). Applied,
+  // each held pulse keeps its value (the commanded angles are re-expressed in the new
+  // calibration) and the controller ramps from there under the slew limit. Reply like post().
+  bool post_calibration(const ServoCalibration* cal, std::uint32_t* seq, char* err, std::size_t err_size);
   bool take_reply(Reply* r) { return replies_.pop(r); }
   // Latest snapshot (true when it is newer than the previous read).
   bool read_status(StatusSnapshot* s) { return status_.read(s); }
@@ -144,6 +153,7 @@ class RtCore final : public LoopBody {
  private:
   static ControllerConfig with_limits(ControllerConfig c, const ServoCalibration* cal);
   void handle(const Command& c, Reply* r);
+  void handle_calibration(const ServoCalibration* cal, Reply* r);
   void enter_fault();
   void publish(const TickInfo& info);
 
@@ -152,6 +162,11 @@ class RtCore final : public LoopBody {
   Safety safety_;
   CoreConfig config_;
   SpscRing<std::pair<std::uint32_t, Command>, kMailboxSlots> mailbox_;
+  struct CalibrationRequest {
+    std::uint32_t seq = 0;
+    ServoCalibration cal[kServos];
+  };
+  SpscRing<CalibrationRequest, 2> calibration_mailbox_;
   SpscRing<Reply, kMailboxSlots> replies_;
   TripleBuffer<StatusSnapshot> status_;
   std::uint32_t next_seq_ = 1;  // control thread only

@@ -22,7 +22,7 @@ crawl6_add_test(test_sd_notify SOURCES test_sd_notify.cpp LIBS crawl6_firmware_c
 # crawl6d end to end (spawns the host binary) and the systemd unit: host only.
 if(NOT CMAKE_CROSSCOMPILING)
   crawl6_add_test(test_daemon SOURCES test_daemon.cpp HOST_ONLY
-                  LIBS crawl6_firmware_config crawl6_gait crawl6_json
+                  LIBS crawl6_firmware_config crawl6_firmware_control crawl6_gait crawl6_json
                        $<IF:$<TARGET_EXISTS:crawl6_tables_builtin>,crawl6_tables_builtin,crawl6d_stand_only_tables>)
   target_compile_definitions(test_daemon PRIVATE CRAWL6D_PATH="$<TARGET_FILE:crawl6d>")
   add_dependencies(test_daemon crawl6d)

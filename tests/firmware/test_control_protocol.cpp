@@ -119,6 +119,32 @@ void jog_and_set_check_servo_and_angle(void**) {
   err("calib wipe", "calib: unknown subcommand 'wipe' (zero, show, save, load)");
 }
 
+// The range of period depends on the gait being walked: the daemon checks it (test_daemon).
+void period_relax_and_hold_parse_and_reject_one_line_each(void**) {
+  Command c = ok("period 25.5");
+  assert_true(c.kind == CommandKind::period);
+  assert_true(*c.period_s == 25.5);
+  c = ok("relax 4");
+  assert_true(c.kind == CommandKind::relax);
+  assert_int_equal(c.servo, 4);
+  c = ok("hold 6");
+  assert_true(c.kind == CommandKind::hold);
+  assert_int_equal(c.servo, 6);
+
+  err("period", "period: missing period (usage: period S)");
+  err("period fast", "period: period 'fast' is not a number");
+  err("period nan", "period: period 'nan' is not a number");
+  err("period 0", "period: period 0 must be > 0 s");
+  err("period -20", "period: period -20 must be > 0 s");
+  err("period 20 30", "period: unexpected argument '30' (usage: period S)");
+  err("relax", "relax: missing SERVO (usage: relax SERVO)");
+  err("relax 7", "relax: servo 7 is outside [1, 6]");
+  err("relax all", "relax: servo 'all' is not an integer in [1, 6]");
+  err("relax 1 2", "relax: unexpected argument '2' (usage: relax SERVO)");
+  err("hold 0", "hold: servo 0 is outside [1, 6]");
+  err("hold", "hold: missing SERVO (usage: hold SERVO)");
+}
+
 void junk_lines_are_rejected(void**) {
   err("", "empty request (try help)");
   err("   \t ", "empty request (try help)");
@@ -157,6 +183,7 @@ void handle_request_formats_ok_and_err(void**) {
   // help and gaits never reach the handler.
   const std::string help = handle_request("help", h);
   assert_true(help.rfind("OK commands: status | gaits | walk GAIT [period S] [cycles N]", 0) == 0);
+  assert_true(help.find(" | period S | relax SERVO | hold SERVO | ") != std::string::npos);
   const std::string gaits = handle_request("gaits", h);
   assert_true(gaits.rfind("OK ", 0) == 0);
   const auto j = nlohmann::json::parse(gaits.substr(3));
@@ -175,6 +202,8 @@ void status_is_one_json_line_with_every_field(void**) {
   s.cycle = 3;
   s.cycles_target = 5;
   s.commanded_deg = {1, 2, 3, 4, 5, 6};
+  s.relaxed = {false, false, true, false, false, false};
+  s.period_target_s = 30;
   s.outputs_on = true;
   s.stage = "cycle";
   s.next_gait = "spin_ccw";
@@ -189,6 +218,8 @@ void status_is_one_json_line_with_every_field(void**) {
   assert_int_equal(j["cycle"].get<int>(), 3);
   assert_int_equal(j["cycles_target"].get<int>(), 5);
   assert_true(j["commanded_deg"][5].get<double>() == 6.0);
+  assert_true(j["relaxed"][2].get<bool>() && !j["relaxed"][1].get<bool>());
+  assert_true(j["period_s"].get<double>() == 20.0 && j["period_target_s"].get<double>() == 30.0);
   assert_true(j["loop"]["period_error_p99_us"].get<double>() == 80.0);
   assert_int_equal(j["loop"]["overruns"].get<int>(), 2);
   assert_true(j["loop"]["compute_p99_us"].get<double>() == 60.0);
@@ -213,6 +244,7 @@ int main() {
       cmocka_unit_test(walk_takes_gait_period_and_cycles_in_any_order),
       cmocka_unit_test(walk_errors_are_one_clear_line),
       cmocka_unit_test(jog_and_set_check_servo_and_angle),
+      cmocka_unit_test(period_relax_and_hold_parse_and_reject_one_line_each),
       cmocka_unit_test(junk_lines_are_rejected),
       cmocka_unit_test(handle_request_formats_ok_and_err),
       cmocka_unit_test(status_is_one_json_line_with_every_field),

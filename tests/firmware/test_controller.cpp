@@ -1,6 +1,7 @@
 // Tests of firmware/controller: state transitions, stops at transition points, ramps, rejections.
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 #include "firmware/controller.h"
 #include "tests/firmware/core_fixture.h"
@@ -251,6 +252,10 @@ static void rejected_commands_name_the_problem_and_change_nothing(void**) {
       {Command::simple(CommandKind::stop), "stop: not allowed in state off"},
       {Command::set_period(3.0), "set_period: not allowed in state off"},
       {Command::set_period(-1.0), "set_period: period_s -1 must be a positive number"},
+      {Command::relax(2), "relax: not allowed in state off (only standing still or jogging)"},
+      {Command::relax(0), "relax: servo 0 outside 1..6"},
+      {Command::hold(2), "hold: not allowed in state off (no servo is relaxed)"},
+      {Command::hold(7), "hold: servo 7 outside 1..6"},
   };
   for (const Case& k : off_cases) {
     const Snapshot before(b.c);
@@ -262,10 +267,13 @@ static void rejected_commands_name_the_problem_and_change_nothing(void**) {
   b.to_cycle();
   for (int i = 0; i < 13; ++i) b.c.step(kDt);
   const Case walk_cases[] = {
-      {Command::walk("wave"), "walk: already walking wave (use set_period to change its period)"},
+      {Command::walk("wave"), "walk: already walking wave (use period S to change its period)"},
       {Command::simple(CommandKind::stand), "stand: not allowed in state walking (send stop)"},
       {Command::jog(1, 0.0), "jog: not allowed in state walking"},
-      {Command::set_period(25.0), "set_period: period_s 25 outside gait wave's range [1, 20] s"},
+      {Command::set_period(25.0), "set_period: period 25 is outside [1, 20] s for gait wave"},
+      {Command::set_period(0.5), "set_period: period 0.5 is outside [1, 20] s for gait wave"},
+      {Command::relax(3), "relax: not allowed in state walking (only standing still or jogging)"},
+      {Command::hold(3), "hold: not allowed in state walking (no servo is relaxed)"},
   };
   for (const Case& k : walk_cases) {
     const Snapshot before(b.c);
@@ -347,22 +355,162 @@ static void fault_is_latched_until_reset_or_off(void**) {
   assert_true(b.ok(Command::simple(CommandKind::stand)));
 }
 
-static void parking_stops_at_the_nearest_transition_point_even_without_an_exit(void**) {
+static void parking_runs_on_past_transition_points_without_an_exit(void**) {
   Bench b2;
   b2.to_cycle("wave", 2.0);
-  for (int i = 0; i < 10; ++i) b2.c.step(kDt);  // phase 0.1: next is 0.25, which has no exit
+  for (int i = 0; i < 10; ++i) b2.c.step(kDt);  // phase 0.1: 0.25 is nearer but has no exit
   b2.c.begin_park();
   assert_false(b2.c.parked());
   b2.run_until([&] { return b2.c.parked(); }, 200);
-  assert_true(std::fabs(b2.c.phase() - 0.25) < 1e-12);
-  assert_true(b2.pose_is(b2.f.keyframes[6]));
+  assert_true(std::fabs(b2.c.phase() - 0.5) < 1e-12);
+  assert_true(b2.pose_is(b2.f.keyframes[12]));
   for (int i = 0; i < 20; ++i) b2.c.step(kDt);
-  assert_true(b2.pose_is(b2.f.keyframes[6]));  // holds there
+  assert_true(b2.pose_is(b2.f.keyframes[12]));  // holds there
+  // wave_slow has an exit at transition point 0 only: from phase 0.1 it parks a cycle later.
+  Bench b4;
+  b4.to_cycle("wave_slow", 4.0);
+  for (int i = 0; i < 20; ++i) b4.c.step(kDt);  // phase 0.1
+  b4.c.begin_park();
+  const int t = b4.run_until([&] { return b4.c.parked(); }, 400);
+  assert_true(t >= 178 && t <= 181);  // 0.9 cycle of 4 s at 20 ms
+  assert_true(std::fabs(b4.c.phase() - 0.0) < 1e-12);
+  assert_int_equal(b4.c.cycle(), 1);
+  assert_true(b4.pose_is(b4.f.keyframes[0]));
   // Standing parks at once.
   Bench b3;
   b3.to_standing();
   b3.c.begin_park();
   assert_true(b3.c.parked());
+}
+
+// The order of stages a run goes through, each listed once when it begins.
+struct StageLog {
+  struct Entry {
+    State state;
+    Stage stage;
+    int gait;
+    double phase;
+    double angle[6];
+  };
+  std::vector<Entry> entries;
+  void note(const Controller& c) {
+    if (entries.empty() || entries.back().state != c.state() || entries.back().stage != c.stage() ||
+        entries.back().gait != c.gait_index()) {
+      Entry e{c.state(), c.stage(), c.gait_index(), c.phase(), {}};
+      std::memcpy(e.angle, c.angle_rad(), sizeof e.angle);
+      entries.push_back(e);
+    }
+  }
+};
+
+static void a_switch_runs_to_a_transition_point_with_an_exit_plays_it_then_the_new_entry(void**) {
+  // wave_slow (gait 1) exits only from transition point 0: a switch at phase 0.1 runs on past
+  // 0.25, 0.5 and 0.75 to phase 0 of the next cycle, plays exit 0, stands, then enters wave.
+  Bench b;
+  b.to_cycle("wave_slow", 4.0);
+  for (int i = 0; i < 20; ++i) b.c.step(kDt);
+  assert_true(std::fabs(b.c.phase() - 0.1) < 1e-9);
+  assert_true(b.ok(Command::walk("wave", 2.0)));
+  StageLog log;
+  log.note(b.c);
+  const int t = b.run_until(
+      [&] {
+        log.note(b.c);
+        return b.c.gait_index() == 0 && b.c.stage() == Stage::cycle;
+      },
+      2000);
+  assert_true(t > 0);
+  struct Want {
+    State state;
+    Stage stage;
+    int gait;
+  };
+  // The exit ends standing and the queued walk starts in that same tick (its ramp from the
+  // stand pose to itself is empty), so standing never shows as a stage of its own.
+  const Want want[] = {
+      {State::stopping, Stage::cycle, 1}, {State::stopping, Stage::exit, 1}, {State::walking, Stage::ramp, 0},
+      {State::walking, Stage::entry, 0},  {State::walking, Stage::cycle, 0},
+  };
+  const std::size_t n = sizeof want / sizeof want[0];
+  if (log.entries.size() != n) fail_msg("%zu stages, want %zu", log.entries.size(), n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& e = log.entries[i];
+    if (e.state != want[i].state || e.stage != want[i].stage || e.gait != want[i].gait) {
+      fail_msg("stage %zu: %s/%s gait %d", i, firmware::to_string(e.state), firmware::to_string(e.stage), e.gait);
+    }
+  }
+  // The exit began on transition point 0 (phase 0), the only one of wave_slow with an exit,
+  // and the new gait started from exactly the stand pose.
+  assert_true(std::fabs(log.entries[1].phase - 0.0) < 1e-12);
+  for (int j = 0; j < 6; ++j) assert_true(log.entries[2].angle[j] == b.f.set.stand.angle_rad[j]);
+  // 0.9 cycle (3.6 s) + exit (1 s of table time at 4/8 s per s: 0.5 s) + entry (1 s at 2/2):
+  // 5.1 s = 255 ticks, plus a tick or two at the joins.
+  if (!(t >= 254 && t <= 258)) fail_msg("switch took %d ticks", t);
+}
+
+static void stop_and_the_end_of_cycles_skip_transition_points_without_an_exit(void**) {
+  for (int wait = 10; wait < 200; wait += 37) {
+    Bench b;
+    b.to_cycle("wave_slow", 4.0);
+    for (int i = 0; i < wait; ++i) b.c.step(kDt);
+    assert_true(b.ok(Command::simple(CommandKind::stop)));
+    StageLog log;
+    b.run_until(
+        [&] {
+          log.note(b.c);
+          return b.c.state() == State::standing;
+        },
+        1000);
+    bool exited = false;
+    for (const auto& e : log.entries) {
+      if (e.stage != Stage::exit) continue;
+      exited = true;
+      if (std::fabs(e.phase) > 1e-12) fail_msg("wait %d: exit began at phase %g", wait, e.phase);
+    }
+    assert_true(exited);
+    assert_true(b.pose_is(b.f.set.stand, 0.0));
+  }
+}
+
+static void relax_limps_one_servo_and_hold_drives_it_again_where_it_was(void**) {
+  Bench b;
+  b.to_standing();
+  assert_true(b.ok(Command::jog(2, 0.2)));
+  b.run_until([&] { return b.c.angle_rad()[1] == 0.2; }, 200);
+  assert_true(b.ok(Command::relax(2)));
+  assert_true(b.c.state() == State::jog);
+  assert_true(b.c.relaxed()[1]);
+  for (int j = 0; j < 6; ++j) {
+    if (j != 1) assert_false(b.c.relaxed()[j]);
+  }
+  // Refused on the relaxed servo; the others still jog.
+  assert_false(b.ok(Command::jog(2, 0.1)));
+  assert_string_equal(b.err, "jog: servo 2 is relaxed (send hold 2 first)");
+  assert_true(b.ok(Command::jog(4, 0.1)));
+  for (int i = 0; i < 50; ++i) b.c.step(kDt);
+  assert_true(b.c.angle_rad()[1] == 0.2);  // its command is frozen while limp
+  assert_true(b.ok(Command::hold(2)));
+  assert_false(b.c.relaxed()[1]);
+  assert_true(b.c.angle_rad()[1] == 0.2);
+  assert_true(b.ok(Command::jog(2, 0.1)));
+  // stand and off re-engage / clear every relaxed servo.
+  assert_true(b.ok(Command::relax(5)));
+  assert_true(b.ok(Command::simple(CommandKind::stand)));
+  assert_false(b.c.relaxed()[4]);
+  b.run_until([&] { return b.c.stage() == Stage::hold; }, 200);
+  assert_true(b.ok(Command::relax(5)));  // from standing still: jog state, others hold the stand pose
+  assert_true(b.c.state() == State::jog);
+  assert_true(b.pose_is(b.f.set.stand, 0.0));
+  assert_true(b.ok(Command::simple(CommandKind::off)));
+  assert_false(b.c.relaxed()[4]);
+  // Not during the stand ramp.
+  firmware::ControllerConfig cfg;
+  cfg.has_initial_pose = true;
+  for (int j = 0; j < 6; ++j) cfg.initial_pose.angle_rad[j] = 0.3;
+  Bench r(cfg);
+  assert_true(r.ok(Command::simple(CommandKind::stand)));
+  assert_false(r.ok(Command::relax(1)));
+  assert_string_equal(r.err, "relax: not allowed in state standing while ramping (only standing still or jogging)");
 }
 
 int main() {
@@ -379,7 +527,10 @@ int main() {
       cmocka_unit_test(set_period_eases_the_phase_rate_without_a_jump),
       cmocka_unit_test(jog_moves_one_servo_at_jog_speed_and_stand_returns),
       cmocka_unit_test(fault_is_latched_until_reset_or_off),
-      cmocka_unit_test(parking_stops_at_the_nearest_transition_point_even_without_an_exit),
+      cmocka_unit_test(parking_runs_on_past_transition_points_without_an_exit),
+      cmocka_unit_test(a_switch_runs_to_a_transition_point_with_an_exit_plays_it_then_the_new_entry),
+      cmocka_unit_test(stop_and_the_end_of_cycles_skip_transition_points_without_an_exit),
+      cmocka_unit_test(relax_limps_one_servo_and_hold_drives_it_again_where_it_was),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

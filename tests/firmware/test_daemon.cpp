@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
@@ -18,6 +19,7 @@
 
 #include "firmware/builtin_tables.h"
 #include "firmware/calibration_store.h"
+#include "firmware/control_protocol.h"
 #include "gait/robot_description.h"
 #include "tests/firmware/io_test_support.h"
 
@@ -224,16 +226,20 @@ void runs_on_sim_serves_commands_and_stops_on_sigterm(void**) {
   assert_string_equal(request(sock, "jog 3 25").c_str(), "ERR jog: delta 25 is outside [-10, 10] deg");
   assert_string_equal(request(sock, "jog 3 -2.5").c_str(), "OK servo 3 to 7.5 deg");
   arrive(7.5);
-  // 7.5 deg at 636.62 us/rad above the active 1500 us zero.
-  assert_string_equal(request(sock, "calib zero 3").c_str(),
-                      "OK servo 3 zero_pulse_us 1583.333 (pending: calib save, then restart crawl6d)");
-  assert_string_equal(request(sock, "calib save").c_str(),
-                      ("OK saved " + cal_path + " (applies at the next start of crawl6d)").c_str());
+  // The first calib zero 3 (at the stand angle) is in use already: 7.5 deg at 636.62 us/rad
+  // above it. It applies at once, keeping the pulse: servo 3 now sits at 0 deg.
+  const double zero1_us = 1500 + 636.62 * tables.stand.angle_rad[2];
+  const double zero2_us = zero1_us + 636.62 * 7.5 * M_PI / 180;
+  const std::string z = request(sock, "calib zero 3");
+  expect_contains(z, "OK servo 3 zero_pulse_us ");
+  expect_contains(z, " (in use now; calib save writes it to the file)");
+  assert_true(std::fabs(std::stod(z.substr(std::strlen("OK servo 3 zero_pulse_us "))) - zero2_us) < 1e-3);
+  arrive(0);
+  assert_string_equal(request(sock, "calib save").c_str(), ("OK saved " + cal_path).c_str());
   const crawl6::firmware::CalibrationSet saved = crawl6::firmware::load_calibration(cal_path);
-  assert_true(std::fabs(saved.servos[2].zero_pulse_us - (1500 + 636.62 * 7.5 * M_PI / 180)) < 1e-9);
+  assert_true(std::fabs(saved.servos[2].zero_pulse_us - zero2_us) < 1e-9);
   assert_true(saved.servos[0].zero_pulse_us == 1500.0);
-  assert_string_equal(request(sock, "calib load").c_str(),
-                      ("OK loaded " + cal_path + " (applies at the next start of crawl6d)").c_str());
+  assert_string_equal(request(sock, "calib load").c_str(), ("OK loaded " + cal_path + ", in use now").c_str());
   expect_contains(request(sock, "help"), "OK commands: status | gaits");
   const std::string gaits = request(sock, "gaits");
   assert_true(gaits.rfind("OK ", 0) == 0);
@@ -260,6 +266,133 @@ void runs_on_sim_serves_commands_and_stops_on_sigterm(void**) {
   std::size_t pings = 0;
   for (std::size_t at = got.find("WATCHDOG=1|"); at != std::string::npos; at = got.find("WATCHDOG=1|", at + 1)) ++pings;
   assert_true(pings >= 3);
+}
+
+// A daemon on the sim HAL with its calibration file at d.path/calibration.toml (absent at start).
+pid_t start_sim_daemon(const TempDir& d, const std::string& sock) {
+  const pid_t pid = spawn({"--config", config_file(d), "--calibration", d.path + "/calibration.toml", "--hal", "sim",
+                           "--socket", sock, "--no-realtime"},
+                          d.path + "/log");
+  assert_true(wait_for_file(sock, 5000));
+  return pid;
+}
+
+nlohmann::json wait_status(const std::string& sock, const std::function<bool(const nlohmann::json&)>& done,
+                           const char* what, int timeout_s = 5) {
+  nlohmann::json s;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeout_s);
+  while (std::chrono::steady_clock::now() < deadline) {
+    s = status(sock);
+    if (done(s)) return s;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  fail_msg("never %s; status %s", what, s.dump().c_str());
+  return s;
+}
+
+void period_changes_while_walking_and_is_refused_otherwise(void**) {
+  const crawl6::tables::TableSet& tables = crawl6::tables::builtin_table_set();
+  if (tables.gait_count == 0) return;  // stand-only build: nothing walks (walk's refusal is tested above)
+  const crawl6::tables::GaitTable& g = *tables.gaits[0];
+  TempDir d;
+  const std::string sock = d.path + "/control.sock";
+  const pid_t pid = start_sim_daemon(d, sock);
+  assert_string_equal(request(sock, "period 30").c_str(), "ERR period: not allowed in state off (only while walking)");
+  assert_string_equal(request(sock, "stand").c_str(), "OK standing");
+  assert_string_equal(request(sock, "period 30").c_str(),
+                      "ERR period: not allowed in state standing (only while walking)");
+  assert_string_equal(request(sock, "period -3").c_str(), "ERR period: period -3 must be > 0 s");
+  const std::string name = g.name;
+  expect_contains(request(sock, "walk " + name), "OK walking " + name);
+  const auto fmt = [](double v) { return crawl6::firmware::control::format_value(v); };
+  const double too_long = g.max_period_s + 1;
+  assert_string_equal(request(sock, "period " + fmt(too_long)).c_str(),
+                      ("ERR period: period " + fmt(too_long) + " is outside [" + fmt(g.min_period_s) + ", " +
+                       fmt(g.max_period_s) + "] s for gait " + name)
+                          .c_str());
+  nlohmann::json s = status(sock);
+  assert_true(s["period_target_s"].get<double>() == g.default_period_s);  // the refusal changed nothing
+  const double want = 0.5 * (g.default_period_s + g.max_period_s);
+  assert_string_equal(request(sock, "period " + fmt(want)).c_str(),
+                      ("OK period " + fmt(want) + " s (eased in over ~0.5 s, phase kept)").c_str());
+  s = status(sock);
+  assert_true(s["period_target_s"].get<double>() == want);
+  assert_string_equal(s["gait"].get<std::string>().c_str(), name.c_str());
+  // Eased in with a 0.5 s time constant, snapped once within 1e-4: ~4.6 s from 20 to 40 s.
+  wait_status(
+      sock, [&](const nlohmann::json& j) { return std::fabs(j["period_s"].get<double>() - want) < 1e-9; },
+      "reached the new period", 20);
+  // Calibration edits wait for standing.
+  const std::string cal = d.path + "/calibration.toml";
+  std::string why;
+  assert_true(crawl6::firmware::save_calibration(cal, crawl6::firmware::default_calibration(), &why));
+  assert_string_equal(request(sock, "calib load").c_str(),
+                      ("ERR calib load: " + cal +
+                       ": not allowed in state walking (stop and wait for standing) (the calibration in use is unchanged)")
+                          .c_str());
+  expect_contains(request(sock, "stop"), "OK stopping");
+  // Still in the entry, which at 40 s per cycle outlasts the test: off, then SIGTERM.
+  assert_string_equal(request(sock, "off").c_str(), "OK outputs off");
+  kill(pid, SIGTERM);
+  assert_int_equal(wait_exit(pid, 5000), 0);
+}
+
+void relax_hold_and_live_calibration_over_the_socket(void**) {
+  TempDir d;
+  const std::string sock = d.path + "/control.sock";
+  const std::string cal = d.path + "/calibration.toml";
+  const pid_t pid = start_sim_daemon(d, sock);
+  assert_string_equal(request(sock, "relax 3").c_str(),
+                      "ERR relax: not allowed in state off (only standing still or jogging)");
+  assert_string_equal(request(sock, "stand").c_str(), "OK standing");
+  wait_status(sock, [](const nlohmann::json& j) { return j["stage"] == "hold"; }, "stood still");
+  assert_string_equal(request(sock, "relax 3").c_str(), "OK servo 3 relaxed (channel full off; hold 3 drives it again)");
+  nlohmann::json s = status(sock);
+  assert_string_equal(s["state"].get<std::string>().c_str(), "jog");
+  assert_true(s["relaxed"][2].get<bool>() && !s["relaxed"][1].get<bool>());
+  assert_true(s["outputs_on"].get<bool>());
+  assert_string_equal(request(sock, "jog 3 1").c_str(), "ERR jog: servo 3 is relaxed (send hold 3 first)");
+  assert_string_equal(request(sock, "calib zero 3").c_str(),
+                      "ERR calib zero: servo 3 is relaxed, its pulse is off: hold 3, then jog it to its mechanical zero");
+  assert_string_equal(request(sock, "relax 0").c_str(), "ERR relax: servo 0 is outside [1, 6]");
+  expect_contains(request(sock, "hold 3"), "OK servo 3 holds ");
+  assert_false(status(sock)["relaxed"][2].get<bool>());
+
+  // Invalid file content: refused naming file, table and key; the calibration in use stays.
+  const std::string shown = request(sock, "calib show");
+  std::ofstream(cal) << "[[servo]]\nservo = 1\n";
+  assert_string_equal(request(sock, "calib load").c_str(),
+                      ("ERR calib load: " + cal + ": servo: has 1 tables, need exactly 6 (servos 1..6) (the calibration "
+                       "in use is unchanged)")
+                          .c_str());
+  crawl6::firmware::CalibrationSet next = crawl6::firmware::default_calibration();
+  std::swap(next.servos[0].channel, next.servos[1].channel);
+  std::string why;
+  assert_true(crawl6::firmware::save_calibration(cal, next, &why));
+  assert_string_equal(request(sock, "calib load").c_str(),
+                      ("ERR calib load: " + cal + ": servo 1: channel 0 -> 1 cannot change while the outputs are on "
+                       "(send off first) (the calibration in use is unchanged)")
+                          .c_str());
+  assert_string_equal(request(sock, "calib show").c_str(), shown.c_str());
+
+  // A new zero applies at once and keeps the pulse: servo 1's commanded angle is re-expressed.
+  const double before_deg = status(sock)["commanded_deg"][0].get<double>();
+  next = crawl6::firmware::default_calibration();
+  next.servos[0].zero_pulse_us = 1550;
+  assert_true(crawl6::firmware::save_calibration(cal, next, &why));
+  assert_string_equal(request(sock, "calib load").c_str(), ("OK loaded " + cal + ", in use now").c_str());
+  s = status(sock);
+  const double after_deg = s["commanded_deg"][0].get<double>();
+  assert_true(std::fabs(after_deg - (before_deg - 50 / 636.62 * 180 / M_PI)) < 1e-6);
+  const nlohmann::json shown_now = nlohmann::json::parse(request(sock, "calib show").substr(3));
+  assert_true(shown_now["servos"][0]["zero_pulse_us"].get<double>() == 1550.0);
+  // With the outputs off a channel change is fine.
+  assert_string_equal(request(sock, "off").c_str(), "OK outputs off");
+  std::swap(next.servos[0].channel, next.servos[1].channel);
+  assert_true(crawl6::firmware::save_calibration(cal, next, &why));
+  assert_string_equal(request(sock, "calib load").c_str(), ("OK loaded " + cal + ", in use now").c_str());
+  kill(pid, SIGTERM);
+  assert_int_equal(wait_exit(pid, 5000), 0);
 }
 
 void a_second_daemon_on_the_same_socket_refuses_to_start(void**) {
@@ -351,6 +484,8 @@ int main() {
       cmocka_unit_test_teardown(check_config_accepts_the_shipped_files, kill_leftover_daemons),
       cmocka_unit_test_teardown(bad_inputs_exit_78_with_the_file_and_key, kill_leftover_daemons),
       cmocka_unit_test_teardown(runs_on_sim_serves_commands_and_stops_on_sigterm, kill_leftover_daemons),
+      cmocka_unit_test_teardown(period_changes_while_walking_and_is_refused_otherwise, kill_leftover_daemons),
+      cmocka_unit_test_teardown(relax_hold_and_live_calibration_over_the_socket, kill_leftover_daemons),
       cmocka_unit_test_teardown(a_second_daemon_on_the_same_socket_refuses_to_start, kill_leftover_daemons),
       cmocka_unit_test_teardown(injected_nacks_take_the_shutdown_path_and_show_in_status, kill_leftover_daemons),
       cmocka_unit_test_teardown(linux_hal_refuses_a_bus_locked_by_another_process, kill_leftover_daemons),

@@ -1,6 +1,9 @@
 // Tests of firmware/rt_core + safety: mailbox and replies, status, the one shutdown path on
 // injected NACK / e-stop / overrun streak / SIGTERM, GPIO power and LED.
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 #include "tests/firmware/core_bench.h"
@@ -155,9 +158,10 @@ static void sigterm_parks_at_a_transition_point_then_shuts_down(void**) {
   assert_true(ran < 500);
   assert_string_equal(b.core.safety().reason(), "SIGTERM: stopped at a transition point");
   assert_true(b.all_dark());
-  // The last commanded pose is transition point 1 (phase 0.25, keyframe 6) exactly.
+  // The last commanded pose is transition point 2 (phase 0.5, keyframe 12) exactly: point 1
+  // (0.25) is nearer but the wave has no exit there.
   for (int j = 0; j < 6; ++j) {
-    assert_true(std::fabs(b.core.controller().angle_rad()[j] - b.f.keyframes[6].angle_rad[j]) < 1e-12);
+    assert_true(std::fabs(b.core.controller().angle_rad()[j] - b.f.keyframes[12].angle_rad[j]) < 1e-12);
   }
   // Done: any further tick ends the loop at once and writes nothing.
   b.rig.bus.set_logging(true);
@@ -241,6 +245,167 @@ static void power_and_led_follow_the_outputs(void**) {
   assert_true(toggles >= 3 && toggles <= 5);
 }
 
+// Pulse (counts) of every servo channel on the chip, -1 when full off.
+static std::array<int, 6> chip_counts(const CoreBench& b) {
+  std::array<int, 6> c{};
+  for (int i = 0; i < 6; ++i) {
+    const unsigned ch = b.rig.cal[i].channel;
+    c[i] = b.rig.chip.full_off(ch) ? -1 : b.rig.chip.off_count(ch);
+  }
+  return c;
+}
+
+static void relax_turns_exactly_that_channel_full_off_and_hold_drives_it_again(void**) {
+  CoreBench b;
+  assert_true(b.call(Command::simple(CommandKind::stand)).ok);
+  b.run(5);
+  const std::array<int, 6> standing = chip_counts(b);
+  for (int c : standing) assert_true(c > 0);
+  assert_true(b.call(Command::relax(4)).ok);
+  for (int t = 0; t < 25; ++t) {
+    b.run(1);
+    const std::array<int, 6> now = chip_counts(b);
+    for (int i = 0; i < 6; ++i) {
+      if (i == 3) assert_int_equal(now[i], -1);  // servo 4 limp
+      else assert_int_equal(now[i], standing[i]);  // the others hold their pulses
+    }
+  }
+  const firmware::StatusSnapshot s = b.status();
+  assert_true(s.relaxed[3] && !s.relaxed[2]);
+  assert_int_equal(s.counts[3], 0);
+  assert_true(s.outputs_live);
+  // Unused channels of the burst span (4 and 6) stay off too.
+  assert_true(b.rig.chip.full_off(4) && b.rig.chip.full_off(6));
+  // hold: driven again at its last commanded angle, i.e. the pulse it had.
+  assert_true(b.call(Command::hold(4)).ok);
+  b.run(1);
+  assert_true(chip_counts(b) == standing);
+}
+
+// CalibrationSet-like copy of the rig's calibrations, for editing.
+struct Cal {
+  firmware::ServoCalibration s[6];
+  explicit Cal(const CoreBench& b) { std::copy(b.rig.cal, b.rig.cal + 6, s); }
+};
+
+static firmware::Reply post_cal(CoreBench& b, const Cal& c) {
+  std::uint32_t seq = 0;
+  firmware::Reply r;
+  if (!b.core.post_calibration(c.s, &seq, r.message, sizeof r.message)) return r;
+  b.run(1);
+  assert_true(b.core.take_reply(&r));
+  assert_int_equal(r.seq, seq);
+  return r;
+}
+
+static void a_new_zero_while_jogging_keeps_every_pulse(void**) {
+  CoreBench b;
+  assert_true(b.call(Command::simple(CommandKind::stand)).ok);
+  assert_true(b.call(Command::jog(3, 0.1)).ok);
+  b.run(30);
+  const std::array<int, 6> before = chip_counts(b);
+  // calib zero 3: the present pulse of servo 3 becomes its zero.
+  Cal c(b);
+  c.s[2].zero_pulse_us = firmware::angle_to_pulse_us(b.rig.cal[2], b.core.controller().angle_rad()[2]);
+  assert_true(post_cal(b, c).ok);
+  assert_true(std::fabs(b.core.controller().angle_rad()[2]) < 1e-9);  // same pulse, now called 0
+  for (int t = 0; t < 50; ++t) {
+    b.run(1);
+    if (chip_counts(b) != before) fail_msg("tick %d: a pulse changed after the new zero", t);
+  }
+  assert_true(b.core.controller().state() == State::jog);
+}
+
+static void a_new_calibration_while_standing_ramps_within_the_new_limits(void**) {
+  CoreBench b;
+  assert_true(b.call(Command::simple(CommandKind::stand)).ok);
+  b.run(20);
+  const std::array<int, 6> before = chip_counts(b);
+  Cal c(b);
+  c.s[0].zero_pulse_us += 120;  // the stand pose of servo 1 is 120 us (~24 counts) away now
+  c.s[0].max_pulse_us = c.s[0].zero_pulse_us + 140;
+  c.s[4].us_per_rad *= 1.1;
+  assert_true(post_cal(b, c).ok);
+  std::uint16_t lo[6], hi[6];
+  for (int i = 0; i < 6; ++i) {
+    lo[i] = b.core.output().min_counts(i);
+    hi[i] = b.core.output().max_counts(i);
+  }
+  // 2 rad/s * 20 ms * 600 us/rad = 24 us = 4.9 counts a tick; the deadband shaper may lead by
+  // its step (2 counts) more. A jump would be the whole 24 counts at once. t = 0 is the tick
+  // that applied the calibration.
+  std::array<int, 6> prev = before;
+  int biggest = 0;
+  for (int t = 0; t < 60; ++t) {
+    if (t > 0) b.run(1);
+    const std::array<int, 6> now = chip_counts(b);
+    for (int i = 0; i < 6; ++i) {
+      assert_true(now[i] >= lo[i] && now[i] <= hi[i]);
+      biggest = std::max(biggest, std::abs(now[i] - prev[i]));
+    }
+    prev = now;
+  }
+  if (biggest > 8) fail_msg("a pulse moved %d counts in one tick", biggest);
+  // Arrived at the stand pose as the new calibration puts it.
+  const double want_us = firmware::angle_to_pulse_us(c.s[0], b.f.set.stand.angle_rad[0]);
+  assert_true(std::fabs(b.rig.chip.pulse_us(c.s[0].channel) - want_us) <= 1.5 * b.core.output().period_us() / 4096);
+  assert_true(prev[0] - before[0] >= 20);
+  assert_true(b.core.controller().stage() == firmware::Stage::hold);
+}
+
+static void calibrations_that_would_move_a_servo_at_once_are_refused_and_change_nothing(void**) {
+  CoreBench b;
+  assert_true(b.call(Command::simple(CommandKind::stand)).ok);
+  b.run(20);
+  const std::array<int, 6> before = chip_counts(b);
+  auto expect_refused = [&](const Cal& c, const char* part) {
+    const firmware::Reply r = post_cal(b, c);
+    assert_false(r.ok);
+    if (!std::strstr(r.message, part)) fail_msg("got '%s', want '%s'", r.message, part);
+    b.run(3);
+    assert_true(chip_counts(b) == before);
+    for (int i = 0; i < 6; ++i) {
+      assert_true(b.core.output().calibration(i).zero_pulse_us == b.rig.cal[i].zero_pulse_us);
+      assert_true(b.core.output().calibration(i).channel == b.rig.cal[i].channel);
+    }
+  };
+  Cal channel(b);
+  channel.s[1].channel = 12;
+  expect_refused(channel, "servo 2: channel 3 -> 12 cannot change while the outputs are on (send off first)");
+  Cal narrow(b);
+  narrow.s[2].min_pulse_us = b.rig.chip.pulse_us(b.rig.cal[2].channel) + 5;  // zero (1490 us) stays inside
+  expect_refused(narrow, "servo 3: its present pulse");
+  // Invalid content is refused by post_calibration itself, naming servo and field.
+  Cal bad(b);
+  bad.s[4].min_pulse_us = 2200;
+  char err[firmware::kErrorChars];
+  std::uint32_t seq = 0;
+  assert_false(b.core.post_calibration(bad.s, &seq, err, sizeof err));
+  if (!std::strstr(err, "calibration: servo 5: min_pulse_us")) fail_msg("got '%s'", err);
+  // Not while walking.
+  assert_true(b.call(Command::walk("wave", 2.0)).ok);
+  b.run(60);
+  Cal zero(b);
+  zero.s[0].zero_pulse_us += 10;
+  const firmware::Reply r = post_cal(b, zero);
+  assert_false(r.ok);
+  assert_string_equal(r.message, "calibration: not allowed in state walking (stop and wait for standing)");
+  assert_true(b.core.output().calibration(0).zero_pulse_us == b.rig.cal[0].zero_pulse_us);
+}
+
+static void with_the_outputs_off_a_channel_change_applies_and_stand_uses_it(void**) {
+  CoreBench b;
+  Cal c(b);
+  c.s[1].channel = 12;
+  assert_true(post_cal(b, c).ok);
+  assert_true(b.call(Command::simple(CommandKind::stand)).ok);
+  b.run(5);
+  assert_false(b.rig.chip.full_off(12));
+  assert_true(b.rig.chip.full_off(3));  // the old channel is not driven
+  // The burst now spans 2..12; every channel no servo uses is off.
+  for (unsigned ch : {4u, 6u, 10u, 11u}) assert_true(b.rig.chip.full_off(ch));
+}
+
 int main() {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(commands_go_through_the_mailbox_and_get_one_reply_each),
@@ -256,6 +421,11 @@ int main() {
       cmocka_unit_test(sigterm_while_standing_turns_the_outputs_off_at_once),
       cmocka_unit_test(the_same_inputs_give_the_same_outputs_bit_for_bit),
       cmocka_unit_test(power_and_led_follow_the_outputs),
+      cmocka_unit_test(relax_turns_exactly_that_channel_full_off_and_hold_drives_it_again),
+      cmocka_unit_test(a_new_zero_while_jogging_keeps_every_pulse),
+      cmocka_unit_test(a_new_calibration_while_standing_ramps_within_the_new_limits),
+      cmocka_unit_test(calibrations_that_would_move_a_servo_at_once_are_refused_and_change_nothing),
+      cmocka_unit_test(with_the_outputs_off_a_channel_change_applies_and_stand_uses_it),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
