@@ -46,6 +46,10 @@ class FakeRobot final : public proto::CommandHandler {
       case proto::CommandKind::jog:
         status_.commanded_deg[c.servo - 1] += c.angle_deg;
         return {true, ""};
+      case proto::CommandKind::relax:
+      case proto::CommandKind::hold:
+        status_.relaxed[c.servo - 1] = c.kind == proto::CommandKind::relax;
+        return {true, ""};
       case proto::CommandKind::calib_save: return {true, "saved /var/lib/crawl6/calibration.toml"};
       default: return {true, ""};
     }

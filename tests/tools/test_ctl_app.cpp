@@ -72,6 +72,9 @@ static void each_subcommand_sends_its_exact_protocol_line(void**) {
       {{"calib", "zero", "4"}, "calib zero 4"},
       {{"calib", "save"}, "calib save"},
       {{"calib", "load"}, "calib load"},
+      {{"period", "32.5"}, "period 32.5"},
+      {{"relax", "5"}, "relax 5"},
+      {{"hold", "5"}, "hold 5"},
   };
   for (const Case& c : cases) {
     Fixture f;
@@ -122,8 +125,54 @@ static void status_human_view_shows_state_gait_angles_loop_and_faults(void**) {
   assert_contains(r.out, "commanded  s1 +1.50 s2 -2.25 s3 +0.00 s4 +0.00 s5 +0.00 s6 +12.00 deg");
   assert_contains(r.out, "loop       50.0 Hz, period error p50 0 us, p99 81 us, max 0 us; ");
   assert_contains(r.out, "1234 ticks, 2 overruns");
-  assert_contains(r.out, "faults     2 (oldest first)\n  - PCA9685 channel burst write failed (nack)\n  - e-stop pressed");
-  assert_contains(r.out, "shutdown   e-stop pressed");
+  assert_contains(r.out, "faults     2 since start (oldest first)\n  - PCA9685 channel burst write failed (nack)\n  - e-stop pressed");
+  assert_contains(r.out, "shutdown   e-stop pressed -- every output is off");
+  assert_contains(r.out, "  then     `crawl6ctl reset` (or `off`) clears it, `crawl6ctl stand` powers the servos again");
+}
+
+// The real shutdown reasons (firmware/safety.cpp) each come with what to do about them.
+static void status_human_view_says_what_to_do_about_a_shutdown(void**) {
+  struct Case {
+    const char* reason;
+    const char* fix;
+  };
+  const Case cases[] = {
+      {"e-stop input active", "the e-stop is pressed: release it"},
+      {"PCA9685 burst failed 3 ticks in a row (nack (device did not acknowledge))",
+       "I2C writes to the servo board failed: check its wiring, address and power"},
+      {"PCA9685 burst failed 3 ticks in a row (i/o error); all-off write also failed (i/o error)",
+       "servos may still be driven, cut servo power by hand"},
+      {"missed 6 loop deadlines in a row (limit 5)", "the control loop ran late: CPU overload or no real-time priority"},
+      {"e-stop input unreadable 3 times in a row (i/o error)", "check [gpio.estop] in the config"},
+  };
+  for (const Case& c : cases) {
+    Fixture f;
+    f.robot.status_.state = "fault";
+    f.robot.status_.outputs_on = false;
+    f.robot.status_.faults = {c.reason};
+    f.robot.status_.shutdown_reason = c.reason;
+    const Run r = ctl({"status"}, f.sock());
+    assert_int_equal(r.rc, 0);
+    assert_contains(r.out, std::string("shutdown   ") + c.reason + " -- every output is off\n  fix      ");
+    assert_contains(r.out, c.fix);
+  }
+  assert_string_equal(crawl6::ctl::fault_hint("SIGTERM: outputs off").c_str(), "");
+}
+
+static void status_human_view_shows_relaxed_servos_and_a_period_change(void**) {
+  Fixture f;
+  proto::StatusSnapshot& s = f.robot.status_;
+  s.state = "jog";
+  s.relaxed = {false, false, true, false, false, true};
+  Run r = ctl({"status"}, f.sock());
+  assert_contains(r.out, "outputs    on; relaxed (limp): s3 s6\n");
+  Fixture w;
+  w.robot.status_.state = "walking";
+  w.robot.status_.gait = "crawl_forward";
+  w.robot.status_.period_s = 21.5;
+  w.robot.status_.period_target_s = 30;
+  r = ctl({"status"}, w.sock());
+  assert_contains(r.out, "(gait crawl_forward, period 21.5 s -> 30 s, phase 0.00");
 }
 
 // Keys newer daemons add (stage, next gait, e-stop, bus failures, tick body time) are shown
@@ -285,8 +334,8 @@ static void interactive_mode_jogs_with_arrow_keys_on_a_pty(void**) {
   assert_int_equal(::unlockpt(master), 0);
   const int slave = ::open(::ptsname(master), O_RDWR | O_NOCTTY);
   assert_true(slave >= 0);
-  // Up, Right, '+', Down, 'z', then quit.
-  const std::string keys = "\x1b[A\x1b[C+\x1b[Bzq";
+  // Up, Right, '+', Down, 'z', 'r' twice (relax, then hold: the toggle follows status), quit.
+  const std::string keys = "\x1b[A\x1b[C+\x1b[Bzrrq";
   assert_int_equal(::write(master, keys.data(), keys.size()), static_cast<ssize_t>(keys.size()));
   CtlEnv env;
   env.terminal_fd = slave;
@@ -299,7 +348,8 @@ static void interactive_mode_jogs_with_arrow_keys_on_a_pty(void**) {
   for (const std::string& l : sent) {
     if (l != "status") requests.push_back(l);
   }
-  assert_true(requests == (std::vector<std::string>{"jog 1 1", "jog 2 -2", "calib zero 2"}));
+  assert_true(requests == (std::vector<std::string>{"jog 1 1", "jog 2 -2", "calib zero 2", "relax 2", "hold 2"}));
+  assert_contains(r.out, "servo 2  step 2 deg  relaxed  relax 2: ok");
   assert_contains(r.out, "servo 1  step 1 deg  commanded 1 deg  jog 1 1: ok");
   assert_contains(r.out, "servo 2  step 2 deg  commanded -2 deg  jog 2 -2: ok");
   assert_contains(r.out, "bye");
@@ -325,6 +375,8 @@ int main() {
       cmocka_unit_test(global_options_may_follow_the_subcommand),
       cmocka_unit_test(status_human_view_shows_state_gait_angles_loop_and_faults),
       cmocka_unit_test(status_human_view_shows_the_optional_keys_when_present),
+      cmocka_unit_test(status_human_view_says_what_to_do_about_a_shutdown),
+      cmocka_unit_test(status_human_view_shows_relaxed_servos_and_a_period_change),
       cmocka_unit_test(status_reply_missing_a_key_is_reported_naming_it),
       cmocka_unit_test(status_json_prints_the_daemons_line_unchanged),
       cmocka_unit_test(gaits_and_calib_show_have_tables),

@@ -130,11 +130,25 @@ static void off_drives_every_output_full_off(void**) {
 static void gait_commands_need_the_daemon(void**) {
   DirectBench b;
   for (const std::vector<std::string>& args :
-       {std::vector<std::string>{"walk", "crawl_forward"}, {"stop"}, {"stand"}, {"gaits"}}) {
+       {std::vector<std::string>{"walk", "crawl_forward"}, {"stop"}, {"stand"}, {"gaits"}, {"period", "20"}, {"hold", "2"}}) {
     const auto r = b.ctl(args);
     assert_int_equal(r.rc, 1);
-    assert_contains(r.err, "needs crawl6d and its gait tables");
+    assert_contains(r.err, "needs crawl6d (--direct only does status, set, jog, relax, off and calib)");
   }
+}
+
+static void relax_turns_one_channel_full_off_and_leaves_the_others(void**) {
+  DirectBench b;
+  assert_int_equal(b.ctl({"set", "1", "5"}).rc, 0);
+  assert_int_equal(b.ctl({"set", "2", "-5"}).rc, 0);
+  const std::uint16_t before1 = b.chip.off_count(0);
+  const auto r = b.ctl({"relax", "2"});
+  assert_int_equal(r.rc, 0);
+  assert_contains(r.out, "servo 2 relaxed (channel 1 full off");
+  assert_true(b.chip.full_off(1));
+  assert_false(b.chip.full_off(0));
+  assert_int_equal(b.chip.off_count(0), before1);
+  assert_contains(b.ctl({"status"}).out, "limp servos: 2 3 4 5 6");
 }
 
 static void chip_not_left_by_us_starts_all_off_at_our_prescale(void**) {
@@ -209,6 +223,7 @@ int main() {
       cmocka_unit_test(calib_zero_saves_the_present_pulse_to_the_file_at_once),
       cmocka_unit_test(off_drives_every_output_full_off),
       cmocka_unit_test(gait_commands_need_the_daemon),
+      cmocka_unit_test(relax_turns_one_channel_full_off_and_leaves_the_others),
       cmocka_unit_test(chip_not_left_by_us_starts_all_off_at_our_prescale),
       cmocka_unit_test(silent_bus_is_a_hardware_error_exit_4),
       cmocka_unit_test(invalid_calibration_file_is_refused_naming_it),

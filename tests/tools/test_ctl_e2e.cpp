@@ -20,6 +20,7 @@
 #include "tests/tools/fake_daemon.h"
 #include "tools/ctl/ctl_app.h"
 #include "tools/ctl/ctl_client.h"
+#include "tools/ctl/ctl_format.h"
 #include "tests/tools/ctl_run.h"
 #include "tests/tools/doc_commands.h"
 // CMocka last: its fail() macro clashes with names in the C++ headers above.
@@ -162,11 +163,31 @@ static void every_subcommand_works_against_crawl6d_on_the_sim_hal(void**) {
   r = ok(d, {"calib", "check", "--servo", "3", "--deg", "3"});
   assert_contains(r.out, "calib check done");
 
+  r = ok(d, {"relax", "2"});
+  assert_contains(r.out, "servo 2 relaxed");
+  assert_true(status(d).at("relaxed")[1].get<bool>());
+  assert_contains(ok(d, {"status"}).out, "relaxed (limp): s2");
+  r = ctl(d, {"jog", "2", "1"});
+  assert_int_equal(r.rc, 1);
+  assert_contains(r.err, "jog: servo 2 is relaxed (send hold 2 first)");
+  ok(d, {"hold", "2"});
+  assert_false(status(d).at("relaxed")[1].get<bool>());
+
   if (!gaits.empty()) {
     const std::string g = gaits[0].at("name").get<std::string>();
     ok(d, {"stand"});
     wait_for(d, [](const nlohmann::json& s) { return s.at("state") == "standing"; }, "standing again");
+    r = ctl(d, {"period", "30"});  // not walking yet
+    assert_int_equal(r.rc, 1);
+    assert_contains(r.err, "period: not allowed in state standing (only while walking)");
     ok(d, {"walk", g, "--cycles", "1"});
+    const double lo = gaits[0].at("min_period_s").get<double>(), hi = gaits[0].at("max_period_s").get<double>();
+    r = ctl(d, {"period", crawl6::ctl::format_number(hi + 5)});
+    assert_int_equal(r.rc, 1);
+    assert_contains(r.err, "is outside [");
+    const double mid = 0.5 * (lo + hi);
+    ok(d, {"period", crawl6::ctl::format_number(mid)});
+    assert_true(status(d).at("period_target_s").get<double>() == mid);
     ok(d, {"stop"});
   } else {
     r = ctl(d, {"walk", "crawl_forward"});

@@ -137,6 +137,12 @@ static void letter_keys_map_to_calibration_and_pose_requests(void**) {
   assert_string_equal(interpret_key(ch('w'), st).line.c_str(), "calib save");
   assert_string_equal(interpret_key(ch('s'), st).line.c_str(), "stand");
   assert_string_equal(interpret_key(ch('o'), st).line.c_str(), "off");
+  // r toggles the selected servo between relaxed and held, as the daemon last reported it.
+  assert_string_equal(interpret_key(ch('r'), st).line.c_str(), "relax 4");
+  st.relaxed[3] = true;
+  assert_string_equal(interpret_key(ch('r'), st).line.c_str(), "hold 4");
+  st.servo = 2;
+  assert_string_equal(interpret_key(ch('r'), st).line.c_str(), "relax 2");
   assert_int_equal(static_cast<int>(interpret_key(ch('h'), st).kind), static_cast<int>(KeyAction::Kind::help));
   const KeyAction none = interpret_key(ch('x'), st);
   assert_int_equal(static_cast<int>(none.kind), static_cast<int>(KeyAction::Kind::none));

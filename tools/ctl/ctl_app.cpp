@@ -118,7 +118,7 @@ int run_interactive(Session& s, double step_deg) {
   JogState st;
   st.step_deg = step_deg;
   // Check the daemon is there before the terminal goes raw, so errors print normally.
-  s.ok("status");
+  st.relaxed = relaxed_servos(s.ok("status"));
   s.out << interactive_keys_help() << "\n";
   RawTerminal raw(fd);
   std::string pending;
@@ -149,7 +149,10 @@ int run_interactive(Session& s, double step_deg) {
       std::string where;
       const Reply status = s.t().request("status");
       if (status.ok) {
-        where = "commanded " + format_number(std::round(commanded_deg(status.text)[st.servo - 1] * 100) / 100) + " deg";
+        st.relaxed = relaxed_servos(status.text);
+        where = st.relaxed[st.servo - 1]
+                    ? std::string("relaxed")
+                    : "commanded " + format_number(std::round(commanded_deg(status.text)[st.servo - 1] * 100) / 100) + " deg";
       }
       s.out << "servo " << st.servo << "  step " << format_number(st.step_deg) << " deg  " << where
             << (a.note.empty() ? "" : "  [" + a.note + "]") << (result.empty() ? "" : "  " + a.line + ": " + result)
@@ -260,9 +263,16 @@ int run_ctl(const std::vector<std::string>& args, std::ostream& out, std::ostrea
   walk->add_option("--cycles", cycles, "cycles to walk, then stop (default: until `stop`)")->check(CLI::Range(1u, 100000u));
   walk->callback([&] { action = [&] { return s.simple(walk_line(gait, period_s, cycles)); }; });
 
+  double new_period_s = 0;
+  auto* period = app.add_subcommand("period", "while walking: change the cycle period (eased in, phase kept)");
+  period->add_option("S", new_period_s, "seconds, within the gait's range (see `crawl6ctl gaits`)")
+      ->required()
+      ->check(CLI::PositiveNumber);
+  period->callback([&] { action = [&] { return s.simple("period " + format_number(new_period_s)); }; });
+
   for (const char* name : {"stop", "stand", "off"}) {
     const std::string line = name;
-    const char* help = line == "stop"    ? "finish to the next transition point, then stand"
+    const char* help = line == "stop"    ? "finish to the next transition point with an exit, then stand"
                        : line == "stand" ? "ramp to the stand pose"
                                          : "all outputs full off (servos limp)";
     app.add_subcommand(name, help)->callback([&, line] { action = [&, line] { return s.simple(line); }; });
@@ -293,15 +303,22 @@ int run_ctl(const std::vector<std::string>& args, std::ostream& out, std::ostrea
   set->add_option("DEG", angle_deg, "joint angle in degrees")->required();
   set->callback([&] { action = [&] { return s.simple("set " + std::to_string(servo) + " " + format_number(angle_deg)); }; });
 
+  auto* relax = app.add_subcommand("relax", "make one servo limp (its channel full off); the others keep holding");
+  relax->add_option("SERVO", servo, "servo 1..6")->required()->check(CLI::Range(1, 6));
+  relax->callback([&] { action = [&] { return s.simple("relax " + std::to_string(servo)); }; });
+  auto* hold = app.add_subcommand("hold", "drive a relaxed servo again, at its last commanded angle");
+  hold->add_option("SERVO", servo, "servo 1..6")->required()->check(CLI::Range(1, 6));
+  hold->callback([&] { action = [&] { return s.simple("hold " + std::to_string(servo)); }; });
+
   double step_deg = 1.0;
-  auto* inter = app.add_subcommand("interactive", "jog servos with the arrow keys (others hold their setpoints)");
+  auto* inter = app.add_subcommand("interactive", "jog servos with the arrow keys (others held or relaxed)");
   inter->add_option("--step", step_deg, "initial jog step in degrees")->check(CLI::IsMember({0.1, 0.5, 1.0, 2.0, 5.0}))->capture_default_str();
   inter->footer(interactive_keys_help());
   inter->callback([&] { action = [&] { return run_interactive(s, step_deg); }; });
 
   auto* calib = app.add_subcommand("calib", "calibration: zero, show, save, load, check");
   calib->require_subcommand(1);
-  auto* zero = calib->add_subcommand("zero", "record the servo's present pulse as its zero (joint angle 0)");
+  auto* zero = calib->add_subcommand("zero", "the servo's present pulse becomes its zero (joint angle 0), at once");
   zero->add_option("SERVO", servo, "servo 1..6")->required()->check(CLI::Range(1, 6));
   zero->callback([&] { action = [&] { return s.simple("calib zero " + std::to_string(servo)); }; });
   auto* show = calib->add_subcommand("show", "the calibration in use (channel, direction, zero, limits)");
@@ -309,7 +326,7 @@ int run_ctl(const std::vector<std::string>& args, std::ostream& out, std::ostrea
   show->callback(show_reply("calib show", format_calibration_human));
   calib->add_subcommand("save", "write the calibration file (atomic: temp file, fsync, rename)")
       ->callback([&] { action = [&] { return s.simple("calib save"); }; });
-  calib->add_subcommand("load", "re-read the calibration file, dropping unsaved changes")
+  calib->add_subcommand("load", "re-read the calibration file and use it at once, dropping unsaved changes")
       ->callback([&] { action = [&] { return s.simple("calib load"); }; });
   int check_servo = 0;
   double check_deg = 10, dwell_s = 1.0, move_timeout_s = 10;

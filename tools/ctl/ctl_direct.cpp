@@ -26,9 +26,8 @@ using firmware::control::CommandKind;
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegPerRad = 180.0 / kPi;
-constexpr double kMaxJogDeg = 10.0;
-constexpr const char* kNeedsDaemon =
-    "needs crawl6d and its gait tables (--direct only does status, set, jog, off and calib)";  // same largest single jog as the daemon's protocol default
+constexpr double kMaxJogDeg = 10.0;  // same largest single jog as the daemon's protocol default
+constexpr const char* kNeedsDaemon = "needs crawl6d (--direct only does status, set, jog, relax, off and calib)";
 
 // Routes handle_request's callbacks to the executor's private members.
 class Handler final : public firmware::control::CommandHandler {
@@ -149,6 +148,14 @@ firmware::control::Reply DirectExecutor::execute(const Command& c) {
       for (pca::ChannelCommand& ch : channels_) ch = pca::ChannelCommand{};
       return {true, "all outputs full off"};
     case CommandKind::set: return write_angle(c.servo, c.angle_deg / kDegPerRad);
+    case CommandKind::relax: {
+      const unsigned ch = setup_.calibration.servos[c.servo - 1].channel;
+      pca::ChannelCommand off;  // full off by default
+      if (!hal::ok(driver_.write_channels(ch, &off, 1))) throw HardwareError(driver_.last_error());
+      channels_[ch] = off;
+      return {true, "servo " + std::to_string(c.servo) + " relaxed (channel " + std::to_string(ch) +
+                        " full off; set " + std::to_string(c.servo) + " DEG drives it again)"};
+    }
     case CommandKind::jog: {
       double pulse_us = 0;
       if (!present_pulse_us(c.servo, &pulse_us)) {
@@ -200,7 +207,7 @@ Reply DirectExecutor::request(const std::string& line) {
   // Gait commands are refused before parsing: the parser would only say "unknown gait".
   const std::size_t start = line.find_first_not_of(" \t");
   const std::string word = start == std::string::npos ? "" : line.substr(start, line.find_first_of(" \t", start) - start);
-  for (const char* gait_word : {"walk", "stop", "stand", "gaits"}) {
+  for (const char* gait_word : {"walk", "stop", "stand", "gaits", "period", "hold"}) {
     if (word == gait_word) return {false, word + ": " + kNeedsDaemon};
   }
   Handler h([this] { return limits(); }, [this](const Command& c) { return execute(c); });

@@ -65,6 +65,30 @@ std::array<double, 6> commanded_deg(const std::string& status_json) {
   });
 }
 
+std::array<bool, 6> relaxed_servos(const std::string& status_json) {
+  return with_json(status_json, "status", [](const json& j) {
+    std::array<bool, 6> r{};
+    if (j.contains("relaxed")) r = j.at("relaxed").get<std::array<bool, 6>>();  // optional
+    return r;
+  });
+}
+
+std::string fault_hint(const std::string& reason) {
+  auto has = [&](const char* part) { return reason.find(part) != std::string::npos; };
+  if (has("all-off write also failed")) {
+    return "the board did not take the all-off write either: servos may still be driven, cut servo power by hand; "
+           "then check the I2C wiring and the pHAT";
+  }
+  if (has("PCA9685 burst failed")) return "I2C writes to the servo board failed: check its wiring, address and power";
+  if (has("e-stop input active")) return "the e-stop is pressed: release it";
+  if (has("e-stop input unreadable")) return "the e-stop GPIO line could not be read: check [gpio.estop] in the config";
+  if (has("loop deadlines")) {
+    return "the control loop ran late: CPU overload or no real-time priority (journalctl -u crawl6)";
+  }
+  if (has("loop clock sleep failed")) return "the loop's clock failed: see journalctl -u crawl6";
+  return "";
+}
+
 std::string format_status_human(const std::string& status_json) {
   return with_json(status_json, "status", [](const json& j) {
     std::ostringstream o;
@@ -75,16 +99,27 @@ std::string format_status_human(const std::string& status_json) {
     if (!stage.empty() && stage != "none") o << " [" << stage << "]";
     const std::string gait = j.at("gait").get<std::string>();
     if (!gait.empty()) {
-      o << " (gait " << gait << ", period " << format_number(j.at("period_s").get<double>()) << " s, phase "
+      const double period = j.at("period_s").get<double>();
+      const double target = j.value("period_target_s", period);  // optional
+      o << " (gait " << gait << ", period " << format_number(period) << " s";
+      if (target > 0 && std::fabs(target - period) > 1e-9) o << " -> " << format_number(target) << " s";
+      o << ", phase "
         << fixed(j.at("phase").get<double>(), 2) << ", cycle " << j.at("cycle").get<std::uint64_t>();
-      const json& target = j.at("cycles_target");
-      o << (target.is_null() ? std::string(", until stop") : " of " + std::to_string(target.get<std::uint64_t>()));
+      const json& cycles = j.at("cycles_target");
+      o << (cycles.is_null() ? std::string(", until stop") : " of " + std::to_string(cycles.get<std::uint64_t>()));
       const std::string next = j.value("next_gait", std::string());  // optional
       if (!next.empty()) o << ", then " << next;
       o << ")";
     }
     o << "\noutputs    " << (j.at("outputs_on").get<bool>() ? "on" : "off (servos limp)");
     if (j.value("estop_active", false)) o << "; E-STOP ACTIVE";  // optional
+    std::array<bool, 6> relaxed{};
+    if (j.contains("relaxed")) relaxed = j.at("relaxed").get<std::array<bool, 6>>();  // optional
+    std::string limp;
+    for (std::size_t i = 0; i < relaxed.size(); ++i) {
+      if (relaxed[i]) limp += " s" + std::to_string(i + 1);
+    }
+    if (!limp.empty() && j.at("outputs_on").get<bool>()) o << "; relaxed (limp):" << limp;
     if (j.contains("bus_failures")) o << "\nbus        " << j.at("bus_failures").get<std::uint64_t>() << " failed PCA9685 bursts since start";
     o << "\ncommanded ";
     const auto deg = j.at("commanded_deg").get<std::array<double, 6>>();
@@ -104,10 +139,15 @@ std::string format_status_human(const std::string& status_json) {
       << loop.at("ticks").get<std::uint64_t>() << " ticks, " << loop.at("overruns").get<std::uint64_t>()
       << " overruns";
     const auto faults = j.at("faults").get<std::vector<std::string>>();
-    o << "\nfaults     " << (faults.empty() ? "none" : std::to_string(faults.size()) + " (oldest first)");
+    o << "\nfaults     " << (faults.empty() ? "none" : std::to_string(faults.size()) + " since start (oldest first)");
     for (const std::string& f : faults) o << "\n  - " << f;
     const std::string reason = j.at("shutdown_reason").get<std::string>();
-    if (!reason.empty()) o << "\nshutdown   " << reason << "\n           (send `crawl6ctl off`, then `stand`)";
+    if (!reason.empty()) {
+      o << "\nshutdown   " << reason << " -- every output is off";
+      const std::string hint = fault_hint(reason);
+      if (!hint.empty()) o << "\n  fix      " << hint;
+      o << "\n  then     `crawl6ctl reset` (or `off`) clears it, `crawl6ctl stand` powers the servos again";
+    }
     o << "\n";
     return o.str();
   });

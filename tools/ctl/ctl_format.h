@@ -15,6 +15,12 @@ std::string format_calibration_human(const std::string& calib_json);
 
 // commanded_deg of a status reply, servo i at [i-1].
 std::array<double, 6> commanded_deg(const std::string& status_json);
+// relaxed of a status reply, servo i at [i-1]; all false from a daemon without the key.
+std::array<bool, 6> relaxed_servos(const std::string& status_json);
+
+// What a shutdown reason (firmware/safety.cpp's texts) asks the operator to do, or "" for
+// reasons that are not faults (SIGTERM) or unknown.
+std::string fault_hint(const std::string& reason);
 
 // One servo's calibration line from a calib show reply, for converting microseconds to degrees.
 struct PulseLine {

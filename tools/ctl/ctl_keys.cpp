@@ -111,6 +111,7 @@ KeyAction interpret_key(const Key& key, JogState& st) {
       if (key.ch >= '1' && key.ch <= '0' + servos) select(key.ch - '0');
       else if (key.ch == '+' || key.ch == '=') step(+1);
       else if (key.ch == '-' || key.ch == '_') step(-1);
+      else if (key.ch == 'r') request((st.relaxed[st.servo - 1] ? "hold " : "relax ") + std::to_string(st.servo));
       else if (key.ch == 'z') request("calib zero " + std::to_string(st.servo));
       else if (key.ch == 'w') request("calib save");
       else if (key.ch == 's') request("stand");
@@ -124,8 +125,9 @@ KeyAction interpret_key(const Key& key, JogState& st) {
 
 const char* interactive_keys_help() {
   return "Up/Down jog the selected servo by +-step, Left/Right or 1-6 select the servo, +/- change the "
-         "step (0.1 0.5 1 2 5 deg), z = calib zero (present pulse becomes the zero), w = calib save, "
-         "s = stand, o = off (all servos limp), h = help, q/Esc/Ctrl-C = quit";
+         "step (0.1 0.5 1 2 5 deg), r = relax the selected servo (limp, the others hold) or hold it again "
+         "(at its last commanded angle), z = calib zero (present pulse becomes the zero), w = calib save, "
+         "s = stand (every servo holds again), o = off (all servos limp), h = help, q/Esc/Ctrl-C = quit";
 }
 
 }  // namespace crawl6::ctl

@@ -1,6 +1,7 @@
 // Interactive jog mode, pure parts: terminal key decoding and what each key asks the daemon.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,7 @@ std::vector<Key> parse_keys(std::string& pending, bool flush);
 struct JogState {
   int servo = 1;          // 1..6
   double step_deg = 1.0;  // one of kJogSteps
+  std::array<bool, 6> relaxed{};  // as the daemon last reported (status "relaxed")
 };
 
 constexpr double kJogSteps[] = {0.1, 0.5, 1.0, 2.0, 5.0};
@@ -36,8 +38,9 @@ struct KeyAction {
 };
 
 // Up/Down jog the selected servo by +-step, Left/Right or 1..6 select the servo, +/- change
-// the step, z = calib zero, w = calib save (write), s = stand, o = off, h/? = help,
-// q/Esc/Ctrl-C = quit. Unlisted keys do nothing.
+// the step, r = relax the selected servo or, when it is relaxed, hold it again, z = calib zero,
+// w = calib save (write), s = stand, o = off, h/? = help, q/Esc/Ctrl-C = quit. Unlisted keys
+// do nothing.
 KeyAction interpret_key(const Key& key, JogState& state);
 
 // The help line interactive mode prints (also shown by `crawl6ctl interactive --help`).
