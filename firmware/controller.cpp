@@ -363,7 +363,7 @@ void Controller::fault() {
   seq_ = nullptr;
 }
 
-void Controller::begin_park() {
+void Controller::begin_park(double budget_s) {
   parking_ = true;
   pending_.valid = false;
   if (state_ == State::walking || state_ == State::stopping) {
@@ -378,6 +378,9 @@ void Controller::begin_park() {
       // the tables can leave (one without may be nearer, but has no route to stand).
       state_ = State::stopping;
       stop_progress_ = next_stop_progress(&stop_transition_);
+      if ((stop_progress_ - progress_) * period_s_ > budget_s) {
+        stop_progress_ = next_stop_progress(&stop_transition_, false);
+      }
     }
     // Stage::exit finishes its sequence; Stage::hold means already at a transition point.
     if (stage_ == Stage::hold) parked_ = true;
@@ -411,13 +414,13 @@ double Controller::transition_progress(std::int64_t c, std::size_t k) const {
   return static_cast<double>(c) + base;
 }
 
-double Controller::next_stop_progress(std::size_t* which) const {
+double Controller::next_stop_progress(std::size_t* which, bool need_exit) const {
   const std::int64_t c0 = static_cast<std::int64_t>(std::floor(progress_));
   for (std::int64_t c = c0; c <= c0 + 2; ++c) {
     for (std::size_t k = 0; k < kTransitionPoints; ++k) {
       const double p = transition_progress(c, k);
       if (p + kProgressEps < progress_) continue;
-      if (g().exit[k] == nullptr) continue;
+      if (need_exit && g().exit[k] == nullptr) continue;
       *which = k;
       return p;
     }

@@ -82,9 +82,12 @@ class Controller {
 
   // Enter the latched fault state (outputs off). Only off/reset leave it.
   void fault();
-  // SIGTERM: head for the next transition point (finishing an entry/exit sequence first)
-  // and hold there; parked() tells when the robot is in a pose that may be powered off.
-  void begin_park();
+  // SIGTERM: head for the next transition point that has an exit (finishing an entry/exit
+  // sequence first) and hold there; parked() tells when the robot is in a pose that may be
+  // powered off. When that point is more than budget_s away at the present period, the
+  // nearest transition point instead: all four feet down without a route out beats being
+  // powered off mid-step when the budget runs out.
+  void begin_park(double budget_s = 1e300);
   bool parked() const;
 
   // Advances by dt_s and computes the commanded angles (slew-limited).
@@ -112,8 +115,8 @@ class Controller {
   double seq_scale() const { return period_s_ / g().default_period_s; }
   // Progress (cycles since the start transition point) of transition point k in cycle c.
   double transition_progress(std::int64_t c, std::size_t k) const;
-  // First transition-point progress >= progress_ that has an exit.
-  double next_stop_progress(std::size_t* which) const;
+  // First transition-point progress >= progress_ that has an exit (need_exit) or any.
+  double next_stop_progress(std::size_t* which, bool need_exit = true) const;
   void go_standing_ramp();
   void clear_relaxed();
   void start_walk(int gait, double period_s, std::int64_t cycles);

@@ -144,7 +144,7 @@ bool RtCore::tick(const TickInfo& info) {
     terminate_while_moving_ = controller_.state() == State::walking || controller_.state() == State::stopping;
     terminate_deadline_ns_ =
         info.wake_ns + static_cast<std::int64_t>(config_.safety.terminate_timeout_s * 1e9);
-    controller_.begin_park();
+    controller_.begin_park(config_.safety.terminate_timeout_s);
   }
 
   controller_.step(info.dt_s);

@@ -376,6 +376,15 @@ static void parking_runs_on_past_transition_points_without_an_exit(void**) {
   assert_true(std::fabs(b4.c.phase() - 0.0) < 1e-12);
   assert_int_equal(b4.c.cycle(), 1);
   assert_true(b4.pose_is(b4.f.keyframes[0]));
+  // ... unless that is beyond the park budget: then the nearest transition point (feet down,
+  // no route out) rather than being powered off mid-step. 0.9 cycle of 4 s = 3.6 s > 2 s.
+  Bench b5;
+  b5.to_cycle("wave_slow", 4.0);
+  for (int i = 0; i < 20; ++i) b5.c.step(kDt);
+  b5.c.begin_park(2.0);
+  b5.run_until([&] { return b5.c.parked(); }, 400);
+  assert_true(std::fabs(b5.c.phase() - 0.25) < 1e-12);
+  assert_true(b5.pose_is(b5.f.keyframes[6]));
   // Standing parks at once.
   Bench b3;
   b3.to_standing();

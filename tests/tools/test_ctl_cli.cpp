@@ -32,7 +32,8 @@ static void every_subcommand_has_help_that_lists_the_exit_codes(void**) {
       {"--help"}, {"status", "--help"}, {"gaits", "--help"}, {"walk", "--help"}, {"stop", "--help"},
       {"stand", "--help"}, {"off", "--help"}, {"jog", "--help"}, {"set", "--help"}, {"interactive", "--help"},
       {"calib", "--help"}, {"calib", "zero", "--help"}, {"calib", "show", "--help"}, {"calib", "save", "--help"},
-      {"calib", "load", "--help"}, {"calib", "check", "--help"}};
+      {"calib", "load", "--help"}, {"calib", "check", "--help"}, {"period", "--help"}, {"relax", "--help"},
+      {"hold", "--help"}};
   for (const auto& args : helps) {
     const Run r = ctl(args, "/nonexistent/sock");
     if (r.rc != 0) fail_msg("%s --help exited %d", args[0].c_str(), r.rc);
@@ -40,6 +41,8 @@ static void every_subcommand_has_help_that_lists_the_exit_codes(void**) {
     assert_contains(r.out, "4 --direct hardware error");
   }
   assert_contains(ctl({"interactive", "--help"}, "/x").out, "Up/Down jog the selected servo");
+  assert_contains(ctl({"interactive", "--help"}, "/x").out, "r = relax the selected servo");
+  assert_contains(ctl({"--help"}, "/x").out, "period");
 }
 
 static void usage_errors_exit_2_before_contacting_the_daemon(void**) {
@@ -57,6 +60,13 @@ static void usage_errors_exit_2_before_contacting_the_daemon(void**) {
       {"calib", "zero"},
       {"calib", "check", "--deg", "40"},
       {"interactive", "--step", "3"},
+      {"period"},
+      {"period", "0"},
+      {"period", "-5"},
+      {"period", "fast"},
+      {"relax"},
+      {"relax", "7"},
+      {"hold", "0"},
       {"status", "--timeout", "0"},
   };
   for (const auto& args : bad) {
