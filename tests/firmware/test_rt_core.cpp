@@ -346,6 +346,8 @@ static void a_new_calibration_while_standing_ramps_within_the_new_limits(void**)
     prev = now;
   }
   if (biggest > 8) fail_msg("a pulse moved %d counts in one tick", biggest);
+  print_message("new calibration while standing: largest one-tick change %d counts (a jump: %d)\n", biggest,
+                prev[0] - before[0]);
   // Arrived at the stand pose as the new calibration puts it.
   const double want_us = firmware::angle_to_pulse_us(c.s[0], b.f.set.stand.angle_rad[0]);
   assert_true(std::fabs(b.rig.chip.pulse_us(c.s[0].channel) - want_us) <= 1.5 * b.core.output().period_us() / 4096);
