@@ -7,6 +7,10 @@ foreach(t gait_table interpolate loop deadband controller output_stage rt_core)
     crawl6_add_test(test_${t} SOURCES test_${t}.cpp LIBS crawl6_firmware_core crawl6_hal_sim)
   endif()
 endforeach()
+# The controller on the tables crawl6d links (generated, or the stand-only set).
+crawl6_add_test(test_controller_builtin SOURCES test_controller_builtin.cpp
+                LIBS crawl6_firmware_core
+                     $<IF:$<TARGET_EXISTS:crawl6_tables_builtin>,crawl6_tables_builtin,crawl6d_stand_only_tables>)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_rt_core_threads.cpp)
   crawl6_add_test(test_rt_core_threads SOURCES test_rt_core_threads.cpp
                   LIBS crawl6_firmware_core crawl6_hal_sim)

@@ -1,0 +1,151 @@
+// The state machine on the gait tables crawl6d really links: wherever a stop, a SIGTERM park or
+// a switch to another gait comes, it ends on a transition point that has an exit (some compiled
+// gaits have transition points without one), and walking resumes from exactly the stand pose.
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include "firmware/builtin_tables.h"
+#include "firmware/controller.h"
+#include "tests/support/cmocka_cpp.h"  // last: its fail() macro clashes with member names
+
+using namespace crawl6;
+using firmware::Command;
+using firmware::CommandKind;
+using firmware::Controller;
+using firmware::Stage;
+using firmware::State;
+
+namespace {
+
+constexpr double kDt = 0.02;
+
+const tables::TableSet& set() { return tables::builtin_table_set(); }
+
+// Phases (0..1) of gait g's transition points.
+double tp_phase(const tables::GaitTable& g, std::size_t k) {
+  return static_cast<double>(g.transition_keyframe[k]) / static_cast<double>(g.keyframe_count);
+}
+
+// Phase distance walked forward from `from` to `to`.
+double ahead(double from, double to) { return firmware::wrap_phase(to - from + 1e-12) - 1e-12; }
+
+// The transition point a stop at `phase` must end on: the first at or after it with an exit.
+std::size_t expected_stop(const tables::GaitTable& g, double phase) {
+  std::size_t best = 0;
+  double best_d = 2;
+  for (std::size_t k = 0; k < tables::kTransitionPoints; ++k) {
+    if (g.exit[k] == nullptr) continue;
+    const double d = ahead(phase, tp_phase(g, k));
+    if (d < best_d) {
+      best_d = d;
+      best = k;
+    }
+  }
+  return best;
+}
+
+struct Run {
+  Controller c{set(), firmware::ControllerConfig{}};
+  char err[firmware::kErrorChars] = {};
+  void ok(const Command& cmd) {
+    if (!c.apply(cmd, err, sizeof err)) fail_msg("%s: %s", firmware::to_string(cmd.kind), err);
+  }
+  template <typename P>
+  bool until(P pred, int max_ticks) {
+    for (int i = 0; i < max_ticks; ++i) {
+      if (pred()) return true;
+      c.step(kDt);
+    }
+    return pred();
+  }
+  // Standing, then walking gait gi in its cycle at phase >= `phase` (first tick past it).
+  void walk_to(int gi, double phase) {
+    ok(Command::simple(CommandKind::stand));
+    assert_true(until([&] { return c.stage() == Stage::hold; }, 2000));
+    ok(Command::walk(set().gaits[gi]->name));
+    assert_true(until([&] { return c.stage() == Stage::cycle; }, 20000));
+    const double start = c.phase();
+    assert_true(until([&] { return ahead(start, c.phase()) >= ahead(start, phase); }, 20000));
+  }
+};
+
+// Every stop moment: just past each transition point and (halfway) half way to the next.
+template <typename F>
+void for_each_stop_moment(F f, bool halfway = true) {
+  for (std::size_t gi = 0; gi < set().gait_count; ++gi) {
+    const tables::GaitTable& g = *set().gaits[gi];
+    for (std::size_t k = 0; k < tables::kTransitionPoints; ++k) {
+      const double next = tp_phase(g, (k + 1) % tables::kTransitionPoints);
+      f(static_cast<int>(gi), firmware::wrap_phase(tp_phase(g, k) + 0.01));
+      if (halfway) f(static_cast<int>(gi), firmware::wrap_phase(tp_phase(g, k) + 0.5 * ahead(tp_phase(g, k), next)));
+    }
+  }
+}
+
+}  // namespace
+
+static void stop_anywhere_ends_on_the_next_transition_point_with_an_exit(void**) {
+  std::size_t missing = 0;
+  for (std::size_t gi = 0; gi < set().gait_count; ++gi) {
+    for (const tables::PoseSequence* e : set().gaits[gi]->exit) missing += e == nullptr;
+  }
+  print_message("%zu gaits compiled in, %zu transition points without an exit\n", set().gait_count, missing);
+  for_each_stop_moment([](int gi, double phase) {
+    const tables::GaitTable& g = *set().gaits[gi];
+    Run r;
+    r.walk_to(gi, phase);
+    const double at_stop = r.c.phase();
+    r.ok(Command::simple(CommandKind::stop));
+    assert_true(r.until([&] { return r.c.stage() == Stage::exit; }, 20000));
+    const std::size_t want = expected_stop(g, at_stop);
+    if (std::fabs(r.c.phase() - tp_phase(g, want)) > 1e-12) {
+      fail_msg("%s: stop at phase %.3f exited at phase %.3f, want transition point %zu (%.3f)", g.name, at_stop,
+               r.c.phase(), want, tp_phase(g, want));
+    }
+    assert_true(r.until([&] { return r.c.state() == State::standing; }, 40000));
+    for (std::size_t j = 0; j < tables::kJoints; ++j) assert_true(r.c.angle_rad()[j] == set().stand.angle_rad[j]);
+  });
+}
+
+static void sigterm_parks_on_the_next_transition_point_with_an_exit(void**) {
+  for_each_stop_moment([](int gi, double phase) {
+    const tables::GaitTable& g = *set().gaits[gi];
+    Run r;
+    r.walk_to(gi, phase);
+    const double at_park = r.c.phase();
+    r.c.begin_park();  // no budget limit: always the exit point
+    assert_true(r.until([&] { return r.c.parked(); }, 20000));
+    const std::size_t want = expected_stop(g, at_park);
+    assert_true(std::fabs(r.c.phase() - tp_phase(g, want)) < 1e-12);
+    const tables::Pose& p = g.keyframes[g.transition_keyframe[want]];
+    for (std::size_t j = 0; j < tables::kJoints; ++j) assert_true(std::fabs(r.c.angle_rad()[j] - p.angle_rad[j]) < 1e-12);
+  }, false);
+}
+
+static void a_switch_leaves_through_an_exit_and_enters_the_new_gait_from_the_stand_pose(void**) {
+  if (set().gait_count < 2) return;  // nothing to switch to
+  for_each_stop_moment([](int gi, double phase) {
+    const tables::GaitTable& g = *set().gaits[gi];
+    const int other = (gi + 1) % static_cast<int>(set().gait_count);
+    Run r;
+    r.walk_to(gi, phase);
+    const double at_switch = r.c.phase();
+    r.ok(Command::walk(set().gaits[other]->name));
+    assert_true(r.until([&] { return r.c.stage() == Stage::exit; }, 20000));
+    assert_true(std::fabs(r.c.phase() - tp_phase(g, expected_stop(g, at_switch))) < 1e-12);
+    assert_true(r.until([&] { return r.c.gait_index() == other; }, 40000));
+    // The new gait starts from the stand pose exactly, then plays its entry.
+    for (std::size_t j = 0; j < tables::kJoints; ++j) assert_true(r.c.angle_rad()[j] == set().stand.angle_rad[j]);
+    assert_true(r.until([&] { return r.c.stage() == Stage::entry; }, 10));
+  }, false);
+}
+
+int main() {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(stop_anywhere_ends_on_the_next_transition_point_with_an_exit),
+      cmocka_unit_test(sigterm_parks_on_the_next_transition_point_with_an_exit),
+      cmocka_unit_test(a_switch_leaves_through_an_exit_and_enters_the_new_gait_from_the_stand_pose),
+  };
+  return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
