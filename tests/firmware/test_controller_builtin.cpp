@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 
 #include "firmware/builtin_tables.h"
 #include "firmware/controller.h"
@@ -18,7 +19,9 @@ using firmware::State;
 
 namespace {
 
-constexpr double kDt = 0.02;
+// Coarse ticks and the gait's shortest period keep this fast under qemu; where a stop lands
+// does not depend on the tick.
+constexpr double kDt = 0.1;
 
 const tables::TableSet& set() { return tables::builtin_table_set(); }
 
@@ -45,9 +48,22 @@ std::size_t expected_stop(const tables::GaitTable& g, double phase) {
   return best;
 }
 
+// One controller for the runs that do not park (its constructor measures every sequence's
+// rates, the slow part under qemu); each starts from off. A park is final: own controller.
+Controller& shared_controller() {
+  static Controller c{set(), firmware::ControllerConfig{}};
+  return c;
+}
+
 struct Run {
-  Controller c{set(), firmware::ControllerConfig{}};
+  std::unique_ptr<Controller> own;
+  Controller& c;
   char err[firmware::kErrorChars] = {};
+  explicit Run(bool fresh = false)
+      : own(fresh ? std::make_unique<Controller>(set(), firmware::ControllerConfig{}) : nullptr),
+        c(fresh ? *own : shared_controller()) {
+    ok(Command::simple(CommandKind::off));
+  }
   void ok(const Command& cmd) {
     if (!c.apply(cmd, err, sizeof err)) fail_msg("%s: %s", firmware::to_string(cmd.kind), err);
   }
@@ -63,7 +79,8 @@ struct Run {
   void walk_to(int gi, double phase) {
     ok(Command::simple(CommandKind::stand));
     assert_true(until([&] { return c.stage() == Stage::hold; }, 2000));
-    ok(Command::walk(set().gaits[gi]->name));
+    const tables::GaitTable& g = *set().gaits[gi];
+    if (!c.apply(Command::walk(g.name, g.min_period_s), err, sizeof err)) ok(Command::walk(g.name));
     assert_true(until([&] { return c.stage() == Stage::cycle; }, 20000));
     const double start = c.phase();
     assert_true(until([&] { return ahead(start, c.phase()) >= ahead(start, phase); }, 20000));
@@ -111,7 +128,7 @@ static void stop_anywhere_ends_on_the_next_transition_point_with_an_exit(void**)
 static void sigterm_parks_on_the_next_transition_point_with_an_exit(void**) {
   for_each_stop_moment([](int gi, double phase) {
     const tables::GaitTable& g = *set().gaits[gi];
-    Run r;
+    Run r(true);
     r.walk_to(gi, phase);
     const double at_park = r.c.phase();
     r.c.begin_park();  // no budget limit: always the exit point
@@ -131,7 +148,7 @@ static void a_switch_leaves_through_an_exit_and_enters_the_new_gait_from_the_sta
     Run r;
     r.walk_to(gi, phase);
     const double at_switch = r.c.phase();
-    r.ok(Command::walk(set().gaits[other]->name));
+    r.ok(Command::walk(set().gaits[other]->name, set().gaits[other]->default_period_s));
     assert_true(r.until([&] { return r.c.stage() == Stage::exit; }, 20000));
     assert_true(std::fabs(r.c.phase() - tp_phase(g, expected_stop(g, at_switch))) < 1e-12);
     assert_true(r.until([&] { return r.c.gait_index() == other; }, 40000));
