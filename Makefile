@@ -4,7 +4,7 @@
 .PHONY: all deps build test test-host test-asan test-armhf cross bench sim tables deb deploy clean help
 
 BUILD   ?= build
-HOST    := $(BUILD)/host
+HOSTDIR := $(BUILD)/host
 ASAN    := $(BUILD)/asan
 ARMHF   := $(BUILD)/armhf
 JOBS    ?= $(shell nproc)
@@ -18,7 +18,7 @@ CTEST := ctest --output-on-failure $(CTEST_VERBOSE) -j $(JOBS)
 all: build
 
 help:
-	@echo "make          host build ($(HOST))"
+	@echo "make          host build ($(HOSTDIR))"
 	@echo "make test     all tests: host, host under ASan+UBSan, armhf under qemu-arm"
 	@echo "make cross    armhf build for the BeagleBone ($(ARMHF))"
 	@echo "make bench    benchmarks, figures printed"
@@ -31,8 +31,8 @@ help:
 deps:
 	@sh tools/install-deps.sh
 
-$(HOST)/build.ninja: CMakeLists.txt | deps
-	cmake -S . -B $(HOST) $(CMAKE_GEN) -DCMAKE_BUILD_TYPE=RelWithDebInfo
+$(HOSTDIR)/build.ninja: CMakeLists.txt | deps
+	cmake -S . -B $(HOSTDIR) $(CMAKE_GEN) -DCMAKE_BUILD_TYPE=RelWithDebInfo
 
 $(ASAN)/build.ninja: CMakeLists.txt | deps
 	cmake -S . -B $(ASAN) $(CMAKE_GEN) -DCMAKE_BUILD_TYPE=Debug -DCRAWL6_SANITIZE=ON
@@ -41,14 +41,14 @@ $(ARMHF)/build.ninja: CMakeLists.txt toolchain.cmake | deps
 	cmake -S . -B $(ARMHF) $(CMAKE_GEN) -DCMAKE_TOOLCHAIN_FILE=$(CURDIR)/toolchain.cmake \
 	  -DCMAKE_BUILD_TYPE=RelWithDebInfo
 
-build: $(HOST)/build.ninja
-	cmake --build $(HOST) -j $(JOBS) $(VERBOSE_FLAG)
+build: $(HOSTDIR)/build.ninja
+	cmake --build $(HOSTDIR) -j $(JOBS) $(VERBOSE_FLAG)
 
 cross: $(ARMHF)/build.ninja
 	cmake --build $(ARMHF) -j $(JOBS) $(VERBOSE_FLAG)
 
 test-host: build
-	cd $(HOST) && $(CTEST)
+	cd $(HOSTDIR) && $(CTEST)
 
 test-asan: $(ASAN)/build.ninja
 	cmake --build $(ASAN) -j $(JOBS) $(VERBOSE_FLAG)
@@ -62,35 +62,35 @@ test: test-host test-asan test-armhf
 
 # bench_daemon also counts the armhf build's instructions per tick under qemu-arm: needs `cross`.
 bench: build cross
-	@set -e; found=0; for b in $(HOST)/tests/bench/bench_*; do \
+	@set -e; found=0; for b in $(HOSTDIR)/tests/bench/bench_*; do \
 	  [ -x "$$b" ] || continue; found=1; echo "== $$(basename $$b)"; \
 	  CRAWL6_ARMHF_BUILD=$(abspath $(ARMHF)) "$$b"; done; \
 	[ $$found = 1 ] || echo "bench: no benchmarks built yet"
 
 sim: build
-	@if [ -x $(HOST)/host_sim/crawl6-sim ]; then $(HOST)/host_sim/crawl6-sim; \
-	else echo "sim: crawl6-sim is not built yet (host simulation arrives with the host_sim issue)"; fi
+	@if [ -x $(HOSTDIR)/host_sim/crawl6-sim ]; then $(HOSTDIR)/host_sim/crawl6-sim; \
+	else echo "sim: crawl6-sim was not built (it needs libmujoco-dev: make deps)" >&2; exit 1; fi
 
 # Gait search -> tables/selection.json -> tables/generated/builtin_tables.cpp. Rerun after
 # changing the robot description; the configuration table is cached in $(BUILD)/tables.
 ROBOT ?= gait/robots/reference.json
 tables: build
 	@mkdir -p $(BUILD)/tables
-	$(HOST)/tools/gait/crawl6-gait configs --robot $(ROBOT) --out $(BUILD)/tables/configs.bin
-	$(HOST)/tools/tablegen/crawl6-tablegen select --robot $(ROBOT) --configs $(BUILD)/tables/configs.bin --out tables/selection.json
-	$(HOST)/tools/tablegen/crawl6-tablegen generate --robot $(ROBOT) --selection tables/selection.json --out tables/generated/builtin_tables.cpp
-	cmake --build $(HOST) -j $(JOBS)
+	$(HOSTDIR)/tools/gait/crawl6-gait configs --robot $(ROBOT) --out $(BUILD)/tables/configs.bin
+	$(HOSTDIR)/tools/tablegen/crawl6-tablegen select --robot $(ROBOT) --configs $(BUILD)/tables/configs.bin --out tables/selection.json
+	$(HOSTDIR)/tools/tablegen/crawl6-tablegen generate --robot $(ROBOT) --selection tables/selection.json --out tables/generated/builtin_tables.cpp
+	cmake --build $(HOSTDIR) -j $(JOBS)
 
-VERSION := 0.1.0+git$(shell git rev-parse --short HEAD 2>/dev/null || echo unknown)
+# +git<commits>.<hash>: the commit count makes a newer build sort newer for dpkg.
+VERSION := 0.1.0+git$(shell git rev-list --count HEAD 2>/dev/null || echo 0).$(shell git rev-parse --short HEAD 2>/dev/null || echo unknown)
 deb: cross
 	@sh tools/deb/build-deb.sh $(ARMHF) $(BUILD)/deb $(VERSION)
 
 # make deploy HOST=user@beaglebone.local [SSH="ssh -p 22"] [SCP="scp -P 22"]: check the host is
 # armhf, copy the package, install it (apt resolves its dependencies), restart the service and
-# show its state (tools/deb/deploy.sh). HOST must come from the command line: without it,
-# HOST is this Makefile's host build directory.
+# show its state (tools/deb/deploy.sh).
 deploy: deb
-	@[ "$(origin HOST)" = "command line" ] || { echo "deploy: set HOST, e.g. make deploy HOST=debian@beaglebone.local" >&2; exit 2; }
+	@[ -n "$(HOST)" ] || { echo "deploy: set HOST, e.g. make deploy HOST=debian@beaglebone.local" >&2; exit 2; }
 	@SSH="$(SSH)" SCP="$(SCP)" sh tools/deb/deploy.sh "$(HOST)" $(BUILD)/deb/crawl6_$(VERSION)_armhf.deb
 
 clean:
