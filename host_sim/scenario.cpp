@@ -25,6 +25,28 @@ void in_heading_frame(const Sample& s0, const Sample& s1, double* dx, double* dy
   *dy = -s * wx + c * wy;
 }
 
+// Planar rigid motion that best maps the feet of s0 onto those of s1 (2-D Kabsch on x, y):
+// displacement of the feet's centroid (W) and rotation.
+void feet_motion(const Sample& s0, const Sample& s1, double* dx, double* dy, double* dyaw) {
+  double c0[2] = {0, 0}, c1[2] = {0, 0};
+  for (int leg = 0; leg < gait::kLegCount; ++leg) {
+    for (int i = 0; i < 2; ++i) {
+      c0[i] += s0.foot_m[leg][i] / gait::kLegCount;
+      c1[i] += s1.foot_m[leg][i] / gait::kLegCount;
+    }
+  }
+  double sin_sum = 0.0, cos_sum = 0.0;
+  for (int leg = 0; leg < gait::kLegCount; ++leg) {
+    const double px = s0.foot_m[leg][0] - c0[0], py = s0.foot_m[leg][1] - c0[1];
+    const double qx = s1.foot_m[leg][0] - c1[0], qy = s1.foot_m[leg][1] - c1[1];
+    cos_sum += px * qx + py * qy;
+    sin_sum += px * qy - py * qx;
+  }
+  *dx = c1[0] - c0[0];
+  *dy = c1[1] - c0[1];
+  *dyaw = std::atan2(sin_sum, cos_sum);
+}
+
 bool faulted(Simulation& sim) { return sim.core().safety().tripped(); }
 
 class Runner {
@@ -159,6 +181,7 @@ Summary summarize(const Simulation& sim, const ScenarioConfig& sc) {
   out.scenario = what.str();
   out.sim_s = sim.time_s();
   out.wall_s = sim.wall_s();
+  out.cpu_s = sim.cpu_s();
   out.fault_reason = sim.core().safety().reason();
   const firmware::Controller& ctl = sim.core().controller();
   out.end_state = std::string(firmware::to_string(ctl.state())) + "/" + firmware::to_string(ctl.stage());
@@ -192,13 +215,18 @@ Summary summarize(const Simulation& sim, const ScenarioConfig& sc) {
       last_cycle = v[i].cycle;
     }
   }
+  double heading_rad = v.front().yaw_rad;  // standing at home: base and stance aligned
   for (std::size_t k = 0; k + 1 < bounds.size(); ++k) {
     const Sample& a = v[bounds[k]];
     const Sample& b = v[bounds[k + 1]];
     CycleFigures c;
     c.start_t_s = a.t_s;
-    in_heading_frame(a, b, &c.dx_m, &c.dy_m);
-    c.dyaw_rad = wrap_pi(b.yaw_rad - a.yaw_rad);
+    double wx = 0.0, wy = 0.0;
+    feet_motion(a, b, &wx, &wy, &c.dyaw_rad);
+    const double cs = std::cos(heading_rad), sn = std::sin(heading_rad);
+    c.dx_m = cs * wx + sn * wy;
+    c.dy_m = -sn * wx + cs * wy;
+    heading_rad += c.dyaw_rad;
     out.cycles.push_back(c);
   }
   // Start to end of the whole run: both standing at the home pose, so the base's twist relative to
@@ -315,8 +343,9 @@ std::string format_summary(const Summary& s, bool with_timing) {
   }
   os << "\n";
   if (with_timing) {
-    std::snprintf(line, sizeof line, "speed:    %.1f s simulated in %.2f s wall, real-time factor %.2fx\n", s.sim_s, s.wall_s,
-                  s.wall_s > 0 ? s.sim_s / s.wall_s : 0.0);
+    std::snprintf(line, sizeof line,
+                  "speed:    %.1f s simulated in %.2f s wall (real-time factor %.2fx) and %.2f s CPU (%.2fx on one core)\n",
+                  s.sim_s, s.wall_s, s.wall_s > 0 ? s.sim_s / s.wall_s : 0.0, s.cpu_s, s.cpu_s > 0 ? s.sim_s / s.cpu_s : 0.0);
     os << line;
   }
   return os.str();

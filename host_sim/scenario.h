@@ -30,12 +30,18 @@ struct ScenarioConfig {
 // any "crawl*" gait; "" when none.
 std::string default_gait_name(const tables::TableSet& tables);
 
-// Between the same phase (the first transition point) of consecutive cycles.
+// Between the same phase (the first transition point) of consecutive cycles, from the four feet:
+// at both ends the mechanism has the same shape, so the feet moved as one rigid body; its planar
+// fit (least squares) gives the turn and the displacement of the feet's centroid. Not the base:
+// at a transition point the base is turned against the feet by the stance's twist (about -12 deg
+// for crawl_forward), so its x axis is not the walking direction.
 struct CycleFigures {
   double start_t_s = 0.0;
-  double dx_m = 0.0;        // displacement along the base x axis at the cycle start, m
-  double dy_m = 0.0;        // ... along its y axis
-  double dyaw_rad = 0.0;
+  // Displacement in the walking frame: the base heading standing at home before the walk (where
+  // base and stance are aligned), turned by the feet's rotation in the cycles before this one.
+  double dx_m = 0.0;
+  double dy_m = 0.0;
+  double dyaw_rad = 0.0;    // rotation of the feet, anticlockwise seen from above positive
 };
 
 struct Summary {
@@ -65,6 +71,7 @@ struct Summary {
   double end_max_hover_m = 0.0;    // highest foot-sphere bottom above the floor at the end
   double sim_s = 0.0;
   double wall_s = 0.0;  // not deterministic: printed, never written to result files
+  double cpu_s = 0.0;   // CPU time of the simulation loop's thread; not deterministic either
 };
 
 // Runs the scenario on a fresh simulation (post stand, wait for the hold, walk, wait for the exit,
@@ -74,7 +81,8 @@ Summary run_scenario(Simulation& sim, const ScenarioConfig& scenario);
 // Summary figures of an already-run simulation (what run_scenario computes at its end).
 Summary summarize(const Simulation& sim, const ScenarioConfig& scenario);
 
-// Human-readable summary. with_timing adds wall time and real-time factor (non-deterministic).
+// Human-readable summary. with_timing adds wall and CPU time and the real-time factors
+// (non-deterministic).
 std::string format_summary(const Summary& s, bool with_timing);
 
 }  // namespace crawl6::host_sim

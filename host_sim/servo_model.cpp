@@ -1,6 +1,8 @@
-// Simulated servos: pulse -> servo-side calibration -> deadband -> position actuator (or limp).
+// Simulated servos: pulse -> servo-side calibration -> deadband -> first-order response -> position
+// actuator (or limp).
 #include "host_sim/servo_model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -48,6 +50,9 @@ bool validate(const ServoModelConfig& c, std::string* why) {
   if (!(c.pulse_noise_us >= 0.0 && c.pulse_noise_us <= 100.0)) {
     return fail(why, "pulse_noise_us (" + std::to_string(c.pulse_noise_us) + ") must be within [0, 100]");
   }
+  if (!(c.response_time_s >= 0.0 && c.response_time_s <= 0.2)) {
+    return fail(why, "response_time_s (" + std::to_string(c.response_time_s) + ") must be within [0, 0.2]");
+  }
   if (!(c.min_valid_pulse_us > 0.0 && c.min_valid_pulse_us < c.max_valid_pulse_us)) {
     return fail(why, "min_valid_pulse_us must be > 0 and < max_valid_pulse_us");
   }
@@ -62,6 +67,7 @@ ServoModel::ServoModel(const ServoModelConfig& config, RobotModel& robot)
   for (int k = 0; k < gait::kServoCount; ++k) {
     kp_[k] = m->actuator_gainprm[robot_.index().actuator[k] * mjNGAIN];
     setpoint_rad_[k] = robot_.data()->ctrl[robot_.index().actuator[k]];
+    response_rad_[k] = setpoint_rad_[k];
   }
 }
 
@@ -108,6 +114,7 @@ void ServoModel::update(const hal::sim::Pca9685Fake& chip, bool powered) {
       if (!limp_[k]) set_limp(k, true);
       known_[k] = false;
       setpoint_rad_[k] = robot_.servo_angle_rad(k);
+      response_rad_[k] = setpoint_rad_[k];
       d->ctrl[a] = setpoint_rad_[k];
       continue;
     }
@@ -120,7 +127,20 @@ void ServoModel::update(const hal::sim::Pca9685Fake& chip, bool powered) {
     } else {
       ++ignored_[k];
     }
-    d->ctrl[a] = setpoint_rad_[k];
+    if (config_.response_time_s == 0.0) response_rad_[k] = setpoint_rad_[k];
+    d->ctrl[a] = response_rad_[k];
+  }
+}
+
+void ServoModel::step(double dt_s) {
+  // Explicit first-order lag; dt / tau is clamped at 1 so a step longer than the time constant
+  // lands on the setpoint instead of overshooting it.
+  const double alpha = config_.response_time_s > 0.0 ? std::min(1.0, dt_s / config_.response_time_s) : 1.0;
+  mjData* d = robot_.data();
+  for (int k = 0; k < gait::kServoCount; ++k) {
+    if (limp_[k]) continue;  // ctrl follows the present angle (update())
+    response_rad_[k] += alpha * (setpoint_rad_[k] - response_rad_[k]);
+    d->ctrl[robot_.index().actuator[k]] = response_rad_[k];
   }
 }
 

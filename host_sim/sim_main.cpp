@@ -57,6 +57,8 @@ int run(int argc, char** argv) {
   bool list = false;
   double stand_s = 5.0;
   double noise_us = 0.0;
+  double servo_lag_ms = 20.0;
+  double deadband_deg = 0.5;
   std::uint64_t seed = 1;
   double estop_at_s = -1, i2c_fault_at_s = -1, stop_at_s = -1;
   std::string frames_dir;
@@ -81,6 +83,15 @@ int run(int argc, char** argv) {
   app.add_flag("--stand", stand_only, "stand scenario (no gait) even when a crawl gait is compiled in");
   app.add_option("--stand-time", stand_s, "stand scenario: seconds to hold")->capture_default_str()->check(CLI::Range(0.1, 600.0));
   app.add_option("--pulse-noise", noise_us, "servo pulse jitter, standard deviation in us")->check(CLI::Range(0.0, 100.0));
+  app.add_option("--servo-lag", servo_lag_ms,
+                 "servo response time constant in ms (first-order lag to each new setpoint; 0 = every setpoint "
+                 "change is a full-torque jump)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 200.0));
+  app.add_option("--deadband", deadband_deg,
+                 "the servos' dead zone in deg (crawl6d's motion.deadband_deg is set to match; 0 = none)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 5.0));
   app.add_option("--seed", seed, "seed of the pulse jitter")->capture_default_str();
   app.add_option("--estop-at", estop_at_s, "press the e-stop at this simulated time (s)")->check(CLI::Range(0.0, 1e5));
   app.add_option("--i2c-fault-at", i2c_fault_at_s, "every I2C transfer NACKs from this simulated time (s)")
@@ -141,6 +152,9 @@ int run(int argc, char** argv) {
   config.realtime = realtime;
   config.servos.pulse_noise_us = noise_us;
   config.servos.seed = seed;
+  config.servos.response_time_s = servo_lag_ms * 1e-3;
+  config.servos.deadband_rad = deadband_deg * kPi / 180.0;
+  config.core.deadband.deadband_rad = deadband_deg * kPi / 180.0;
   for (const std::string& o : offsets) {
     const std::size_t eq = o.find('=');
     int servo = 0;

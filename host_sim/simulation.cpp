@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include <time.h>
+
 #include <Eigen/Geometry>
 
 #include "firmware/calibration_store.h"
@@ -30,6 +32,13 @@ double segment_point_distance_m(const Eigen::Vector2d& p, const Eigen::Vector2d&
   const double len2 = ab.squaredNorm();
   const double t = len2 > 0 ? std::max(0.0, std::min(1.0, (p - a).dot(ab) / len2)) : 0.0;
   return (a + t * ab - p).norm();
+}
+
+// CPU time of this thread: on a shared machine the wall clock also counts other processes.
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 }  // namespace
@@ -166,6 +175,7 @@ bool Simulation::Body::tick(const firmware::TickInfo& info) {
 
 std::int64_t Simulation::run_ticks(std::int64_t n) {
   const auto w0 = std::chrono::steady_clock::now();
+  const double cpu0_s = thread_cpu_s();
   std::int64_t ran = 0;
   for (std::int64_t i = 0; i < n; ++i) {
     if (loop_->run(body_, nullptr, 1) != 1) break;
@@ -175,6 +185,7 @@ std::int64_t Simulation::run_ticks(std::int64_t n) {
   // Loop::run sleeps BEFORE each tick, so the physics of the last tick's period runs here.
   if (ran > 0) clock_.sleep_until_ns(t0_ns_ + (last_tick_ + 1) * loop_->period_ns());
   wall_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  cpu_s_ += thread_cpu_s() - cpu0_s;
   return ran;
 }
 
@@ -186,7 +197,9 @@ void Simulation::physics(std::int64_t /*from_ns*/, std::int64_t to_ns) {
   servos_->update(chip_, !config_.servo_power_switch || power_.active());
   mjModel* m = robot_.model();
   mjData* d = robot_.data();
+  const double dt_s = robot_.timestep_s();
   while (steps_ < target_steps) {
+    servos_->step(dt_s);
     mj_step(m, d);
     ++steps_;
   }

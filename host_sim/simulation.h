@@ -133,6 +133,7 @@ class Simulation {
   // Called after each sample is recorded (e.g. to render a frame); must not change the simulation.
   void set_on_sample(std::function<void(const Sample&)> hook) { on_sample_ = std::move(hook); }
   double wall_s() const { return wall_s_; }  // wall time spent in run_ticks (not part of results)
+  double cpu_s() const { return cpu_s_; }    // CPU time of the calling thread in run_ticks (ditto)
 
   const SimulationConfig& config() const { return config_; }
   const tables::TableSet& tables() const { return tables_; }
@@ -185,6 +186,7 @@ class Simulation {
   std::function<void(const Sample&)> on_sample_;
   std::chrono::steady_clock::time_point wall0_;
   double wall_s_ = 0.0;
+  double cpu_s_ = 0.0;
 };
 
 }  // namespace crawl6::host_sim

@@ -79,7 +79,34 @@ void servo_ignores_pulses_within_its_deadband_and_follows_larger_ones(void**) {
   servos.update(b.chip);
   assert_true(std::abs(servos.setpoint_rad(0) - b.sent_angle_rad(0)) < 1e-12);
   assert_true(servos.setpoint_rad(0) - first > 0.5 * kDeg);
-  assert_true(b.model.data()->ctrl[b.model.index().actuator[0]] == servos.setpoint_rad(0));
+}
+
+void servo_response_approaches_a_new_setpoint_as_a_first_order_lag(void**) {
+  host_sim::MujocoErrorScope errors;
+  ServoBench b;
+  b.cfg.response_time_s = 0.02;
+  host_sim::ServoModel servos(b.cfg, b.model);
+  const int a = b.model.index().actuator[0];
+  b.send(0, 1500.0);
+  servos.update(b.chip);  // first pulse after start: the setpoint, the response still at the placement
+  for (int i = 0; i < 10000; ++i) servos.step(1e-4);  // 50 time constants
+  const double start = servos.setpoint_rad(0);
+  assert_true(std::abs(b.model.data()->ctrl[a] - start) < 1e-6);
+  b.send(0, 1500.0 + 4 * b.driver.us_per_count());  // ~1.8 deg
+  servos.update(b.chip);
+  const double target = servos.setpoint_rad(0);
+  assert_true(b.model.data()->ctrl[a] == servos.response_rad(0));  // a new setpoint alone moves nothing
+  for (int i = 0; i < 200; ++i) servos.step(1e-4);  // one time constant: 1 - (1 - 1/200)^200 = 63.3%
+  const double done = (b.model.data()->ctrl[a] - start) / (target - start);
+  std::printf("after one time constant: %.4f of the step\n", done);
+  assert_true(std::abs(done - (1.0 - std::pow(1.0 - 1e-4 / 0.02, 200))) < 1e-9);
+  // Without a response time the ctrl is the setpoint at once.
+  ServoBench c;
+  c.cfg.response_time_s = 0.0;
+  host_sim::ServoModel instant(c.cfg, c.model);
+  c.send(0, 1600.0);
+  instant.update(c.chip);
+  assert_true(c.model.data()->ctrl[c.model.index().actuator[0]] == instant.setpoint_rad(0));
 }
 
 void servo_side_offset_and_scale_shift_the_setpoint(void**) {
@@ -146,6 +173,10 @@ void bad_servo_config_names_the_servo_and_field(void**) {
   std::string why;
   assert_false(host_sim::validate(c, &why));
   assert_string_equal(why.c_str(), "servo 4: scale (0) must be within [0.5, 2]");
+  c.servos[3].scale = 1.0;
+  c.response_time_s = -0.01;
+  assert_false(host_sim::validate(c, &why));
+  assert_non_null(std::strstr(why.c_str(), "response_time_s"));
 }
 
 // --- MuJoCo wrapper ---------------------------------------------------------------------------
@@ -277,17 +308,21 @@ void step_fixture_cycle_lifts_each_foot_stays_upright_and_ends_standing_on_four_
   assert_int_equal(s.cycles.size(), 1);
   assert_int_equal(s.falls, 0);
   assert_true(s.max_tilt_rad < 5.0 * kDeg);
-  // Every foot really left the floor (the daemon's pulses moved the simulated servos).
+  // Every foot really left the floor (the daemon's pulses moved the simulated servos). Not by the
+  // full lift: the fixture's margin is only about lift / 2, so the robot leans towards the lifting
+  // foot (measured 7.1 mm of 15 for foot 1 with the 20 ms servo response).
   for (int leg = 0; leg < 4; ++leg) {
     double lift = 0;
     for (const Sample& x : sim.samples()) lift = std::max(lift, x.foot_m[leg][2] - robot().rod.foot_radius_m);
     std::printf("foot %d max lift %.1f mm\n", leg + 1, lift * 1e3);
-    assert_true(lift > 0.5 * fixture().lift_m);
+    assert_true(lift > 0.3 * fixture().lift_m);
   }
   assert_true(s.ended_all_feet_down);
   assert_string_equal(s.end_state.c_str(), "standing/hold");
-  // In place: the robot ends where it started (slip only).
+  // In place: the robot ends where it started (slip only; 4.4 mm at most with the 20 ms servo
+  // response, 15 mm when every deadband stair was a full-torque jump).
   assert_true(std::hypot(s.total_dx_m, s.total_dy_m) < 5e-3);
+  assert_true(s.max_foot_slip_m < 8e-3);
   assert_true(s.max_foot_space_error_m < 5e-3);
 }
 
@@ -428,6 +463,7 @@ void identical_runs_give_identical_csv_bytes_and_realtime_changes_nothing(void**
 int main() {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(servo_ignores_pulses_within_its_deadband_and_follows_larger_ones),
+      cmocka_unit_test(servo_response_approaches_a_new_setpoint_as_a_first_order_lag),
       cmocka_unit_test(servo_side_offset_and_scale_shift_the_setpoint),
       cmocka_unit_test(no_pulses_make_the_servo_limp_and_pulses_restore_its_gain),
       cmocka_unit_test(pulse_jitter_is_reproducible_from_its_seed),
