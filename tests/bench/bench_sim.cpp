@@ -1,11 +1,15 @@
 // bench_sim: real-time factor of the full host simulation (daemon core + PCA9685 fake + servo
 // model + MuJoCo at 1e-4 s + per-tick recording) on one thread, against bare mj_step of the same
-// model in the same run (the physics floor). Goal: >= 4x real time.
+// model in the same run (the physics floor), and the walking goals of issue 6. Goal: >= 4x real time.
 //
-// Scenario: the compiled-in crawl gait when one exists, else the IK step-in-place TEST FIXTURE of
-// tests/host_sim (the stand pose alone would leave the solver idle and flatter the figure).
+// Without a compiled-in crawl gait: the IK step-in-place TEST FIXTURE of tests/host_sim (the
+// stand pose alone would leave the solver idle and flatter the figure).
 // Wall time on a shared machine includes other processes; the thread CPU time is the one-core figure.
-// Usage: bench_sim [--cycles N]   (default 1)
+// Then the issue 6 walking goals, each from its own run (3 cycles by default): the default crawl at
+// a 20 s and a 10 s cycle, and every spin gait at its default cycle.
+// Usage: bench_sim [--cycles N]   (default 3)
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -32,10 +36,28 @@ double wall_s() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
+// One scenario on a fresh simulation: its summary, and its speed against the bare physics.
+host_sim::Summary run(const gait::RobotDescription& robot, const tables::TableSet& set, host_sim::ScenarioConfig sc,
+                      double bare_us) {
+  sc.settle_s = 0.5;
+  sc.hold_after_s = 0.5;
+  host_sim::Simulation sim(host_sim::default_simulation_config(robot), set);
+  const double c0 = thread_cpu_s(), w0 = wall_s();
+  const host_sim::Summary s = host_sim::run_scenario(sim, sc);
+  const double cpu = thread_cpu_s() - c0, wall = wall_s() - w0;
+  const double full_us = 1e6 * cpu / static_cast<double>(sim.physics_steps());
+  std::printf("\n%s", host_sim::format_summary(s, false).c_str());
+  std::printf("speed:    %.1f s simulated, %lld steps: %.1f us/step CPU = %.2fx bare physics; real-time factor "
+              "%.2fx on one core (CPU time), %.2fx wall (goal >= 4x on one core) -> %s\n",
+              sim.time_s(), static_cast<long long>(sim.physics_steps()), full_us, full_us / bare_us, sim.time_s() / cpu,
+              sim.time_s() / wall, sim.time_s() / cpu >= 4.0 ? "met" : "NOT met");
+  return s;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::int64_t cycles = 1;
+  std::int64_t cycles = 3;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--cycles") == 0 && i + 1 < argc) {
       cycles = std::atoll(argv[++i]);
@@ -64,31 +86,50 @@ int main(int argc, char** argv) {
                 bare_steps * bare.timestep_s() / bare_cpu);
 
     const tables::TableSet& builtin = tables::builtin_table_set();
-    test::StepInPlaceFixture fixture(kin);
-    host_sim::ScenarioConfig sc;
-    sc.gait = host_sim::default_gait_name(builtin);
-    const tables::TableSet* set = &builtin;
-    if (sc.gait.empty()) {
-      set = &fixture.set;
+    const std::string crawl = host_sim::default_gait_name(builtin);
+    if (crawl.empty()) {
+      // Speed only: the step-in-place TEST FIXTURE (no goal figures without generated gaits).
+      test::StepInPlaceFixture fixture(kin);
+      host_sim::ScenarioConfig sc;
       sc.gait = "step_in_place";
+      sc.cycles = cycles;
       std::printf("no crawl gait compiled in: benchmarking the step-in-place TEST FIXTURE\n");
+      return run(robot, fixture.set, sc, bare_us).completed ? 0 : 1;
     }
-    sc.cycles = cycles;
-    sc.settle_s = 0.5;
-    sc.hold_after_s = 0.5;
-    host_sim::Simulation sim(host_sim::default_simulation_config(robot), *set);
-    c0 = thread_cpu_s();
-    w0 = wall_s();
-    const host_sim::Summary s = host_sim::run_scenario(sim, sc);
-    const double cpu = thread_cpu_s() - c0, wall = wall_s() - w0;
-    const double full_us = 1e6 * cpu / static_cast<double>(sim.physics_steps());
-    std::printf("full simulation, gait %s x %lld (%s): %.1f s simulated, %lld steps, %zu ticks\n", sc.gait.c_str(),
-                static_cast<long long>(cycles), s.completed ? "completed" : "NOT completed", sim.time_s(),
-                static_cast<long long>(sim.physics_steps()), sim.samples().size());
-    std::printf("  %.1f us/step CPU = %.2fx bare physics; real-time factor %.2fx on one core (CPU time), "
-                "%.2fx wall (goal >= 4x)\n",
-                full_us, full_us / bare_us, sim.time_s() / cpu, sim.time_s() / wall);
-    return s.completed ? 0 : 1;
+    bool ok = true;
+    // Issue 6 goals: crawl >= 95% of the step per cycle at 20 s (and still stable at 10 s), spin
+    // >= 80% of the rotation per cycle, foot-space error <= 5 mm, no fall, >= 4x real time.
+    for (const double period_s : {20.0, 10.0}) {
+      host_sim::ScenarioConfig sc;
+      sc.gait = crawl;
+      sc.cycles = cycles;
+      sc.period_s = period_s;
+      const host_sim::Summary s = run(robot, builtin, sc, bare_us);
+      ok = ok && s.completed;
+      const double step_m = std::hypot(s.commanded_step_m[0], s.commanded_step_m[1]);
+      double worst = 1e9;
+      for (const host_sim::CycleFigures& c : s.cycles) {
+        worst = std::min(worst, (c.dx_m * s.commanded_step_m[0] + c.dy_m * s.commanded_step_m[1]) / (step_m * step_m));
+      }
+      std::printf("  goal crawl >= 95%% of the step per cycle at %g s: worst cycle %.0f%% -> %s; falls %d (goal 0); "
+                  "foot-space error %.2f mm (goal <= 5) -> %s\n",
+                  period_s, 100 * worst, worst >= 0.95 ? "met" : "NOT met", s.falls, 1e3 * s.max_foot_space_error_m,
+                  s.max_foot_space_error_m <= 5e-3 ? "met" : "NOT met");
+    }
+    for (std::size_t i = 0; i < builtin.gait_count; ++i) {
+      const tables::GaitTable& g = *builtin.gaits[i];
+      if (g.rotation_rad == 0.0) continue;
+      host_sim::ScenarioConfig sc;
+      sc.gait = g.name;
+      sc.cycles = cycles;
+      const host_sim::Summary s = run(robot, builtin, sc, bare_us);
+      ok = ok && s.completed;
+      double worst = 1e9;
+      for (const host_sim::CycleFigures& c : s.cycles) worst = std::min(worst, c.dyaw_rad / g.rotation_rad);
+      std::printf("  goal spin >= 80%% of the table's rotation per cycle (%+.1f deg): worst cycle %.0f%% -> %s\n",
+                  g.rotation_rad * 180 / 3.14159265358979323846, 100 * worst, worst >= 0.8 ? "met" : "NOT met");
+    }
+    return ok ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_sim: %s\n", e.what());
     return 1;
