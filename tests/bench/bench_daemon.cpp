@@ -53,12 +53,14 @@ void must(bool ok, const char* what) {
 }
 
 struct Percentiles {
-  double p50_us, p99_us, max_us;
+  double p50_us, p99_us, max_us, mean_us;
 };
 Percentiles percentiles(std::vector<double>& ns) {
+  double sum = 0.0;
+  for (double v : ns) sum += v;
   std::sort(ns.begin(), ns.end());
   auto at = [&](double q) { return ns[static_cast<std::size_t>(q * static_cast<double>(ns.size() - 1))] / 1000.0; };
-  return {at(0.5), at(0.99), ns.back() / 1000.0};
+  return {at(0.5), at(0.99), ns.back() / 1000.0, sum / static_cast<double>(ns.size()) / 1000.0};
 }
 
 // Sends a command through the mailbox and runs one tick to apply it.
@@ -214,7 +216,8 @@ void bench_tick_compute() {
   const Percentiles t = percentiles(tick_ns);
   const Percentiles b = percentiles(burst_ns);
   std::printf("tick compute (host, walking, sim bus + PCA9685 fake), %d ticks:\n", kTicks);
-  std::printf("  full tick       median %7.2f us  p99 %7.2f us  max %8.2f us\n", t.p50_us, t.p99_us, t.max_us);
+  std::printf("  full tick       median %7.2f us  p99 %7.2f us  max %8.2f us  mean %.2f us\n", t.p50_us, t.p99_us,
+              t.max_us, t.mean_us);
   std::printf("  baseline burst  median %7.2f us  p99 %7.2f us  (driver.write_channels alone)\n", b.p50_us, b.p99_us);
   std::printf("  ratio tick/burst median %.2fx; tick median = %.4f%% of the 20 ms period\n", t.p50_us / b.p50_us,
               100.0 * t.p50_us / 20000.0);
