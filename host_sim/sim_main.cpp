@@ -103,7 +103,7 @@ int run(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   app.add_flag("--video", video, "assemble the --frames into DIR/top.mp4 and DIR/side.mp4 with ffmpeg");
-  app.add_flag("--view", view, "interactive MuJoCo window (not available in this build)");
+  app.add_flag("--view", view, "interactive MuJoCo window (not available in this build: no viewer, no GLFW)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -112,8 +112,9 @@ int run(int argc, char** argv) {
 
   if (view) {
     std::fprintf(stderr,
-                 "crawl6-sim: --view is not available in this build: it needs an X display and GLFW "
-                 "(libglfw3-dev), neither of which this host has; use --frames for pictures\n");
+                 "crawl6-sim: --view is not available in this build: libmujoco-dev 2.2.2 ships the UI library "
+                 "(mjui.h) but no viewer program, and a window of our own would need GLFW (libglfw3-dev, not a "
+                 "dependency) and an X display; use --frames DIR [--video] for pictures and an MP4\n");
     return 2;
   }
 #ifndef CRAWL6_SIM_FRAMES
