@@ -6,7 +6,7 @@
 // stand pose alone would leave the solver idle and flatter the figure).
 // Wall time on a shared machine includes other processes; the thread CPU time is the one-core figure.
 // Then the issue 6 walking goals, each from its own run (3 cycles by default): the default crawl at
-// a 20 s and a 10 s cycle, and every spin gait at its default cycle.
+// a 20 s and a 10 s cycle (and 20 s at a 2e-4 s time step), and every spin gait at its default cycle.
 // Usage: bench_sim [--cycles N]   (default 3)
 #include <algorithm>
 #include <cmath>
@@ -38,19 +38,22 @@ double wall_s() {
 
 // One scenario on a fresh simulation: its summary, and its speed against the bare physics.
 host_sim::Summary run(const gait::RobotDescription& robot, const tables::TableSet& set, host_sim::ScenarioConfig sc,
-                      double bare_us) {
+                      double bare_us, double timestep_s = 1e-4) {
   sc.settle_s = 0.5;
   sc.hold_after_s = 0.5;
-  host_sim::Simulation sim(host_sim::default_simulation_config(robot), set);
+  host_sim::SimulationConfig config = host_sim::default_simulation_config(robot);
+  config.mjcf.timestep_s = timestep_s;
+  host_sim::Simulation sim(config, set);
   const double c0 = thread_cpu_s(), w0 = wall_s();
   const host_sim::Summary s = host_sim::run_scenario(sim, sc);
   const double cpu = thread_cpu_s() - c0, wall = wall_s() - w0;
   const double full_us = 1e6 * cpu / static_cast<double>(sim.physics_steps());
   std::printf("\n%s", host_sim::format_summary(s, false).c_str());
   std::printf("speed:    %.1f s simulated, %lld steps: %.1f us/step CPU = %.2fx bare physics; real-time factor "
-              "%.2fx on one core (CPU time), %.2fx wall (goal >= 4x on one core) -> %s\n",
+              "%.2fx on one core (CPU time), %.2fx wall (goal >= 4x on one core at 1e-4 s) -> %s\n",
               sim.time_s(), static_cast<long long>(sim.physics_steps()), full_us, full_us / bare_us, sim.time_s() / cpu,
-              sim.time_s() / wall, sim.time_s() / cpu >= 4.0 ? "met" : "NOT met");
+              sim.time_s() / wall,
+              timestep_s != 1e-4 ? "other time step, for comparison" : sim.time_s() / cpu >= 4.0 ? "met" : "NOT met");
   return s;
 }
 
@@ -99,21 +102,26 @@ int main(int argc, char** argv) {
     bool ok = true;
     // Issue 6 goals: crawl >= 95% of the step per cycle at 20 s (and still stable at 10 s), spin
     // >= 80% of the rotation per cycle, foot-space error <= 5 mm, no fall, >= 4x real time.
-    for (const double period_s : {20.0, 10.0}) {
+    // The third run: 20 s again at twice the time step (speed vs the same figures).
+    struct Case {
+      double period_s, timestep_s;
+    };
+    for (const Case& k : {Case{20.0, 1e-4}, Case{10.0, 1e-4}, Case{20.0, 2e-4}}) {
+      const double period_s = k.period_s, timestep_s = k.timestep_s;
       host_sim::ScenarioConfig sc;
       sc.gait = crawl;
       sc.cycles = cycles;
       sc.period_s = period_s;
-      const host_sim::Summary s = run(robot, builtin, sc, bare_us);
+      const host_sim::Summary s = run(robot, builtin, sc, bare_us, timestep_s);
       ok = ok && s.completed;
       const double step_m = std::hypot(s.commanded_step_m[0], s.commanded_step_m[1]);
       double worst = 1e9;
       for (const host_sim::CycleFigures& c : s.cycles) {
         worst = std::min(worst, (c.dx_m * s.commanded_step_m[0] + c.dy_m * s.commanded_step_m[1]) / (step_m * step_m));
       }
-      std::printf("  goal crawl >= 95%% of the step per cycle at %g s: worst cycle %.0f%% -> %s; falls %d (goal 0); "
-                  "foot-space error %.2f mm (goal <= 5) -> %s\n",
-                  period_s, 100 * worst, worst >= 0.95 ? "met" : "NOT met", s.falls, 1e3 * s.max_foot_space_error_m,
+      std::printf("  goal crawl >= 95%% of the step per cycle at %g s (time step %g s): worst cycle %.0f%% -> %s; falls %d "
+                  "(goal 0); foot-space error %.2f mm (goal <= 5) -> %s\n",
+                  period_s, timestep_s, 100 * worst, worst >= 0.95 ? "met" : "NOT met", s.falls, 1e3 * s.max_foot_space_error_m,
                   s.max_foot_space_error_m <= 5e-3 ? "met" : "NOT met");
     }
     for (std::size_t i = 0; i < builtin.gait_count; ++i) {
