@@ -11,6 +11,10 @@ if(CMAKE_CROSSCOMPILING)
 endif()
 find_program(CRAWL6_VALGRIND valgrind)
 find_program(CRAWL6_BENCH_QEMU_ARM qemu-arm)
+set(valgrind "")
+if(CRAWL6_VALGRIND AND NOT CRAWL6_SANITIZE)  # valgrind cannot run AddressSanitizer binaries
+  set(valgrind ${CRAWL6_VALGRIND})
+endif()
 set(insn_plugin "")
 if(CRAWL6_BENCH_QEMU_ARM AND NOT CRAWL6_SANITIZE)
   # Loaded into qemu-arm (a host process): a plain C module, never sanitized.
@@ -20,7 +24,7 @@ if(CRAWL6_BENCH_QEMU_ARM AND NOT CRAWL6_SANITIZE)
   set(insn_plugin $<TARGET_FILE:qemu_insn_count>)
 endif()
 target_compile_definitions(bench_daemon PRIVATE
-  CRAWL6_VALGRIND="$<$<BOOL:${CRAWL6_VALGRIND}>:${CRAWL6_VALGRIND}>"
+  CRAWL6_VALGRIND="${valgrind}"
   CRAWL6_QEMU_ARM="$<$<BOOL:${CRAWL6_BENCH_QEMU_ARM}>:${CRAWL6_BENCH_QEMU_ARM}>"
   CRAWL6_QEMU_INSN_PLUGIN="${insn_plugin}")
 

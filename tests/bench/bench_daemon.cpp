@@ -178,7 +178,7 @@ void bench_insn_per_tick() {
   const ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
   const std::string self_path = len > 0 ? std::string(self, static_cast<std::size_t>(len)) : std::string();
   line("x86-64 (this build)", "callgrind Ir", callgrind_insns, self_path,
-       CRAWL6_VALGRIND[0] == '\0' ? "valgrind not found (apt-get install valgrind)"
+       CRAWL6_VALGRIND[0] == '\0' ? "valgrind not found (apt-get install valgrind) or sanitized build"
        : self_path.empty()       ? "cannot read /proc/self/exe"
                                  : nullptr);
   const char* armhf_dir = std::getenv("CRAWL6_ARMHF_BUILD");
