@@ -281,6 +281,7 @@ Summary summarize(const Simulation& sim, const ScenarioConfig& sc) {
   }
   if (margin_n == 0) out.min_margin_m = std::numeric_limits<double>::quiet_NaN();
   out.avg_margin_m = margin_n ? margin_sum / static_cast<double>(margin_n) : std::numeric_limits<double>::quiet_NaN();
+  for (int leg = 0; leg < gait::kLegCount; ++leg) out.max_foot_slid_m = std::max(out.max_foot_slid_m, v.back().foot_slid_m[leg]);
   out.ended_all_feet_down = v.back().feet_down == gait::kLegCount;
   for (int leg = 0; leg < gait::kLegCount; ++leg) {
     out.end_feet_touching += v.back().contact[leg] ? 1 : 0;
@@ -324,9 +325,9 @@ std::string format_summary(const Summary& s, bool with_timing) {
                 mm(s.total_dx_m), mm(s.total_dy_m), s.heading_change_rad * 180 / 3.14159265358979323846);
   os << line;
   std::snprintf(line, sizeof line,
-                "feet:     max slip while down %.2f mm, max sink %.3f mm, %s at the end (%d touching, highest %.1f mm "
-                "up)\n",
-                mm(s.max_foot_slip_m), mm(s.max_sink_m), s.ended_all_feet_down ? "all four down" : "NOT all down",
+                "feet:     max slip while down %.2f mm (contact point slid %.1f mm in all), max sink %.3f mm, %s at the "
+                "end (%d touching, highest %.1f mm up)\n",
+                mm(s.max_foot_slip_m), mm(s.max_foot_slid_m), mm(s.max_sink_m), s.ended_all_feet_down ? "all four down" : "NOT all down",
                 s.end_feet_touching, mm(s.end_max_hover_m));
   os << line;
   std::snprintf(line, sizeof line, "margin:   min %.1f mm, avg %.1f mm (live samples with >= 3 feet down; %lld with fewer)\n",

@@ -57,7 +57,10 @@ struct Summary {
   // First sample -> last (standing before and after), in the heading frame of the first.
   double total_dx_m = 0.0, total_dy_m = 0.0;
   double heading_change_rad = 0.0;
-  double max_foot_slip_m = 0.0;   // largest horizontal travel of a foot while it stayed down
+  double max_foot_slip_m = 0.0;   // largest horizontal travel of a foot centre while it stayed down
+  // Largest distance a foot's contact point slid on the floor over the run (Sample::foot_slid_m:
+  // sliding only; the centre travel above also counts the sphere rolling).
+  double max_foot_slid_m = 0.0;
   double max_sink_m = 0.0;        // deepest foot penetration below its radius
   double min_margin_m = 0.0, avg_margin_m = 0.0;  // over samples with >= 3 feet down while live
   std::int64_t samples_under_3_feet = 0;          // live samples with fewer than three feet down

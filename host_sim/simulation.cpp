@@ -201,12 +201,33 @@ void Simulation::physics(std::int64_t /*from_ns*/, std::int64_t to_ns) {
   while (steps_ < target_steps) {
     servos_->step(dt_s);
     mj_step(m, d);
+    accumulate_sliding(dt_s);
     ++steps_;
   }
   mj_forward(m, d);  // positions, contacts and subtree CoM consistent with the final qpos
   record();
   if (config_.realtime) {
     std::this_thread::sleep_until(wall0_ + std::chrono::nanoseconds(to_ns - t0_ns_));
+  }
+}
+
+void Simulation::accumulate_sliding(double dt_s) {
+  const mjModel* m = robot_.model();
+  const mjData* d = robot_.data();
+  const ModelIndex& ix = robot_.index();
+  std::array<bool, gait::kLegCount> touching{};
+  for (int c = 0; c < d->ncon; ++c) {
+    for (int leg = 0; leg < gait::kLegCount; ++leg) {
+      if (d->contact[c].geom1 == ix.foot_geom[leg] || d->contact[c].geom2 == ix.foot_geom[leg]) touching[leg] = true;
+    }
+  }
+  const double r_m = config_.robot.rod.foot_radius_m;
+  for (int leg = 0; leg < gait::kLegCount; ++leg) {
+    if (!touching[leg]) continue;
+    mjtNum v[6];  // world frame at the sphere centre: angular, then linear
+    mj_objectVelocity(m, d, mjOBJ_SITE, ix.foot_site[leg], v, 0);
+    // omega x (0, 0, -r) = (-r omega_y, r omega_x, 0)
+    slid_m_[leg] += std::hypot(v[3] - r_m * v[1], v[4] + r_m * v[0]) * dt_s;
   }
 }
 
@@ -241,6 +262,7 @@ void Simulation::record() {
     s.contact[leg] = s.foot_force_n[leg] > config_.contact_force_n;
     s.down[leg] = s.contact[leg] || f[2] - config_.robot.rod.foot_radius_m < config_.foot_down_gap_m;
     s.feet_down += s.down[leg] ? 1 : 0;
+    s.foot_slid_m[leg] = slid_m_[leg];
   }
   gait::MotorAngles cmd{};
   for (int k = 0; k < gait::kServoCount; ++k) {

@@ -78,6 +78,11 @@ struct Sample {
   std::array<double, gait::kLegCount> foot_force_n{};
   std::array<bool, gait::kLegCount> contact{};  // normal force > contact_force_n
   std::array<bool, gait::kLegCount> down{};     // contact or within foot_down_gap_m of the floor
+  // Distance the contact point has slid on the floor since the start, per foot: the speed of the
+  // sphere's material point at the floor, |v_centre + omega x (0, 0, -radius)| in x, y, summed over
+  // the physics steps with a floor contact. Rolling (the centre moving by radius x rotation) is not
+  // sliding and does not count.
+  std::array<double, gait::kLegCount> foot_slid_m{};
   int feet_down = 0;
   std::array<double, gait::kServoCount> cmd_rad{};       // daemon's commanded joint angle
   std::array<double, gait::kServoCount> setpoint_rad{};  // simulated servo's setpoint
@@ -155,6 +160,7 @@ class Simulation {
     bool tick(const firmware::TickInfo& info) override;
   };
   void physics(std::int64_t from_ns, std::int64_t to_ns);
+  void accumulate_sliding(double dt_s);
   void record();
 
   SimulationConfig config_;
@@ -178,6 +184,7 @@ class Simulation {
   bool ticked_ = false;
   std::int64_t last_tick_ = -1;
   std::int64_t steps_ = 0;
+  std::array<double, gait::kLegCount> slid_m_{};
   gait::FkResult fk_warm_;
   bool fk_warm_valid_ = false;
   firmware::Reply last_reply_;

@@ -271,6 +271,7 @@ void standing_holds_with_all_feet_down_and_no_drift(void**) {
   assert_int_equal(end.feet_down, 4);
   // Standing still the stance is planar to a fraction of a mm (PWM counts only, no deadband steps).
   assert_true(s.end_max_hover_m < 0.5e-3);
+  assert_true(s.max_foot_slid_m < 1e-3);  // standing, the contact points do not slide (0.3 mm measured)
   assert_true(s.end_feet_touching >= 2);
   assert_true(end.outputs_live);
   assert_true(std::hypot(s.total_dx_m, s.total_dy_m) < 0.5e-3);
@@ -323,6 +324,7 @@ void step_fixture_cycle_lifts_each_foot_stays_upright_and_ends_standing_on_four_
   // response, 15 mm when every deadband stair was a full-torque jump).
   assert_true(std::hypot(s.total_dx_m, s.total_dy_m) < 5e-3);
   assert_true(s.max_foot_slip_m < 8e-3);
+  assert_true(s.max_foot_slid_m < 25e-3);  // contact-point sliding over the whole run: 11.4 mm measured
   assert_true(s.max_foot_space_error_m < 5e-3);
 }
 
