@@ -264,6 +264,158 @@ SpinSearch search_spin(const Kinematics& kin, const ConfigTable& t, const GaitSe
   return out;
 }
 
+TransitionMargins transition_margins(const Kinematics& kin, const std::array<Vec2, kFeet>& initial_feet,
+                                     const GaitSequence& gait, const CycleMotion& motion) {
+  const RobotDescription& d = kin.description();
+  TransitionMargins out;
+  out.lift_m = out.touchdown_m = std::numeric_limits<double>::infinity();
+  std::array<Vec2, kFeet> feet = initial_feet;
+  bool ok = true;
+  for (int k = 0; k < kFeet; ++k) {
+    if (k > 0) feet[gait[k - 1] - 1] = motion.land(feet[gait[k - 1] - 1]);
+    std::array<Eigen::Vector3d, kLegCount> target;
+    for (int i = 0; i < kFeet; ++i) target[i] = Eigen::Vector3d(feet[i].x, feet[i].y, d.rod.foot_radius_m);
+    const IkResult r = kin.solve_stance(target);
+    if (!r.report.converged || !r.assembly_ok) {
+      out.lift_m = out.touchdown_m = -std::numeric_limits<double>::infinity();
+      return out;
+    }
+    for (const LimitViolation& v : r.limit_violations) out.limit_excess_rad = std::max(out.limit_excess_rad, v.excess_rad);
+    ok = ok && r.within_limits() && self_clearance(d, r.legs).ok;
+    const StabilityReport st = stability(d, r);
+    out.lift_m = std::min(out.lift_m, st.sp[gait[k] - 1].margin_m);
+    // TP0's touch-down is that of the last foot of the previous cycle (the same shape turned).
+    out.touchdown_m = std::min(out.touchdown_m, st.sp[gait[(k + kFeet - 1) % kFeet] - 1].margin_m);
+  }
+  out.feasible = ok;
+  return out;
+}
+
+namespace {
+
+struct RefineEval {
+  double score = -std::numeric_limits<double>::infinity();
+  bool feasible = false;
+};
+
+// Objective of refine_spin: the worst margin over the cycle when it is feasible with the slacks,
+// otherwise a negative penalty ordered so the search climbs toward feasibility (stances that
+// solve, then limits, then the whole path).
+RefineEval refine_objective(const Kinematics& kin, const std::array<Vec2, kFeet>& feet, const GaitSequence& gait,
+                            const CycleMotion& motion, const SpinRefineOptions& ro, const PathOptions& base) {
+  const RobotDescription& d = kin.description();
+  const TransitionMargins tm = transition_margins(kin, feet, gait, motion);
+  if (!std::isfinite(tm.lift_m)) return {-100.0, false};
+  if (!tm.feasible) return {-10.0 - tm.limit_excess_rad, false};
+  if (ro.objective == SpinObjective::lift) return {tm.lift_m, true};
+  if (ro.objective == SpinObjective::transitions) return {std::min(tm.lift_m, tm.touchdown_m), true};
+  PathOptions o = base;
+  o.samples_per_part = ro.samples_per_part;
+  const PathResult p = evaluate_cycle(kin, feet, gait, motion, o);
+  double v = 0.0;
+  if (p.samples.size() != static_cast<size_t>(1 + 4 * 3 * ro.samples_per_part)) v += 1.0;  // IK failed
+  for (const PathSample& s : p.samples) {
+    for (int j = 0; j < kServoCount; ++j) {
+      const ServoDescription& sv = d.servos[j];
+      v = std::max({v, s.q_rad[j] - (sv.max_angle_rad - ro.limit_slack_rad), (sv.min_angle_rad + ro.limit_slack_rad) - s.q_rad[j]});
+    }
+    if (s.margin_m < 0 && !s.tipping) v = std::max(v, -s.margin_m);  // across an outer edge
+  }
+  const double want_clearance = d.min_clearance_m + ro.clearance_slack_m;
+  if (p.min_clearance_m < want_clearance) v += 10.0 * (want_clearance - p.min_clearance_m);
+  if (p.max_stance_drift_m > o.stance_tolerance_m) v += 1.0;
+  if (v > 0 || !p.feasible) return {-1.0 - v, false};
+  if (ro.objective == SpinObjective::liftoff) return {tm.lift_m, true};
+  return {std::min({p.min_margin_m, tm.lift_m, tm.touchdown_m}), true};
+}
+
+}  // namespace
+
+SpinRefinement refine_spin(const Kinematics& kin, const std::array<Vec2, kFeet>& home, const GaitSequence& gait,
+                           double beta_rad, const SpinRefineOptions& ro, const PathOptions& opt, int threads,
+                           double lift_height_m) {
+  if (ro.starts < 1) throw std::invalid_argument("refine_spin: starts must be >= 1");
+  if (!(ro.final_step_m > 0 && ro.initial_step_m >= ro.final_step_m))
+    throw std::invalid_argument("refine_spin: need 0 < final_step_m <= initial_step_m");
+  constexpr int kDims = 8;  // feet 2-4 (x, y), centre (x, y)
+  struct Slot {
+    std::array<double, kDims> x{};
+    RefineEval f;
+    uint64_t evals = 0;
+  };
+  std::vector<Slot> slots(ro.starts);
+  const RobotDescription& d = kin.description();
+  // False when the TP0 stance does not solve (only possible with centre_on_body).
+  const auto unpack = [&](const std::array<double, kDims>& x, std::array<Vec2, kFeet>* feet, CycleMotion* m) {
+    *feet = {home[0], Vec2{x[0], x[1]}, Vec2{x[2], x[3]}, Vec2{x[4], x[5]}};
+    m->spin = true;
+    m->beta_rad = beta_rad;
+    m->centre_m = {x[6], x[7]};
+    m->lift_height_m = lift_height_m;
+    if (!ro.centre_on_body) return true;
+    std::array<Eigen::Vector3d, kLegCount> target;
+    for (int i = 0; i < kFeet; ++i) target[i] = Eigen::Vector3d((*feet)[i].x, (*feet)[i].y, d.rod.foot_radius_m);
+    const IkResult r = kin.solve_stance(target);
+    if (!r.report.converged || !r.assembly_ok) return false;
+    m->centre_m = {r.base.position_m.x(), r.base.position_m.y()};
+    return true;
+  };
+  parallel_for(slots.size(), threads, [&](size_t i) {
+    // Start i draws from its own stream: the result does not depend on which thread ran it.
+    uint64_t state = ro.seed * 0x9E3779B97F4A7C15ull + i * 0xD1B54A32D192ED03ull + 1;
+    const auto uniform = [&state] {
+      state = state * 6364136223846793005ull + 1442695040888963407ull;
+      return static_cast<double>(state >> 11) / 9007199254740992.0;  // [0, 1)
+    };
+    Slot& s = slots[i];
+    for (int f = 1; f < kFeet; ++f) {
+      s.x[2 * (f - 1)] = home[f].x + (uniform() - 0.5) * ro.feet_spread_m;
+      s.x[2 * (f - 1) + 1] = home[f].y + (uniform() - 0.5) * ro.feet_spread_m;
+    }
+    s.x[6] = (uniform() - 0.5) * ro.centre_spread_m;
+    s.x[7] = (uniform() - 0.5) * ro.centre_spread_m;
+    std::array<Vec2, kFeet> feet;
+    CycleMotion m;
+    const auto eval = [&](const std::array<double, kDims>& x) {
+      ++s.evals;
+      if (!unpack(x, &feet, &m)) return RefineEval{-100.0, false};
+      return refine_objective(kin, feet, gait, m, ro, opt);
+    };
+    s.f = eval(s.x);
+    for (double h = ro.initial_step_m; h >= ro.final_step_m;) {
+      bool improved = false;
+      for (int dim = 0; dim < (ro.centre_on_body ? kDims - 2 : kDims); ++dim)
+        for (double sign : {1.0, -1.0}) {
+          std::array<double, kDims> y = s.x;
+          y[dim] += sign * h;
+          const RefineEval fy = eval(y);
+          if (fy.score > s.f.score) {
+            s.f = fy;
+            s.x = y;
+            improved = true;
+          }
+        }
+      if (!improved) h *= 0.5;
+    }
+  });
+  SpinRefinement out;
+  size_t best = 0;
+  for (size_t i = 0; i < slots.size(); ++i) {
+    out.evaluations += slots[i].evals;
+    if (slots[i].f.score > slots[best].f.score) best = i;
+  }
+  std::array<Vec2, kFeet> feet;
+  CycleMotion m;
+  unpack(slots[best].x, &feet, &m);
+  out.found = slots[best].f.feasible;
+  out.worst_margin_m = slots[best].f.score;
+  out.best = evaluate_cycle(kin, feet, gait, m, opt);
+  const TransitionMargins tm = transition_margins(kin, feet, gait, m);
+  out.best.transition_margin_m = static_cast<float>(tm.lift_m);
+  out.touchdown_margin_m = tm.touchdown_m;
+  return out;
+}
+
 std::vector<PathResult> evaluate_paths(const Kinematics& kin, const ConfigTable& t, const GaitSequence& gait,
                                        const StepVector& a, int k, const PathOptions& opt, int threads,
                                        double lift_height_m) {

@@ -106,6 +106,57 @@ SpinSearch search_spin(const Kinematics& kin, const ConfigTable& t, const GaitSe
                        const std::vector<double>& betas_rad, const std::vector<Vec2>& centres_m, int k,
                        const PathOptions& opt, int threads, double lift_height_m = 0.03);
 
+// Continuous refinement of a spin (off the grid): with foot 1 where `home_feet_m` has it, feet
+// 2-4 and the rotation centre are free. From `starts` pseudo-random layouts around home (fixed
+// seed), a compass search maximises a margin (SpinObjective). The cycle must pass evaluate_cycle
+// with the servos `limit_slack_rad` inside their limits and `clearance_slack_m` above the minimum
+// clearance (samples fall between the objective's samples).
+// Deterministic for any thread count (ties go to the lower start index).
+enum class SpinObjective {
+  cycle,        // the worst margin over every sample and both feet at each transition, path feasible:
+                // the least tipping in either time direction (the default; the tables use it)
+  liftoff,      // the thesis criterion (worst margin of the next foot to lift at the four transitions)
+                // with the whole path feasible; tipping onto a landing foot is allowed
+  lift,         // diagnostics, no path simulated: the thesis criterion alone,
+  transitions,  // ... or both feet at the four transitions (time-symmetric)
+};
+struct SpinRefineOptions {
+  SpinObjective objective = SpinObjective::cycle;
+  int starts = 40;
+  double feet_spread_m = 0.06;     // start feet 2-4 within +-spread/2 of home in x and y
+  double centre_spread_m = 0.1;    // start centre within +-spread/2 of the origin
+  double initial_step_m = 0.008;   // compass search: halved when no move improves, down to
+  double final_step_m = 5e-5;
+  int samples_per_part = 5;        // of the cycles simulated inside the search
+  double limit_slack_rad = 0.003;
+  double clearance_slack_m = 0.0005;
+  // Rotate about the base origin's floor point at TP0 instead of a free centre: the body then turns
+  // on the spot (no displacement per cycle); otherwise it circles the centre.
+  bool centre_on_body = false;
+  uint64_t seed = 1;
+};
+struct SpinRefinement {
+  PathResult best;                 // simulated with the caller's PathOptions; transition_margin_m =
+                                   // smallest thesis-criterion margin at the four transitions
+  double worst_margin_m = 0.0;     // the objective at the optimum
+  double touchdown_margin_m = 0.0; // smallest margin at touch-down (SP of the landed foot)
+  bool found = false;              // some start reached a feasible cycle
+  uint64_t evaluations = 0;
+};
+SpinRefinement refine_spin(const Kinematics& kin, const std::array<Vec2, kFeet>& home_feet_m, const GaitSequence& gait,
+                           double beta_rad, const SpinRefineOptions& ropt, const PathOptions& opt, int threads,
+                           double lift_height_m = 0.03);
+
+// Transition margins of a cycle (four feet down at each TP_k): lift = SP of g[k] (the thesis
+// criterion), touchdown = SP of g[k-1]. Infinite-negative when a stance does not solve feasibly.
+struct TransitionMargins {
+  bool feasible = false;
+  double limit_excess_rad = 0.0;   // largest excess over a servo limit (0 when within)
+  double lift_m = 0.0, touchdown_m = 0.0;
+};
+TransitionMargins transition_margins(const Kinematics& kin, const std::array<Vec2, kFeet>& initial_feet_m,
+                                     const GaitSequence& gait, const CycleMotion& motion);
+
 // Runs fn(i) for i in [0, count) on `threads` threads (results must go to slot i).
 void parallel_for(size_t count, int threads, const std::function<void(size_t)>& fn);
 

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "gait/kinematics.h"
@@ -190,5 +191,33 @@ int main() {
                 paths[0].avg_margin_tip_zero_m, paths[0].closure_error_rad);
   }
   std::printf("\n");
+
+  // --- spinning (5.1.2), 10 deg per step: the grid search, then the continuous refinement ---
+  constexpr double kBetaRad = 10.0 * 3.14159265358979323846 / 180.0;
+  GridCoords centre;
+  centre.fill(grid.n / 2);
+  SpinRefineOptions ro;
+  ro.starts = 10;
+  for (const auto& [name, seq, sign] : {std::tuple<const char*, GaitSequence, double>{"anticlockwise", {1, 2, 3, 4}, 1.0},
+                                        std::tuple<const char*, GaitSequence, double>{"clockwise", {1, 4, 3, 2}, -1.0}}) {
+    t1 = Clock::now();
+    const SpinSearch sp = search_spin(kin, t, seq, {sign * kBetaRad}, {Vec2{0, 0}}, 20, PathOptions{}, threads);
+    const double spin_s = since(t1);
+    int feasible = 0;
+    for (const PathResult& p : sp.paths) feasible += p.feasible;
+    std::printf("spin %s [%s] 10 deg/step on the grid: %llu trials, %llu pass the transition criterion, %d of the best "
+                "%zu feasible paths (%.2f s)",
+                name, gait_name(seq).c_str(), static_cast<unsigned long long>(sp.trials),
+                static_cast<unsigned long long>(sp.transition_feasible), feasible, sp.paths.size(), spin_s);
+    if (!sp.paths.empty() && sp.paths[0].feasible)
+      std::printf(": best min margin %.4f m, tipping %.0f%%", sp.paths[0].min_margin_m, 100 * sp.paths[0].tipping_fraction);
+    std::printf("\n");
+    t1 = Clock::now();
+    const SpinRefinement r = refine_spin(kin, grid.feet_xy_m(centre), seq, sign * kBetaRad, ro, PathOptions{}, threads);
+    std::printf("  refined off the grid (%d starts, %llu cycles, %.2f s): %s, worst margin %.4f m (lift-off %.4f, "
+                "touch-down %.4f), tipping %.0f%%\n",
+                ro.starts, static_cast<unsigned long long>(r.evaluations), since(t1), r.found ? "feasible" : "none",
+                r.worst_margin_m, r.best.transition_margin_m, r.touchdown_margin_m, 100 * r.best.tipping_fraction);
+  }
   return 0;
 }

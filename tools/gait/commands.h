@@ -29,6 +29,9 @@ struct SpinArgs {
   int threads = 2;
   int samples_per_part = 20;
   double lift_height_m = 0.03;
+  int refine_starts = 0;  // > 0: also refine off the grid from this many starts per angle (refine_spin)
+  std::string objective = "cycle";  // refine_spin objective: cycle, liftoff, lift or transitions
+  bool centre_on_body = false;        // refine: rotate about the base at TP0 (turn on the spot)
 };
 
 struct PlotArgs {

@@ -138,6 +138,18 @@ void add_spin_options(CLI::App* c, SpinArgs* a) {
   c->add_option("--lift", a->lift_height_m, "swing height h in m")->check(CLI::Range(0.001, 0.2));
   c->add_option("--samples-per-part", a->samples_per_part, "time samples per lift/traverse/lower")
       ->check(CLI::Range(2, 1000));
+  c->add_option("--refine", a->refine_starts,
+                 "also refine each angle off the grid (feet 2-4 and centre free) from this many starts, "
+                 "maximising the worst margin of the cycle")
+      ->check(CLI::Range(1, 100000));
+  c->add_option("--objective", a->objective,
+                "what --refine maximises: cycle (worst margin of the whole cycle, path feasible), liftoff (the "
+                "thesis criterion at the transitions, path feasible), lift (thesis criterion, no path), transitions "
+                "(lift-off and touch-down margins, no path)")
+      ->check(CLI::IsMember({"cycle", "liftoff", "lift", "transitions"}));
+  c->add_flag("--centre-on-body", a->centre_on_body,
+              "--refine: rotate about the base's floor point at the first transition (turn on the spot) "
+              "instead of a free centre");
   c->add_option("--threads", a->threads, "threads")->check(CLI::Range(1, 64));
   c->add_option("--out-dir", a->out_dir, "where spin_*.csv go");
 }
@@ -205,6 +217,35 @@ int run_spin(const SpinArgs& a) {
       const std::string p = a.out_dir + "/spin_" + d.name + "_trajectory.csv";
       write_trajectory(s.paths[best], p);
       std::printf("  joint trajectory: %s\n", p.c_str());
+    }
+    if (a.refine_starts <= 0) continue;
+    search::GridCoords centre;
+    centre.fill(t.id.grid.n / 2);
+    search::SpinRefineOptions ro;
+    ro.starts = a.refine_starts;
+    ro.centre_on_body = a.centre_on_body;
+    ro.objective = a.objective == "lift"          ? search::SpinObjective::lift
+                   : a.objective == "transitions" ? search::SpinObjective::transitions
+                   : a.objective == "liftoff"     ? search::SpinObjective::liftoff
+                                                  : search::SpinObjective::cycle;
+    std::vector<search::PathResult> refined;
+    for (double beta : betas) {
+      const search::SpinRefinement r =
+          search::refine_spin(kin, t.id.grid.feet_xy_m(centre), search::parse_gait(d.gait), beta, ro,
+                              path_options(a.samples_per_part), a.threads, a.lift_height_m);
+      std::printf("refined (%s) %s [%s] beta %.3f deg: %s, objective %.4f m (lift-off %.4f, touch-down %.4f), "
+                  "%llu evaluations\n",
+                  a.objective.c_str(), d.name, d.gait, beta * 180.0 / kPi, r.found ? "feasible" : "none feasible", r.worst_margin_m,
+                  r.best.transition_margin_m, r.touchdown_margin_m, static_cast<unsigned long long>(r.evaluations));
+      refined.push_back(r.best);
+    }
+    report_paths(refined, a.out_dir + "/spin_" + d.name + "_refined.csv", "refined (one per angle)");
+    for (size_t i = 0; i < refined.size(); ++i) {
+      if (!refined[i].feasible) continue;
+      const std::string p = a.out_dir + "/spin_" + d.name + "_refined_" + std::to_string(i + 1) + "_trajectory.csv";
+      write_trajectory(refined[i], p);
+      std::printf("  joint trajectory (beta %.3f deg, centre %.4f %.4f m): %s\n", refined[i].motion.beta_rad * 180.0 / kPi,
+                  refined[i].motion.centre_m.x, refined[i].motion.centre_m.y, p.c_str());
     }
   }
   return 0;

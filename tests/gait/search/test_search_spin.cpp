@@ -171,6 +171,38 @@ void spin_search_transition_criterion_matches_brute_force(void**) {
   }
 }
 
+// The continuous refinement (small budget, objective `cycle`): an anticlockwise [1,2,3,4] cycle that
+// passes the path evaluation, whose reported worst margin is the smallest of its samples' and
+// transitions' margins.
+void refined_anticlockwise_spin_is_feasible_and_reports_its_worst_margin(void**) {
+  const std::array<Vec2, kFeet> home{{{0.11, 0.11}, {-0.11, 0.11}, {-0.11, -0.11}, {0.11, -0.11}}};
+  SpinRefineOptions ro;
+  ro.starts = 2;
+  ro.samples_per_part = 2;
+  ro.final_step_m = 5e-4;
+  ro.objective = SpinObjective::cycle;
+  const GaitSequence ccw{1, 2, 3, 4};
+  const SpinRefinement r = refine_spin(kin(), home, ccw, 10 * kPi / 180, ro, quick(), 1);
+  if (!r.found || !r.best.feasible) fail_msg("not found: %s", r.best.failure.c_str());
+  print_message("refined: worst margin %.4f m after %llu evaluations\n", r.worst_margin_m, static_cast<unsigned long long>(r.evaluations));
+  assert_true(r.evaluations > 10);
+  assert_true(r.best.initial_feet_m[0].x == home[0].x && r.best.initial_feet_m[0].y == home[0].y);
+  assert_true(r.best.motion.spin && r.best.motion.beta_rad > 0);
+  const TransitionMargins tm = transition_margins(kin(), r.best.initial_feet_m, ccw, r.best.motion);
+  assert_true(tm.feasible);
+  assert_true(std::fabs(tm.lift_m - r.best.transition_margin_m) < 1e-6);
+  assert_true(std::fabs(tm.touchdown_m - r.touchdown_margin_m) < 1e-12);
+  // The objective was evaluated at ro.samples_per_part; re-simulated at that density it is the
+  // minimum over the samples and both margins at each transition.
+  PathOptions o = quick();
+  o.samples_per_part = ro.samples_per_part;
+  const PathResult p = evaluate_cycle(kin(), r.best.initial_feet_m, ccw, r.best.motion, o);
+  assert_true(std::fabs(std::min({p.min_margin_m, tm.lift_m, tm.touchdown_m}) - r.worst_margin_m) < 1e-12);
+  // Better than the grid's best clockwise spin, which tips by 46 mm.
+  assert_true(r.worst_margin_m > -0.02);
+  for (int j = 0; j < 6; ++j) assert_true(std::fabs(r.best.samples.front().q_rad[j] - r.best.samples.back().q_rad[j]) < 1e-9);
+}
+
 }  // namespace
 
 int main() {
@@ -178,6 +210,7 @@ int main() {
       cmocka_unit_test(positive_beta_turns_anticlockwise_seen_from_above),
       cmocka_unit_test(time_reversed_clockwise_spin_is_the_same_motion_anticlockwise),
       cmocka_unit_test(spin_search_transition_criterion_matches_brute_force),
+      cmocka_unit_test(refined_anticlockwise_spin_is_feasible_and_reports_its_worst_margin),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

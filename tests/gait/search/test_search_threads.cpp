@@ -131,6 +131,23 @@ void path_ranking_does_not_depend_on_thread_count(void**) {
   }
 }
 
+void spin_refinement_does_not_depend_on_thread_count(void**) {
+  const std::array<Vec2, kFeet> home{{{0.11, 0.11}, {-0.11, 0.11}, {-0.11, -0.11}, {0.11, -0.11}}};
+  SpinRefineOptions ro;
+  ro.starts = 3;
+  ro.samples_per_part = 2;
+  ro.final_step_m = 1e-3;
+  PathOptions quick;
+  quick.samples_per_part = 3;
+  const SpinRefinement a = refine_spin(kin(), home, GaitSequence{1, 4, 3, 2}, -0.17, ro, quick, 1);
+  const SpinRefinement b = refine_spin(kin(), home, GaitSequence{1, 4, 3, 2}, -0.17, ro, quick, 2);
+  assert_true(a.worst_margin_m == b.worst_margin_m);
+  assert_int_equal(a.evaluations, b.evaluations);
+  for (int f = 0; f < kFeet; ++f)
+    assert_true(a.best.initial_feet_m[f].x == b.best.initial_feet_m[f].x && a.best.initial_feet_m[f].y == b.best.initial_feet_m[f].y);
+  assert_true(a.best.motion.centre_m.x == b.best.motion.centre_m.x && a.best.motion.centre_m.y == b.best.motion.centre_m.y);
+}
+
 }  // namespace
 
 int main() {
@@ -140,6 +157,7 @@ int main() {
       cmocka_unit_test(sample_counts_do_not_depend_on_thread_count),
       cmocka_unit_test(real_ik_records_do_not_depend_on_thread_count),
       cmocka_unit_test(path_ranking_does_not_depend_on_thread_count),
+      cmocka_unit_test(spin_refinement_does_not_depend_on_thread_count),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
