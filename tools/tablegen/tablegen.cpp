@@ -281,8 +281,9 @@ std::vector<GaitRequest> default_requests() {
       {"crawl_backward", "crawl backward (-x), gait 1243, 0.06 m per cycle", false, "1243", {-4, 0}, 0.0},
       {"crab_left", "crab left (+y), gait 1423, 0.06 m per cycle", false, "1423", {0, 4}, 0.0},
       {"crab_right", "crab right (-y), gait 1324, 0.06 m per cycle", false, "1324", {0, -4}, 0.0},
-      {"spin_anticlockwise", "spin anticlockwise seen from above, gait 1234", true, "1234", {}, 0.0},
-      {"spin_clockwise", "spin clockwise seen from above, gait 1432", true, "1432", {}, 0.0},
+      // Spins (thesis 5.1.2): 10 deg per step (40 deg per cycle), refined off the grid; see select_gaits.
+      {"spin_anticlockwise", "spin anticlockwise on the spot seen from above, gait 1234, 40 deg per cycle", true, "1234", {}, 10.0},
+      {"spin_clockwise", "spin clockwise on the spot seen from above, gait 1432, 40 deg per cycle", true, "1432", {}, -10.0},
   };
 }
 
@@ -300,28 +301,30 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
     search::GaitSequence seq = search::parse_gait(r.sequence);
     const search::PathResult* best = nullptr;
     std::vector<search::PathResult> paths;
-    const auto any_feasible = [&] {
-      return std::any_of(paths.begin(), paths.end(), [](const search::PathResult& p) { return p.feasible; });
-    };
     if (!r.spin) {
       paths = search::evaluate_paths(kin, table, seq, r.step, k, popt, threads);
     } else {
-      // The direction is the sign of beta ([1,2,3,4] turns anticlockwise in the thesis); the
-      // search tries every rotation per step below and keeps the best by margin. If the thesis's
-      // sequence has no feasible spin, the other rotary sequence in the same direction.
-      const double sign = seq[1] == 2 ? 1.0 : -1.0;
-      std::vector<double> betas;
-      for (double deg : {22.5, 15.0, 10.0, 7.5, 5.0}) betas.push_back(sign * deg * kPi / 180.0);
-      const search::GaitSequence other = search::parse_gait(seq[1] == 2 ? "1432" : "1234");
-      for (const search::GaitSequence& candidate : {seq, other}) {
-        paths = search::search_spin(kin, table, candidate, betas, {search::Vec2{0.0, 0.0}}, k, popt, threads).paths;
-        if (any_feasible()) {
-          if (candidate != seq && notes)
-            notes->push_back(r.name + ": sequence " + r.sequence + " has no feasible spin; using " +
-                             search::gait_name(candidate));
-          seq = candidate;
-          break;
-        }
+      // The grid's spin search (search_spin) finds clockwise spins that tip onto every landing foot
+      // (the thesis criterion allows it) and no anticlockwise one: this robot is chiral (180-degree
+      // symmetry only), and on the grid the anticlockwise transitions never pass that criterion
+      // (tests/gait/search/test_search_spin). The continuous refinement frees the layout (the
+      // centre under the base: turning on the spot) and minimises the worst tipping, at lift-off
+      // and touch-down alike (objective `cycle`), so both directions get a cycle whose CoM leaves
+      // the support triangle only by millimetres. In crawl6-sim that turned more than maximising
+      // the thesis's lift-off margin did (clockwise 16-20% vs 10-12% of the command).
+      if ((seq[1] == 2) != (r.beta_deg > 0))
+        throw std::invalid_argument(r.name + ": [1,2,3,4] turns anticlockwise (beta > 0), [1,4,3,2] clockwise");
+      search::SpinRefineOptions ro;
+      ro.centre_on_body = true;  // turn on the spot: the base does not circle a distant centre
+      const search::SpinRefinement ref =
+          search::refine_spin(kin, sel.home_feet_m, seq, r.beta_deg * kPi / 180.0, ro, popt, threads);
+      paths = {ref.best};
+      if (notes && ref.found) {
+        char buf[200];
+        std::snprintf(buf, sizeof buf, "%s: refined spin, worst margin %.4f m (lift-off %.4f, touch-down %.4f), tipping %.1f%%",
+                      r.name.c_str(), ref.worst_margin_m, ref.best.transition_margin_m, ref.touchdown_margin_m,
+                      100 * ref.best.tipping_fraction);
+        notes->push_back(buf);
       }
     }
     for (const auto& p : paths)
@@ -336,6 +339,23 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
     GaitSpec g;
     g.name = r.name;
     g.description = r.description;
+    if (r.spin) {
+      // Say how far from statically stable the spin is (the thesis criterion: the CoM inside the
+      // triangle of the other feet whenever a foot lifts; tipping onto a landing foot is allowed).
+      char buf[200];
+      if (best->transition_margin_m < 0) {
+        std::snprintf(buf, sizeof buf, "; lifts feet with the CoM up to %.1f mm outside their support triangle (%s)",
+                      -best->transition_margin_m * 1e3,
+                      best->motion.beta_rad > 0 ? "no anticlockwise spin meets the thesis criterion on this robot"
+                                                : "traded for less tipping at touch-down");
+        g.description += buf;
+      }
+      if (best->min_margin_m < 0) {
+        std::snprintf(buf, sizeof buf, "; tips up to %.1f mm (%.0f%% of the cycle)", -best->min_margin_m * 1e3,
+                      100 * best->tipping_fraction);
+        g.description += buf;
+      }
+    }
     g.spin = r.spin;
     g.sequence = seq;
     g.beta_rad = r.spin ? best->motion.beta_rad : 0.0;
@@ -347,13 +367,20 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
     g.min_margin_m = best->min_margin_m;
     search::CycleMotion motion = best->motion;
     for (int k = 0; k < 4; ++k) {
-      const uint32_t idx = layout_index(table.id.grid, layout_at(g, motion, k));
-      if (idx == search::kNoConfig) continue;  // off the grid (spins after the first step)
-      std::string why;
-      g.routes[k] = grid_route(kin, table, idx, g.lift_height_m, opt.dense_samples_per_part / 2,
-                               opt.route_edge_margin_m, opt.min_sequence_margin_m, &why);
-      if (g.routes[k].empty() && notes)
-        notes->push_back(r.name + ": no route home -> transition point " + std::to_string(k) + ": " + why);
+      const std::array<search::Vec2, 4> target = layout_at(g, motion, k);
+      const uint32_t idx = layout_index(table.id.grid, target);
+      std::string why = "off the grid";
+      if (idx != search::kNoConfig)
+        g.routes[k] = grid_route(kin, table, idx, g.lift_height_m, opt.dense_samples_per_part / 2,
+                                 opt.route_edge_margin_m, opt.min_sequence_margin_m, &why);
+      if (g.routes[k].empty()) {
+        std::string direct_why;
+        g.routes[k] = direct_route(kin, sel.home_feet_m, target, g.lift_height_m, opt.dense_samples_per_part / 2,
+                                   opt.route_edge_margin_m, opt.min_sequence_margin_m, &direct_why);
+        if (g.routes[k].empty() && notes)
+          notes->push_back(r.name + ": no route home -> transition point " + std::to_string(k) + ": grid: " + why +
+                           "; direct: " + direct_why);
+      }
     }
     if (g.routes[0].empty()) {
       if (notes) notes->push_back(r.name + ": left out, it has no entry route");
@@ -505,6 +532,125 @@ uint32_t layout_index(const search::GridDefinition& g, const std::array<search::
     c[2 * (f - 1) + 1] = static_cast<int>(ry);
   }
   return search::config_index(c, g.n);
+}
+
+Route direct_route(const Kinematics& kin, const std::array<search::Vec2, search::kFeet>& home,
+                   const std::array<search::Vec2, search::kFeet>& target_in, double lift_m, int m, double edge_margin_m,
+                   double swing_margin_m, std::string* failure) {
+  const auto fail = [&](const std::string& why) {
+    if (failure) *failure = why;
+    return Route{};
+  };
+  // Place the target where it needs the least foot travel (2-D Procrustes fit onto home): a rigid
+  // move on a flat floor keeps the motor angles, so the route still ends on the gait's pose.
+  search::Vec2 ch{0, 0}, ct{0, 0};
+  for (int f = 0; f < 4; ++f) {
+    ch = {ch.x + home[f].x / 4, ch.y + home[f].y / 4};
+    ct = {ct.x + target_in[f].x / 4, ct.y + target_in[f].y / 4};
+  }
+  double sxx = 0, sxy = 0;
+  for (int f = 0; f < 4; ++f) {
+    const double ax = target_in[f].x - ct.x, ay = target_in[f].y - ct.y, bx = home[f].x - ch.x, by = home[f].y - ch.y;
+    sxx += ax * bx + ay * by;
+    sxy += ax * by - ay * bx;
+  }
+  const double th = std::atan2(sxy, sxx), c = std::cos(th), sn = std::sin(th);
+  std::array<search::Vec2, 4> target;
+  for (int f = 0; f < 4; ++f) {
+    const double ax = target_in[f].x - ct.x, ay = target_in[f].y - ct.y;
+    target[f] = {ch.x + c * ax - sn * ay, ch.y + sn * ax + c * ay};
+  }
+  // Each foot may stand at home, at its target, half way, or a step of kAside beside home or the
+  // target: the helper places let the CoM be shifted before a foot that could not lift yet.
+  constexpr double kAside = 0.015;
+  constexpr int kPlaces = 11;
+  std::array<std::array<search::Vec2, kPlaces>, 4> place;
+  for (int f = 0; f < 4; ++f) {
+    const search::Vec2 h = home[f], t = target[f];
+    place[f] = {h, t, search::Vec2{(h.x + t.x) / 2, (h.y + t.y) / 2}, search::Vec2{h.x + kAside, h.y}, search::Vec2{h.x - kAside, h.y},
+                search::Vec2{h.x, h.y + kAside}, search::Vec2{h.x, h.y - kAside}, search::Vec2{t.x + kAside, t.y},
+                search::Vec2{t.x - kAside, t.y}, search::Vec2{t.x, t.y + kAside}, search::Vec2{t.x, t.y - kAside}};
+  }
+  const int states = kPlaces * kPlaces * kPlaces * kPlaces;
+  const auto digit = [](int s, int f) {
+    for (int i = 0; i < f; ++i) s /= kPlaces;
+    return s % kPlaces;
+  };
+  const auto with = [&](int s, int f, int p) {
+    int w = 1;
+    for (int i = 0; i < f; ++i) w *= kPlaces;
+    return s + (p - digit(s, f)) * w;
+  };
+  const auto feet_of = [&](int s) {
+    std::array<search::Vec2, 4> fe;
+    for (int f = 0; f < 4; ++f) fe[f] = place[f][digit(s, f)];
+    return fe;
+  };
+  // Stances solved once per state: feasible (IK, limits, clearance) and the four SP margins.
+  struct Info {
+    int8_t known = 0, ok = 0;
+    std::array<float, 4> margin{};
+  };
+  std::vector<Info> info(states);
+  const gait::RobotDescription& d = kin.description();
+  const auto stance_info = [&](int s) -> const Info& {
+    Info& in = info[s];
+    if (in.known) return in;
+    in.known = 1;
+    const auto fe = feet_of(s);
+    std::array<Eigen::Vector2d, 4> xy;
+    for (int f = 0; f < 4; ++f) xy[f] = {fe[f].x, fe[f].y};
+    const IkResult r = kin.solve_stance(gait::feet_on_floor(xy, d.rod.foot_radius_m));
+    in.ok = r.feasible() && gait::self_clearance(d, r.legs).ok;
+    if (in.ok) {
+      const gait::StabilityReport st = gait::stability(d, r);
+      for (int f = 0; f < 4; ++f) in.margin[f] = static_cast<float>(st.sp[f].margin_m);
+    }
+    return in;
+  };
+  const int start_state = 0, goal = with(with(with(with(0, 0, 1), 1, 1), 2, 1), 3, 1);
+  const IkResult start = stance_of(kin, home, "the home stance");
+  constexpr double kHomeSlack = 1e-6;  // the home CoM lies on both diagonals (margin 0)
+  std::set<std::pair<int, int>> banned;
+  std::string last_failure;
+  for (int attempt = 0; attempt < 60; ++attempt) {
+    // Breadth-first over single foot moves: fewest moves, fixed neighbour order (deterministic).
+    std::vector<int> parent(states, -1);
+    std::vector<uint8_t> seen(states, 0);
+    std::vector<int> queue{start_state};
+    seen[start_state] = 1;
+    for (std::size_t qi = 0; qi < queue.size() && !seen[goal]; ++qi) {
+      const int s = queue[qi];
+      const Info here = stance_info(s);
+      for (int f = 0; f < 4; ++f) {
+        if (here.margin[f] < (s == start_state ? -kHomeSlack : edge_margin_m)) continue;  // f cannot lift
+        for (int p = 0; p < kPlaces; ++p) {
+          const int n = with(s, f, p);
+          if (n == s || seen[n] || banned.count({s, n})) continue;
+          const Info& there = stance_info(n);
+          if (!there.ok || there.margin[f] < edge_margin_m) continue;  // f cannot land there stably
+          seen[n] = 1;
+          parent[n] = s;
+          queue.push_back(n);
+        }
+      }
+    }
+    if (!seen[goal])
+      return fail("no stable sequence of single foot moves" + (last_failure.empty() ? "" : " (last swing failure: " + last_failure + ")"));
+    std::vector<int> nodes{goal};
+    while (nodes.back() != start_state) nodes.push_back(parent[nodes.back()]);
+    std::reverse(nodes.begin(), nodes.end());
+    Route route;
+    for (std::size_t k = 1; k < nodes.size(); ++k)
+      for (int f = 0; f < 4; ++f)
+        if (digit(nodes[k], f) != digit(nodes[k - 1], f)) route.push_back({f + 1, place[f][digit(nodes[k], f)]});
+    std::size_t bad = 0;
+    const Attempt sim = simulate_route(kin, start, route, lift_m, m, swing_margin_m, &bad);
+    if (sim.ok) return route;
+    last_failure = sim.failure;
+    banned.insert({nodes[bad], nodes[bad + 1]});
+  }
+  return fail("no verified route after 60 tries (last swing failure: " + last_failure + ")");
 }
 
 Route grid_route(const Kinematics& kin, const search::ConfigTable& t, uint32_t target, double lift_m, int m,
@@ -681,6 +827,15 @@ GeneratedSet generate(const Kinematics& kin, const Selection& sel, const Generat
     out.keys = choose_periodic(dense, verify, opt.max_interp_error_deg, &out.keyframes);
     for (int k = 0; k < 4; ++k) out.transition_keyframe[k] = k * out.keys.keyframes / 4;
     out.closure_error_rad = path.closure_error_rad;
+    out.cycle_step_m = g.step_m;
+    if (g.spin) {
+      const IkResult tp0 = stance_of(kin, g.initial_feet_m, what + " TP0");
+      const double a = 4 * g.beta_rad, bx = tp0.base.position_m.x() - g.spin_centre_m.x,
+                   by = tp0.base.position_m.y() - g.spin_centre_m.y;
+      const double dx = (std::cos(a) - 1) * bx - std::sin(a) * by, dy = std::sin(a) * bx + (std::cos(a) - 1) * by;
+      const double yaw = std::atan2(tp0.base.rotation(1, 0), tp0.base.rotation(0, 0));
+      out.cycle_step_m = {std::cos(yaw) * dx + std::sin(yaw) * dy, -std::sin(yaw) * dx + std::cos(yaw) * dy};
+    }
     out.avg_margin_m = path.avg_margin_m;
     out.min_margin_m = path.min_margin_m;
 
@@ -725,8 +880,8 @@ std::string emit_cpp(const GeneratedSet& set) {
     o << "constexpr GaitTable " << id << "{\n    \"" << g.spec.name << "\",\n    \"" << g.spec.description << "\",\n    "
       << num(g.spec.default_period_s) << ", " << num(g.spec.min_period_s) << ", " << num(g.spec.max_period_s) << ",\n    "
       << id << "Keys, " << g.keyframes.size() << ",\n    {" << g.transition_keyframe[0] << ", " << g.transition_keyframe[1]
-      << ", " << g.transition_keyframe[2] << ", " << g.transition_keyframe[3] << "},\n    {" << num(g.spec.step_m.x) << ", "
-      << num(g.spec.step_m.y) << "},\n    " << num(rotation) << ",\n    &" << id << "Entry,\n    {";
+      << ", " << g.transition_keyframe[2] << ", " << g.transition_keyframe[3] << "},\n    {" << num(g.cycle_step_m.x) << ", "
+      << num(g.cycle_step_m.y) << "},\n    " << num(rotation) << ",\n    &" << id << "Entry,\n    {";
     for (int k = 0; k < 4; ++k)
       o << (k ? ", " : "") << (g.exit[k].poses.empty() ? std::string("nullptr") : "&" + id + "Exit" + std::to_string(k));
     o << "},\n    \"" << set.robot_hash << "\",\n    \"" << set.search_hash << "\"};\n\n";

@@ -46,7 +46,9 @@ struct GaitSpec {
   double max_period_s = 60.0;
   // routes[k]: home stance -> transition point k (moved rigidly so foot 1 is where it is at home:
   // motor angles do not change under a rigid move on a flat floor). Entry = routes[0]; the exit
-  // from transition point k = routes[k] played backwards. Empty = none found (spins: k > 0).
+  // from transition point k = routes[k] played backwards. Empty = none found (the daemon then walks
+  // on to the next transition point that has an exit). Grid routes where the layout is on the
+  // grid, else direct_route (spins, and grid layouts the grid routes cannot reach).
   std::array<Route, 4> routes;
   // From the search, for the record (not needed to regenerate).
   double avg_margin_m = 0.0;
@@ -99,6 +101,16 @@ Selection select_gaits(const gait::Kinematics& kin, const search::ConfigTable& t
 Route grid_route(const gait::Kinematics& kin, const search::ConfigTable& t, uint32_t target, double lift_height_m,
                  int samples_per_part, double edge_margin_m, double swing_margin_m, std::string* failure);
 
+// Off the grid (spins, or a grid target without a grid route): from the home stance `home_feet_m`
+// to `target_feet_m`, placed rigidly with the least foot travel, by the fewest single foot moves
+// among places per foot {home, target, half way, 15 mm beside home or the target}: each stance
+// feasible, the CoM inside the support triangle of the moving foot by edge_margin_m at lift-off
+// and touch-down (at home >= 0), every swing verified by IK sampling with margin >= swing_margin_m.
+// Empty + *failure when there is none.
+Route direct_route(const gait::Kinematics& kin, const std::array<search::Vec2, search::kFeet>& home_feet_m,
+                   const std::array<search::Vec2, search::kFeet>& target_feet_m, double lift_height_m,
+                   int samples_per_part, double edge_margin_m, double swing_margin_m, std::string* failure);
+
 // The stance of four contact points on the floor (IK), or throws naming `what`.
 gait::IkResult stance_of(const gait::Kinematics& kin, const std::array<search::Vec2, search::kFeet>& feet_m,
                          const std::string& what);
@@ -135,6 +147,10 @@ struct GeneratedGait {
   std::array<std::size_t, 4> transition_keyframe{};
   double closure_error_rad = 0.0;
   double avg_margin_m = 0.0, min_margin_m = 0.0;
+  // Body displacement per cycle (the table's step_m): crawling = spec.step_m (W); spinning = how
+  // far the base moves when the stance turns by 4 beta about the spin centre, in the base frame at
+  // TP0 (zero when the centre is under the base).
+  search::Vec2 cycle_step_m{};
   GeneratedSequence entry;
   std::array<GeneratedSequence, 4> exit;
 };

@@ -30,12 +30,27 @@ void every_gait_starts_from_the_stand_pose_and_can_stop(void**) {
   }
 }
 
+// Exit routes were planned to every transition point (on the grid or off it), so a stop never has
+// to walk on to a later one; both spin directions are compiled in.
+void every_gait_has_an_exit_at_every_transition_point_and_both_spins_exist(void**) {
+  const crawl6::tables::TableSet& set = crawl6::tables::builtin_table_set();
+  for (std::size_t g = 0; g < set.gait_count; ++g)
+    for (int k = 0; k < 4; ++k)
+      if (set.gaits[g]->exit[k] == nullptr) fail_msg("%s: no exit from transition point %d", set.gaits[g]->name, k);
+  const int ccw = crawl6::tables::find_gait(set, "spin_anticlockwise");
+  const int cw = crawl6::tables::find_gait(set, "spin_clockwise");
+  assert_true(ccw >= 0 && cw >= 0);
+  assert_true(set.gaits[ccw]->rotation_rad > 0);  // anticlockwise seen from above is positive
+  assert_true(set.gaits[cw]->rotation_rad < 0);
+}
+
 }  // namespace
 
 int main() {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(builtin_tables_pass_the_daemon_validation),
       cmocka_unit_test(every_gait_starts_from_the_stand_pose_and_can_stop),
+      cmocka_unit_test(every_gait_has_an_exit_at_every_transition_point_and_both_spins_exist),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
