@@ -78,6 +78,30 @@ void positive_beta_turns_anticlockwise_seen_from_above(void**) {
   for (int j = 0; j < 6; ++j) assert_true(std::fabs(a.q_rad[j] - b.q_rad[j]) < 1e-9);
 }
 
+// The chirality behind the asymmetry: turning foot 1 of the home stance by +-22.5 deg about the
+// centre leaves the CoM within 2 mm of the long diagonal through foot 1 (so the transition margin of
+// the neighbour that lifts next is tiny either way), and the base yaws differently in the two
+// directions (no mirror symmetry).
+void turning_one_foot_keeps_the_com_near_its_diagonal_and_yaws_the_base_asymmetrically(void**) {
+  const std::array<Vec2, kFeet> home{{{0.11, 0.11}, {-0.11, 0.11}, {-0.11, -0.11}, {0.11, -0.11}}};
+  double yaw[2];
+  for (int i = 0; i < 2; ++i) {
+    const double beta = (i == 0 ? 1 : -1) * kPi / 8;
+    std::array<Vec2, kFeet> f = home;
+    f[0] = turned(f[0], {0, 0}, beta);
+    const IkResult r = stance(f);
+    assert_true(r.feasible());
+    const auto st = crawl6::gait::stability(kin().description(), r);
+    // SP2 and SP4 share the diagonal 1-3: their margins are the CoM's distance to it.
+    assert_true(std::fabs(st.sp[1].margin_m) < 0.002 && std::fabs(st.sp[3].margin_m) < 0.002);
+    assert_true(std::fabs(st.sp[0].margin_m) > 0.01);  // while it is far from the diagonal 2-4
+    yaw[i] = yaw_rad(r);
+  }
+  print_message("base yaw: %+.2f deg (foot 1 +22.5 deg), %+.2f deg (-22.5 deg)\n", yaw[0] * 180 / kPi, yaw[1] * 180 / kPi);
+  assert_true(yaw[0] > 0 && yaw[1] < 0);
+  assert_true(std::fabs(yaw[0] + yaw[1]) > 2 * kPi / 180);  // a mirror-symmetric robot would give 0
+}
+
 // The clockwise spin of test_search_path (from `crawl6-gait spin --beta-deg 22.5`).
 std::array<Vec2, kFeet> clockwise_feet() {
   return make_grid(kin().description(), GridParams{}).feet_xy_m(GridCoords{5, 1, 4, 2, 6, 5});
@@ -208,6 +232,7 @@ void refined_anticlockwise_spin_is_feasible_and_reports_its_worst_margin(void**)
 int main() {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(positive_beta_turns_anticlockwise_seen_from_above),
+      cmocka_unit_test(turning_one_foot_keeps_the_com_near_its_diagonal_and_yaws_the_base_asymmetrically),
       cmocka_unit_test(time_reversed_clockwise_spin_is_the_same_motion_anticlockwise),
       cmocka_unit_test(spin_search_transition_criterion_matches_brute_force),
       cmocka_unit_test(refined_anticlockwise_spin_is_feasible_and_reports_its_worst_margin),
