@@ -15,8 +15,11 @@ set(CMAKE_CXX_COMPILER ${CRAWL6_CROSS_CXX})
 # -Wno-psabi: GCC notes that the ARM ABI for passing some structs changed in GCC 7.1; everything
 # here is built by one compiler, so the note is noise.
 set(CRAWL6_CPU_FLAGS "-mcpu=cortex-a8 -mfpu=neon -mfloat-abi=hard -mthumb -Wno-psabi")
-set(CMAKE_C_FLAGS_INIT "${CRAWL6_CPU_FLAGS}")
-set(CMAKE_CXX_FLAGS_INIT "${CRAWL6_CPU_FLAGS}")
+# Debian's own hardening flags (dpkg-buildflags): the robot's binaries are what the package ships,
+# and lintian checks for fortified libc calls.
+set(CRAWL6_HARDENING_FLAGS "-D_FORTIFY_SOURCE=2 -fstack-protector-strong -Wformat -Werror=format-security")
+set(CMAKE_C_FLAGS_INIT "${CRAWL6_CPU_FLAGS} ${CRAWL6_HARDENING_FLAGS}")
+set(CMAKE_CXX_FLAGS_INIT "${CRAWL6_CPU_FLAGS} ${CRAWL6_HARDENING_FLAGS}")
 
 # Debian multiarch: armhf libraries live in /usr/lib/arm-linux-gnueabihf, headers in /usr/include.
 set(CMAKE_LIBRARY_ARCHITECTURE ${CRAWL6_TRIPLE})
