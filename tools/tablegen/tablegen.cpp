@@ -609,6 +609,7 @@ Route direct_route(const Kinematics& kin, const std::array<search::Vec2, search:
     return in;
   };
   const int start_state = 0, goal = with(with(with(with(0, 0, 1), 1, 1), 2, 1), 3, 1);
+  if (!stance_info(goal).ok) return fail("the target stance is not feasible (IK, limits or clearance)");
   const IkResult start = stance_of(kin, home, "the home stance");
   constexpr double kHomeSlack = 1e-6;  // the home CoM lies on both diagonals (margin 0)
   std::set<std::pair<int, int>> banned;

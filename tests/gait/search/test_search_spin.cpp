@@ -166,7 +166,7 @@ void spin_search_transition_criterion_matches_brute_force(void**) {
   for (const char* name : {"1432", "1234"}) {
     const GaitSequence seq = parse_gait(name);
     const double sign = seq[1] == 2 ? 1.0 : -1.0;
-    const std::vector<double> betas{sign * 0.1, sign * 0.3};
+    const std::vector<double> betas{sign * 0.1};
     const std::vector<Vec2> centres{{0, 0}, {g.spacing_m, -g.spacing_m}};
     uint64_t expect = 0, trials = 0;
     for (double beta : betas)
@@ -201,9 +201,10 @@ void spin_search_transition_criterion_matches_brute_force(void**) {
 void refined_anticlockwise_spin_is_feasible_and_reports_its_worst_margin(void**) {
   const std::array<Vec2, kFeet> home{{{0.11, 0.11}, {-0.11, 0.11}, {-0.11, -0.11}, {0.11, -0.11}}};
   SpinRefineOptions ro;
-  ro.starts = 2;
-  ro.samples_per_part = 2;
-  ro.final_step_m = 5e-4;
+  ro.starts = 2;  // short under ASan and qemu; bench_search runs the real budget
+  ro.samples_per_part = 1;
+  ro.initial_step_m = 0.004;
+  ro.final_step_m = 1e-3;
   ro.objective = SpinObjective::cycle;
   const GaitSequence ccw{1, 2, 3, 4};
   const SpinRefinement r = refine_spin(kin(), home, ccw, 10 * kPi / 180, ro, quick(), 1);

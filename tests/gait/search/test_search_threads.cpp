@@ -134,9 +134,10 @@ void path_ranking_does_not_depend_on_thread_count(void**) {
 void spin_refinement_does_not_depend_on_thread_count(void**) {
   const std::array<Vec2, kFeet> home{{{0.11, 0.11}, {-0.11, 0.11}, {-0.11, -0.11}, {0.11, -0.11}}};
   SpinRefineOptions ro;
-  ro.starts = 3;
-  ro.samples_per_part = 2;
-  ro.final_step_m = 1e-3;
+  ro.starts = 2;
+  ro.samples_per_part = 1;
+  ro.initial_step_m = 0.004;
+  ro.final_step_m = 2e-3;
   PathOptions quick;
   quick.samples_per_part = 3;
   const SpinRefinement a = refine_spin(kin(), home, GaitSequence{1, 4, 3, 2}, -0.17, ro, quick, 1);

@@ -145,32 +145,30 @@ void a_route_that_tips_the_robot_is_refused(void**) {
   assert_true(ok.min_margin_m >= 0.0);
 }
 
-// Off-grid routes: a spin's transition point 1 (off the grid, turned by the spin) is reached from
-// home by stable single foot moves that end on the gait's pose; an unreachable layout is refused.
-void direct_route_reaches_an_off_grid_transition_point_or_says_why_not(void**) {
+// Off-grid routes: a layout off the grid lattice (feet 1 and 3 moved by less than a grid step) is
+// reached from home by stable single foot moves that end on its pose; an unreachable one is refused
+// by name. (The spins' routes are the same planner; generate replays and checks them.)
+void direct_route_reaches_an_off_grid_layout_or_says_why_not(void**) {
   Fixture& f = fixture();
-  const tg::GaitSpec* spin = nullptr;
-  for (const tg::GaitSpec& g : f.sel.gaits)
-    if (g.spin) spin = &g;
-  assert_non_null(spin);
-  const search::CycleMotion m = tg::motion_of(*spin);
-  std::array<search::Vec2, 4> tp1 = spin->initial_feet_m;
-  tp1[spin->sequence[0] - 1] = m.land(tp1[spin->sequence[0] - 1]);
+  std::array<search::Vec2, 4> target = f.sel.home_feet_m;
+  target[0] = {target[0].x + 0.008, target[0].y + 0.004};
+  target[2] = {target[2].x - 0.006, target[2].y - 0.009};
   const tg::GenerateOptions opt;
   std::string why;
-  const tg::Route r = tg::direct_route(f.kin, f.sel.home_feet_m, tp1, 0.03, 10, opt.route_edge_margin_m, 0.0, &why);
+  const tg::Route r = tg::direct_route(f.kin, f.sel.home_feet_m, target, 0.03, 10, opt.route_edge_margin_m, 0.0, &why);
   if (r.empty()) fail_msg("no route: %s", why.c_str());
+  print_message("route of %zu moves\n", r.size());
   const crawl6::gait::IkResult home = tg::stance_of(f.kin, f.sel.home_feet_m, "home");
   const tg::GeneratedSequence s = tg::play_route(f.kin, home, r, 0.03, 10, 0.0, &why);
   assert_false(s.poses.empty());
   assert_true(s.min_margin_m >= 0.0);
-  const crawl6::gait::IkResult target = tg::stance_of(f.kin, tp1, "TP1");
-  for (int j = 0; j < 6; ++j) assert_true(std::fabs(s.poses.back()[j] - target.q_rad[j]) < 1e-7);
+  const crawl6::gait::IkResult want = tg::stance_of(f.kin, target, "target");
+  for (int j = 0; j < 6; ++j) assert_true(std::fabs(s.poses.back()[j] - want.q_rad[j]) < 1e-7);
   std::array<search::Vec2, 4> far = f.sel.home_feet_m;
   far[1].x -= 0.12;  // beyond the leg's reach
   why.clear();
   assert_true(tg::direct_route(f.kin, f.sel.home_feet_m, far, 0.03, 10, opt.route_edge_margin_m, 0.0, &why).empty());
-  assert_true(why.find("no stable sequence of single foot moves") == 0);
+  if (why.find("the target stance is not feasible") != 0) fail_msg("failure '%s'", why.c_str());
 }
 
 }  // namespace
@@ -186,7 +184,7 @@ int main(int argc, char** argv) {
       cmocka_unit_test(selection_errors_name_the_field),
       cmocka_unit_test(a_selection_for_another_robot_is_refused),
       cmocka_unit_test(layout_index_round_trips_grid_layouts_and_rejects_others),
-      cmocka_unit_test(direct_route_reaches_an_off_grid_transition_point_or_says_why_not),
+      cmocka_unit_test(direct_route_reaches_an_off_grid_layout_or_says_why_not),
       cmocka_unit_test(a_route_that_tips_the_robot_is_refused),
   };
   if (argc > 1 && std::string(argv[1]) == "regenerate") return cmocka_run_group_tests(regenerate, nullptr, nullptr);
