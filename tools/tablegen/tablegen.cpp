@@ -281,9 +281,10 @@ std::vector<GaitRequest> default_requests() {
       {"crawl_backward", "crawl backward (-x), gait 1243, 0.06 m per cycle", false, "1243", {-4, 0}, 0.0},
       {"crab_left", "crab left (+y), gait 1423, 0.06 m per cycle", false, "1423", {0, 4}, 0.0},
       {"crab_right", "crab right (-y), gait 1324, 0.06 m per cycle", false, "1324", {0, -4}, 0.0},
-      // Spins (thesis 5.1.2): 10 deg per step (40 deg per cycle), refined off the grid; see select_gaits.
-      {"spin_anticlockwise", "spin anticlockwise on the spot seen from above, gait 1234, 40 deg per cycle", true, "1234", {}, 10.0},
-      {"spin_clockwise", "spin clockwise on the spot seen from above, gait 1432, 40 deg per cycle", true, "1432", {}, -10.0},
+      // Spins (thesis 5.1.2): each step turns one foot by 10 deg, so the stance turns 10 deg per
+      // cycle; refined off the grid, see select_gaits.
+      {"spin_anticlockwise", "spin anticlockwise on the spot seen from above, gait 1234, 10 deg per cycle", true, "1234", {}, 10.0},
+      {"spin_clockwise", "spin clockwise on the spot seen from above, gait 1432, 10 deg per cycle", true, "1432", {}, -10.0},
   };
 }
 
@@ -311,7 +312,7 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
       // centre under the base: turning on the spot) and minimises the worst tipping, at lift-off
       // and touch-down alike (objective `cycle`), so both directions get a cycle whose CoM leaves
       // the support triangle only by millimetres. In crawl6-sim that turned more than maximising
-      // the thesis's lift-off margin did (clockwise 16-20% vs 10-12% of the command).
+      // the thesis's lift-off margin did (clockwise 64-78% vs 39-50% of beta per cycle).
       if ((seq[1] == 2) != (r.beta_deg > 0))
         throw std::invalid_argument(r.name + ": [1,2,3,4] turns anticlockwise (beta > 0), [1,4,3,2] clockwise");
       search::SpinRefineOptions ro;
@@ -831,7 +832,7 @@ GeneratedSet generate(const Kinematics& kin, const Selection& sel, const Generat
     out.cycle_step_m = g.step_m;
     if (g.spin) {
       const IkResult tp0 = stance_of(kin, g.initial_feet_m, what + " TP0");
-      const double a = 4 * g.beta_rad, bx = tp0.base.position_m.x() - g.spin_centre_m.x,
+      const double a = g.beta_rad, bx = tp0.base.position_m.x() - g.spin_centre_m.x,
                    by = tp0.base.position_m.y() - g.spin_centre_m.y;
       const double dx = (std::cos(a) - 1) * bx - std::sin(a) * by, dy = std::sin(a) * bx + (std::cos(a) - 1) * by;
       const double yaw = std::atan2(tp0.base.rotation(1, 0), tp0.base.rotation(0, 0));
@@ -877,7 +878,8 @@ std::string emit_cpp(const GeneratedSet& set) {
     emit_sequence(o, id + "Entry", g.entry);
     for (int k = 0; k < 4; ++k)
       if (!g.exit[k].poses.empty()) emit_sequence(o, id + "Exit" + std::to_string(k), g.exit[k]);
-    const double rotation = g.spec.spin ? 4.0 * g.spec.beta_rad : 0.0;
+    // Four steps turn each foot once by beta: the stance (and the body) turns by beta per cycle.
+    const double rotation = g.spec.spin ? g.spec.beta_rad : 0.0;
     o << "constexpr GaitTable " << id << "{\n    \"" << g.spec.name << "\",\n    \"" << g.spec.description << "\",\n    "
       << num(g.spec.default_period_s) << ", " << num(g.spec.min_period_s) << ", " << num(g.spec.max_period_s) << ",\n    "
       << id << "Keys, " << g.keyframes.size() << ",\n    {" << g.transition_keyframe[0] << ", " << g.transition_keyframe[1]

@@ -148,8 +148,8 @@ struct GeneratedGait {
   double closure_error_rad = 0.0;
   double avg_margin_m = 0.0, min_margin_m = 0.0;
   // Body displacement per cycle (the table's step_m): crawling = spec.step_m (W); spinning = how
-  // far the base moves when the stance turns by 4 beta about the spin centre, in the base frame at
-  // TP0 (zero when the centre is under the base).
+  // far the base moves when the stance turns by beta (one cycle) about the spin centre, in the base
+  // frame at TP0 (zero when the centre is under the base).
   search::Vec2 cycle_step_m{};
   GeneratedSequence entry;
   std::array<GeneratedSequence, 4> exit;

@@ -65,6 +65,13 @@ void compiled_gaits_stay_within_0_01_deg_of_the_ik(void**) {
       for (int j = 0; j < 6; ++j) worst_deg = std::max(worst_deg, std::fabs(js.angle_rad[j] - s.q_rad[j]) * 180.0 / M_PI);
     }
     print_message("%s: max interpolation error %.5f deg over %zu IK samples\n", g.name.c_str(), worst_deg, p.samples.size());
+    // The table's rotation per cycle is the base's yaw from TP0 to the next cycle's TP0 (each foot
+    // turned once by beta), not 4 beta.
+    std::array<search::Vec2, 4> next = g.initial_feet_m;
+    for (auto& foot : next) foot = m.land(foot);
+    const auto yaw = [](const crawl6::gait::IkResult& r) { return std::atan2(r.base.rotation(1, 0), r.base.rotation(0, 0)); };
+    const double turned = yaw(tg::stance_of(f.kin, next, "next TP0")) - yaw(tg::stance_of(f.kin, g.initial_feet_m, "TP0"));
+    assert_true(std::fabs(turned - t.rotation_rad) < 1e-9);
     assert_true(worst_deg <= 0.0105);
   }
 }
