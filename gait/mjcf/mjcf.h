@@ -5,7 +5,9 @@
 //
 // Modelling. Every servo output link is a body on a hinge joint about its servo axis, driven by a
 // position actuator (kp, force range as thesis Table 5.1). Each leg's rod hangs from its top bar (a
-// body jointed to the upper servo link) by a passive joint (universal by default, see PassiveJoint).
+// body jointed to the upper servo link) by a passive joint (universal by default, see PassiveJoint),
+// or (RodMount::kSlides, the host simulation's choice) translates on three slides with every bar a
+// tendon, exact for this design's parallelogram pairs (see RodMount).
 // The four lower spherical-spherical bars of a leg close onto the rod either as fixed-length spatial
 // tendons (`equality tendon`, default, BarModel::kTendons) or as bodies closed by `equality connect`
 // (BarModel::kBodies).
@@ -72,6 +74,21 @@ enum class BarModel { kTendons, kBodies };
 //              thesis (3.4.1) names those free spins as a source of simulation instability.
 //  kBall:      ball joints, spin kept as a free (nearly inertia-less, lightly damped) motion.
 enum class PassiveJoint { kBall, kUniversal };
+// How each rod hangs from the base:
+//  kChain:  through the top bar body and the passive joints above (the closed chains as built).
+//  kSlides: three slide joints along the base's x, y, z (the rod translates, never turns in B),
+//           closed by three fixed-length tendons: the top bar, and ONE per parallelogram pair
+//           (between the upper bar's pins). Exact for this design: each pair from one servo is a
+//           vertical parallelogram, so every rod stays vertical for all motor angles and both bars
+//           of a pair give the same distance equation (Delta robot); the pair's couple loads the
+//           servo's bearing, never its motor (its moment about the vertical servo axis is 0), so
+//           only the bars' lumped masses and the rods' (non-existent) tilt inertia differ. All
+//           five bars' masses are lumped half at each pin as with kTendons. Needs kTendons and a
+//           description whose pairs ARE parallelograms (else std::invalid_argument). nv 24, 12
+//           equality rows, 12 bodies (kChain with tendon bars: nv 28, 16 rows, 16 bodies).
+//           Joints leg<i>_rod_x/_y/_z; tendons/equalities leg<i>_a, leg<i>_b, leg<i>_top; no
+//           leg<i>_top body.
+enum class RodMount { kChain, kSlides };
 enum class Integrator { kEuler, kImplicit, kRk4 };
 
 // An assembled configuration of the mechanism (e.g. from the forward kinematics): servo angles and,
@@ -103,6 +120,14 @@ struct MjcfOptions {
   BaseMount base_mount = BaseMount::kFree;
   BarModel bar_model = BarModel::kTendons;
   PassiveJoint passive_joint = PassiveJoint::kUniversal;
+  RodMount rod_mount = RodMount::kChain;
+  // Collide the foot spheres with the floor through explicit <contact><pair>s (same condim,
+  // friction, solref, solimp as the geoms' mix) instead of MuJoCo's broad phase over all bodies;
+  // no other geom can touch anything in this model.
+  bool explicit_contact_pairs = false;
+  // The visual-only capsules and the base plate (massless, never colliding): only pictures need
+  // them, and MuJoCo places every geom every step (without them: same physics, fewer poses).
+  bool visual_geoms = true;
   // Height of the base origin above the floor (world z). NaN = description's standing_base_height_m,
   // which puts the feet of the standing placement exactly on the floor.
   double base_height_m = std::numeric_limits<double>::quiet_NaN();

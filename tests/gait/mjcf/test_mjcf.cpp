@@ -154,6 +154,44 @@ void unassembled_or_out_of_limit_placement_is_rejected(void**) {
       "is not assembled");
 }
 
+// kSlides: the rods on three slides each, one tendon per parallelogram pair plus the top bar; the
+// contact pairs replace the feet's and floor's broad-phase flags.
+void slide_mount_and_contact_pairs(void**) {
+  MjcfOptions o;
+  o.rod_mount = RodMount::kSlides;
+  o.explicit_contact_pairs = true;
+  expect_fragments(generate_mjcf(robot(), o),
+                   {"<joint name=\"leg1_rod_x\" type=\"slide\"", "<joint name=\"leg4_rod_z\" type=\"slide\"",
+                    "<tendon name=\"leg2_a\" tendon1=\"leg2_a\"", "<tendon name=\"leg2_b\"",
+                    "<tendon name=\"leg2_top\"", "<spatial name=\"leg3_top\"",
+                    "<pair geom1=\"foot1\" geom2=\"floor\" condim=\"3\" friction=\"0.3 0.3 0 0 0\"",
+                    "name=\"floor\" type=\"plane\" size=\"5 5 0.1\" contype=\"0\" conaffinity=\"0\""},
+                   {"<body name=\"leg1_top\"", "leg1_a_upper", "leg1_b_lower", "type=\"hinge\" axis=\"1 0 0\"", "contype=\"1\""});
+  o.visual_geoms = false;
+  expect_fragments(generate_mjcf(robot(), o), {"<geom name=\"foot4\" type=\"sphere\"", "<geom name=\"floor\""},
+                   {"type=\"capsule\"", "base_plate"});
+  expect_error(
+      [](MjcfOptions& x) {
+        x.rod_mount = RodMount::kSlides;
+        x.bar_model = BarModel::kBodies;
+      },
+      "MjcfOptions.rod_mount = kSlides needs bar_model = kTendons");
+  // A description whose pair is not a parallelogram (a_lower's pin 1 mm off): the rods would
+  // tilt, so slides would be wrong -- refused, the chain model still generates.
+  RobotDescription skewed = robot();
+  skewed.legs[1].links[crawl6::gait::kALower].servo_point_at_q0_m.x() += 1e-3;
+  MjcfOptions chain;
+  assert_true(contains(generate_mjcf(skewed, chain), "<tendon name=\"leg2_a_lower\""));
+  std::string error;
+  try {
+    generate_mjcf(skewed, o);
+  } catch (const std::invalid_argument& e) {
+    error = e.what();
+  }
+  std::printf("skewed pair with kSlides: %s\n", error.c_str());
+  assert_true(contains(error, "MjcfOptions.rod_mount = kSlides: leg 2 links a_upper/a_lower are not a parallelogram"));
+}
+
 }  // namespace
 
 int main() {
@@ -163,6 +201,7 @@ int main() {
       cmocka_unit_test(options_switch_base_joint_floor_and_bar_model),
       cmocka_unit_test(bad_options_are_rejected_naming_the_field),
       cmocka_unit_test(unassembled_or_out_of_limit_placement_is_rejected),
+      cmocka_unit_test(slide_mount_and_contact_pairs),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

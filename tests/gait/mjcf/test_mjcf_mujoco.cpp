@@ -50,9 +50,11 @@ ModelPtr load(const MjcfOptions& o) {
 }
 
 // Base held in the air, no floor: the feet go wherever the motors put them.
-MjcfOptions hanging_options(BarModel bars, PassiveJoint joints = PassiveJoint::kUniversal) {
+MjcfOptions hanging_options(BarModel bars, PassiveJoint joints = PassiveJoint::kUniversal,
+                            RodMount rods = RodMount::kChain) {
   MjcfOptions o;
   o.passive_joint = joints;
+  o.rod_mount = rods;
   o.base_mount = BaseMount::kFixed;
   o.floor = false;
   o.base_height_m = 0.5;
@@ -215,6 +217,44 @@ void documented_names_exist_and_servo_qpos_is_the_servo_angle(void**) {
   assert_true(std::abs(mass_kg - 1.49) < 1e-6);
 }
 
+// The host simulation's model (kSlides + contact pairs): sizes, names, mass, no broad-phase geoms.
+void slide_model_sizes_names_and_mass(void**) {
+  MujocoHandlers handlers;
+  MjcfOptions o;
+  o.rod_mount = RodMount::kSlides;
+  o.explicit_contact_pairs = true;
+  const ModelPtr m = load(o);
+  // Free base (6) + six hinges + three slides per rod; one tendon per pair and the top bar.
+  assert_int_equal(m->nv, 6 + 6 + 3 * kLegCount);
+  assert_int_equal(m->neq, 3 * kLegCount);
+  assert_int_equal(m->ntendon, 3 * kLegCount);
+  assert_int_equal(m->nbody, 1 + 1 + kServoCount + kLegCount);
+  assert_int_equal(m->npair, kLegCount);
+  for (int g = 0; g < m->ngeom; ++g) assert_true(m->geom_contype[g] == 0 && m->geom_conaffinity[g] == 0);
+  for (int i = 0; i < kLegCount; ++i) {
+    const std::string leg = "leg" + std::to_string(i + 1);
+    for (const char* axis : {"_rod_x", "_rod_y", "_rod_z"}) {
+      assert_int_equal(m->jnt_type[id_of(m.get(), mjOBJ_JOINT, leg + axis)], mjJNT_SLIDE);
+    }
+    for (const char* bar : {"_a", "_b", "_top"}) id_of(m.get(), mjOBJ_EQUALITY, leg + bar);
+  }
+  double mass_kg = 0;
+  for (int b = 0; b < m->nbody; ++b) mass_kg += m->body_mass[b];
+  assert_true(std::abs(mass_kg - robot().total_mass_kg()) < 1e-9);
+  // Without the visual geoms the physics is the same to the bit (0.2 s standing on the floor).
+  o.visual_geoms = false;
+  const ModelPtr lean = load(o);
+  assert_int_equal(lean->ngeom, kLegCount + 1);
+  const DataPtr d(mj_makeData(m.get())), d_lean(mj_makeData(lean.get()));
+  mj_resetDataKeyframe(m.get(), d.get(), id_of(m.get(), mjOBJ_KEY, "placement"));
+  mj_resetDataKeyframe(lean.get(), d_lean.get(), id_of(lean.get(), mjOBJ_KEY, "placement"));
+  for (int i = 0; i < 2000; ++i) {
+    mj_step(m.get(), d.get());
+    mj_step(lean.get(), d_lean.get());
+  }
+  for (int i = 0; i < m->nq; ++i) assert_true(d->qpos[i] == d_lean->qpos[i]);
+}
+
 // Both bar models, hanging, held at the standing pose: feet at the design's (+-0.110, +-0.110, -0.130).
 void held_standing_pose_settles_to_the_design_feet(void**) {
   MujocoHandlers handlers;
@@ -241,11 +281,13 @@ void held_angle_sets_settle_to_the_fk_feet_within_1mm(void**) {
     const char* name;
     BarModel bars;
     PassiveJoint joints;
+    RodMount rods;
   };
-  for (const Variant& v : {Variant{"tendons+universal", BarModel::kTendons, PassiveJoint::kUniversal},
-                           Variant{"tendons+ball", BarModel::kTendons, PassiveJoint::kBall},
-                           Variant{"bodies+universal", BarModel::kBodies, PassiveJoint::kUniversal}}) {
-    const ModelPtr m = load(hanging_options(v.bars, v.joints));
+  for (const Variant& v : {Variant{"tendons+universal", BarModel::kTendons, PassiveJoint::kUniversal, RodMount::kChain},
+                           Variant{"tendons+ball", BarModel::kTendons, PassiveJoint::kBall, RodMount::kChain},
+                           Variant{"bodies+universal", BarModel::kBodies, PassiveJoint::kUniversal, RodMount::kChain},
+                           Variant{"tendons+slides", BarModel::kTendons, PassiveJoint::kUniversal, RodMount::kSlides}}) {
+    const ModelPtr m = load(hanging_options(v.bars, v.joints, v.rods));
     const DataPtr d(mj_makeData(m.get()));
     mj_resetDataKeyframe(m.get(), d.get(), id_of(m.get(), mjOBJ_KEY, "placement"));
     const std::vector<Angles> sets = angle_sets();
@@ -286,9 +328,9 @@ void model_placed_at_an_fk_pose_holds_it(void**) {
 }
 
 // Default model (free base, floor): it stands still at the standing height, level, four feet down.
-void free_base_stands_on_the_floor(void**) {
-  MujocoHandlers handlers;
-  const ModelPtr m = load(MjcfOptions{});
+void check_free_base_stands(const MjcfOptions& o, const char* label) {
+  std::printf("%s: ", label);
+  const ModelPtr m = load(o);
   const DataPtr d(mj_makeData(m.get()));
   // The key holds the placement: qpos0 and ctrl = standing angles.
   mj_resetDataKeyframe(m.get(), d.get(), id_of(m.get(), mjOBJ_KEY, "placement"));
@@ -310,6 +352,15 @@ void free_base_stands_on_the_floor(void**) {
   const int floor = id_of(m.get(), mjOBJ_GEOM, "floor");
   for (int c = 0; c < d->ncon; ++c) assert_true(d->contact[c].geom1 == floor || d->contact[c].geom2 == floor);
   assert_true(MujocoHandlers::warnings().empty());
+}
+
+void free_base_stands_on_the_floor(void**) {
+  MujocoHandlers handlers;
+  check_free_base_stands(MjcfOptions{}, "chains + broad phase");
+  MjcfOptions o;
+  o.rod_mount = RodMount::kSlides;
+  o.explicit_contact_pairs = true;
+  check_free_base_stands(o, "slides + contact pairs (host simulation)");
 }
 
 // Placed at a solved non-standing stance (feet moved 1-2 cm, base tilted by the IK), the free robot
@@ -387,6 +438,7 @@ void mujoco_errors_throw_and_warnings_are_collected(void**) {
 int main() {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(documented_names_exist_and_servo_qpos_is_the_servo_angle),
+      cmocka_unit_test(slide_model_sizes_names_and_mass),
       cmocka_unit_test(held_standing_pose_settles_to_the_design_feet),
       cmocka_unit_test(held_angle_sets_settle_to_the_fk_feet_within_1mm),
       cmocka_unit_test(model_placed_at_an_fk_pose_holds_it),
