@@ -182,6 +182,7 @@ Summary summarize(const Simulation& sim, const ScenarioConfig& sc) {
   out.sim_s = sim.time_s();
   out.wall_s = sim.wall_s();
   out.cpu_s = sim.cpu_s();
+  out.timestep_s = sim.robot().timestep_s();
   out.fault_reason = sim.core().safety().reason();
   const firmware::Controller& ctl = sim.core().controller();
   out.end_state = std::string(firmware::to_string(ctl.state())) + "/" + firmware::to_string(ctl.stage());
@@ -345,9 +346,16 @@ std::string format_summary(const Summary& s, bool with_timing) {
   os << "\n";
   if (with_timing) {
     std::snprintf(line, sizeof line,
-                  "speed:    %.1f s simulated in %.2f s wall (real-time factor %.2fx) and %.2f s CPU (%.2fx on one core)\n",
+                  "speed:    %.1f s simulated in %.2f s wall (real-time factor %.2fx) and %.2f s CPU (%.2fx on one core)",
                   s.sim_s, s.wall_s, s.wall_s > 0 ? s.sim_s / s.wall_s : 0.0, s.cpu_s, s.cpu_s > 0 ? s.sim_s / s.cpu_s : 0.0);
     os << line;
+    const double rtf = s.cpu_s > 0 ? s.sim_s / s.cpu_s : 0.0;
+    if (std::abs(s.timestep_s - 1e-4) < 1e-12) {
+      std::snprintf(line, sizeof line, "; goal >= %.0fx on one core at 1e-4 s: %s", kRealTimeGoal,
+                    rtf >= kRealTimeGoal ? "met" : "NOT met");
+      os << line;
+    }
+    os << "\n";
   }
   return os.str();
 }

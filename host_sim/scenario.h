@@ -75,7 +75,12 @@ struct Summary {
   double sim_s = 0.0;
   double wall_s = 0.0;  // not deterministic: printed, never written to result files
   double cpu_s = 0.0;   // CPU time of the simulation loop's thread; not deterministic either
+  double timestep_s = 0.0;  // physics time step (the speed goal, >= 4x on one core, is at 1e-4 s)
 };
+
+// Issue 6 speed goal: the full simulation at a 1e-4 s time step at least this many times real time
+// on one core (thread CPU time).
+inline constexpr double kRealTimeGoal = 4.0;
 
 // Runs the scenario on a fresh simulation (post stand, wait for the hold, walk, wait for the exit,
 // hold). Never throws for daemon refusals: they land in Summary::problems.

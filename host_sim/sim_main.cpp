@@ -55,6 +55,7 @@ int run(int argc, char** argv) {
   bool no_plots = false;
   bool stand_only = false;
   bool list = false;
+  bool chain_model = false;
   double stand_s = 5.0;
   double noise_us = 0.0;
   double servo_lag_ms = 20.0;
@@ -97,6 +98,9 @@ int run(int argc, char** argv) {
   app.add_option("--i2c-fault-at", i2c_fault_at_s, "every I2C transfer NACKs from this simulated time (s)")
       ->check(CLI::Range(0.0, 1e5));
   app.add_option("--stop-at", stop_at_s, "send `stop` at this simulated time (s)")->check(CLI::Range(0.0, 1e5));
+  app.add_flag("--chain-model", chain_model,
+               "rods on the full passive-joint chains (MjcfOptions kChain, the broad-phase collision) instead of "
+               "the exact translating-rod model (the model before; ~1.4x slower per step)");
   app.add_flag("--list", list, "list the compiled-in gaits and exit");
   app.add_option("--frames", frames_dir, "render top and side views to DIR/top_NNNNN.png, DIR/side_NNNNN.png");
   app.add_option("--frame-every", frame_every_ticks, "--frames: one frame every N ticks (5 = 10 frames/s)")
@@ -150,6 +154,11 @@ int run(int argc, char** argv) {
   host_sim::SimulationConfig config = host_sim::default_simulation_config(robot);
   config.mjcf.timestep_s = timestep_s;
   config.mjcf.floor_friction = friction;
+  config.mjcf.visual_geoms = !frames_dir.empty();  // only the pictures need them
+  if (chain_model) {
+    config.mjcf.rod_mount = gait::mjcf::RodMount::kChain;
+    config.mjcf.explicit_contact_pairs = false;
+  }
   config.realtime = realtime;
   config.servos.pulse_noise_us = noise_us;
   config.servos.seed = seed;

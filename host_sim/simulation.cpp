@@ -96,6 +96,11 @@ SimulationConfig default_simulation_config(const gait::RobotDescription& robot) 
   c.core.safety.missed_deadline_limit = static_cast<int>(daemon.loop.overrun_streak_limit);
   c.core.safety.terminate_timeout_s = daemon.motion.stop_timeout_s;
   c.servos.deadband_rad = 0.5 * kPi / 180.0;  // the servo's own dead zone (thesis 4.2)
+  // The exact translating-rod model, foot-floor pairs, no visual geoms: ~1.4x faster per step
+  // than the chains (host_sim/README.md, "Speed", for the figures of both).
+  c.mjcf.rod_mount = gait::mjcf::RodMount::kSlides;
+  c.mjcf.explicit_contact_pairs = true;
+  c.mjcf.visual_geoms = false;  // crawl6-sim --frames turns them on
   return c;
 }
 

@@ -1,13 +1,16 @@
 // bench_sim: real-time factor of the full host simulation (daemon core + PCA9685 fake + servo
 // model + MuJoCo at 1e-4 s + per-tick recording) on one thread, against bare mj_step of the same
 // model in the same run (the physics floor), and the walking goals of issue 6. Goal: >= 4x real time.
+// The last line is the worst real-time factor of the 1e-4 s runs against that goal.
 //
 // Without a compiled-in crawl gait: the IK step-in-place TEST FIXTURE of tests/host_sim (the
 // stand pose alone would leave the solver idle and flatter the figure).
 // Wall time on a shared machine includes other processes; the thread CPU time is the one-core figure.
 // Then the issue 6 walking goals, each from its own run (3 cycles by default): the default crawl at
 // a 20 s and a 10 s cycle (and 20 s at a 2e-4 s time step), and every spin gait at its default cycle.
-// Usage: bench_sim [--cycles N]   (default 3)
+// --profile: MuJoCo's per-stage timers and the model sizes of both models, then exit.
+// --chain-model: the goal figures on the chains model (the one before the translating rods).
+// Usage: bench_sim [--cycles N] [--profile] [--chain-model]   (default 3 cycles)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -36,12 +39,27 @@ double wall_s() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
+// The model the scenarios run on: the simulation's default, or the chains (--chain-model).
+gait::mjcf::MjcfOptions model_options(const gait::RobotDescription& robot, bool chain) {
+  gait::mjcf::MjcfOptions o = host_sim::default_simulation_config(robot).mjcf;
+  if (chain) {  // the model before (same as MjcfOptions{} apart from the time step)
+    o.rod_mount = gait::mjcf::RodMount::kChain;
+    o.explicit_contact_pairs = false;
+    o.visual_geoms = true;
+  }
+  return o;
+}
+
+// Worst real-time factor (CPU) of the 1e-4 s runs, for the closing line.
+double g_worst_rtf = 1e9;
+
 // One scenario on a fresh simulation: its summary, and its speed against the bare physics.
 host_sim::Summary run(const gait::RobotDescription& robot, const tables::TableSet& set, host_sim::ScenarioConfig sc,
-                      double bare_us, double timestep_s = 1e-4) {
+                      double bare_us, bool chain, double timestep_s = 1e-4) {
   sc.settle_s = 0.5;
   sc.hold_after_s = 0.5;
   host_sim::SimulationConfig config = host_sim::default_simulation_config(robot);
+  config.mjcf = model_options(robot, chain);
   config.mjcf.timestep_s = timestep_s;
   host_sim::Simulation sim(config, set);
   const double c0 = thread_cpu_s(), w0 = wall_s();
@@ -49,23 +67,67 @@ host_sim::Summary run(const gait::RobotDescription& robot, const tables::TableSe
   const double cpu = thread_cpu_s() - c0, wall = wall_s() - w0;
   const double full_us = 1e6 * cpu / static_cast<double>(sim.physics_steps());
   std::printf("\n%s", host_sim::format_summary(s, false).c_str());
+  if (timestep_s == 1e-4) g_worst_rtf = std::min(g_worst_rtf, sim.time_s() / cpu);
   std::printf("speed:    %.1f s simulated, %lld steps: %.1f us/step CPU = %.2fx bare physics; real-time factor "
-              "%.2fx on one core (CPU time), %.2fx wall (goal >= 4x on one core at 1e-4 s) -> %s\n",
+              "%.2fx on one core (CPU time), %.2fx wall (goal >= %.0fx on one core at 1e-4 s) -> %s\n",
               sim.time_s(), static_cast<long long>(sim.physics_steps()), full_us, full_us / bare_us, sim.time_s() / cpu,
-              sim.time_s() / wall,
-              timestep_s != 1e-4 ? "other time step, for comparison" : sim.time_s() / cpu >= 4.0 ? "met" : "NOT met");
+              sim.time_s() / wall, host_sim::kRealTimeGoal,
+              timestep_s != 1e-4                              ? "other time step, for comparison"
+              : sim.time_s() / cpu >= host_sim::kRealTimeGoal ? "met"
+                                                              : "NOT met");
   return s;
+}
+
+// Monotonic (vDSO) for the stage timers: the thread CPU clock is a system call, ~0.5 us each.
+mjtNum timer_us() { return 1e6 * wall_s(); }
+
+// Per-stage CPU time of bare mj_step on `model` (MuJoCo's own timers through mjcb_time), with the
+// model's sizes: where the physics time goes.
+void profile(const char* label, host_sim::RobotModel& model, int steps) {
+  mjModel* m = model.model();
+  mjData* d = model.data();
+  mjcb_time = timer_us;
+  for (int i = 0; i < mjNTIMER; ++i) d->timer[i] = mjTimerStat{};
+  int nefc_max = 0, ncon_max = 0;
+  for (int i = 0; i < steps; ++i) {
+    mj_step(m, d);
+    nefc_max = std::max(nefc_max, d->nefc);
+    ncon_max = std::max(ncon_max, d->ncon);
+  }
+  mjcb_time = nullptr;
+  std::printf("profile %s: nbody %d, njnt %d, nv %d, ngeom %d (colliding %d), neq %d, ntendon %d, nefc <= %d, "
+              "ncon <= %d, solver iterations last step %d\n",
+              label, m->nbody, m->njnt, m->nv, m->ngeom,
+              static_cast<int>(std::count_if(m->geom_contype, m->geom_contype + m->ngeom, [](int c) { return c != 0; })) +
+                  static_cast<int>(std::count_if(m->geom_conaffinity, m->geom_conaffinity + m->ngeom,
+                                                 [](int c) { return c != 0; })),
+              m->neq, m->ntendon, nefc_max, ncon_max, d->solver_iter);
+  static const char* const kNames[mjNTIMER] = {"step", "forward", "inverse", "position", "velocity", "actuation",
+                                               "acceleration", "constraint", "pos_kinematics", "pos_inertia",
+                                               "pos_collision", "pos_make", "pos_project"};
+  const double step_us = d->timer[mjTIMER_STEP].duration / steps;
+  for (int i = 0; i < mjNTIMER; ++i) {
+    if (d->timer[i].number == 0) continue;
+    std::printf("  %-15s %7.2f us/step %5.1f%%\n", kNames[i], d->timer[i].duration / steps,
+                100 * d->timer[i].duration / steps / step_us);
+  }
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   std::int64_t cycles = 3;
+  bool profile_only = false;
+  bool chain = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--cycles") == 0 && i + 1 < argc) {
       cycles = std::atoll(argv[++i]);
+    } else if (std::strcmp(argv[i], "--profile") == 0) {
+      profile_only = true;
+    } else if (std::strcmp(argv[i], "--chain-model") == 0) {
+      chain = true;
     } else {
-      std::fprintf(stderr, "usage: bench_sim [--cycles N]\n");
+      std::fprintf(stderr, "usage: bench_sim [--cycles N] [--profile] [--chain-model]\n");
       return 2;
     }
   }
@@ -76,17 +138,42 @@ int main(int argc, char** argv) {
     const gait::Kinematics kin(robot);
     host_sim::MujocoErrorScope errors;
 
-    // Baseline: bare physics, actuators holding the standing pose, 2 s.
-    host_sim::RobotModel bare(robot, gait::mjcf::MjcfOptions{});
-    const int bare_steps = 20000;
-    double c0 = thread_cpu_s(), w0 = wall_s();
-    for (int i = 0; i < bare_steps; ++i) mj_step(bare.model(), bare.data());
-    const double bare_cpu = thread_cpu_s() - c0, bare_wall = wall_s() - w0;
-    const double bare_us = 1e6 * bare_cpu / bare_steps;
-    std::printf("bare mj_step (nv %d, %d equality rows, timestep %g s): %.1f us/step CPU (%.1f wall), "
-                "real-time factor %.2fx CPU\n",
-                bare.model()->nv, bare.model()->neq, bare.timestep_s(), bare_us, 1e6 * bare_wall / bare_steps,
-                bare_steps * bare.timestep_s() / bare_cpu);
+    // Baseline: bare physics, actuators holding the standing pose, the chains and the simulation's
+    // model in alternating 0.4 s slices (so both see the same load on a shared machine), 2 s each.
+    host_sim::RobotModel bare_models[2] = {host_sim::RobotModel(robot, model_options(robot, true)),
+                                           host_sim::RobotModel(robot, model_options(robot, false))};
+    const char* const bare_names[2] = {"chains (--chain-model)", "simulation model"};
+    double bare_cpu_s[2] = {0, 0}, bare_wall_s[2] = {0, 0};
+    const int slice_steps = 4000, slices = 5;
+    for (int r = 0; r < slices; ++r) {
+      for (int k = 0; k < 2; ++k) {
+        const double c0 = thread_cpu_s(), w0 = wall_s();
+        for (int i = 0; i < slice_steps; ++i) mj_step(bare_models[k].model(), bare_models[k].data());
+        bare_cpu_s[k] += thread_cpu_s() - c0;
+        bare_wall_s[k] += wall_s() - w0;
+      }
+    }
+    const int bare_steps = slice_steps * slices;
+    for (int k = 0; k < 2; ++k) {
+      const mjModel* m = bare_models[k].model();
+      std::printf("bare mj_step, %s (nv %d, %d equality rows, timestep %g s): %.1f us/step CPU (%.1f wall), "
+                  "real-time factor %.2fx CPU\n",
+                  bare_names[k], m->nv, m->neq, m->opt.timestep, 1e6 * bare_cpu_s[k] / bare_steps,
+                  1e6 * bare_wall_s[k] / bare_steps, bare_steps * m->opt.timestep / bare_cpu_s[k]);
+    }
+    std::printf("simulation model vs chains: %.2fx faster per step (same slices)\n", bare_cpu_s[0] / bare_cpu_s[1]);
+    const double bare_us = 1e6 * bare_cpu_s[chain ? 0 : 1] / bare_steps;
+    if (chain) std::printf("goal figures below on the CHAINS (--chain-model)\n");
+    {
+      gait::mjcf::MjcfOptions chain = host_sim::default_simulation_config(robot).mjcf;
+      chain.rod_mount = gait::mjcf::RodMount::kChain;
+      chain.explicit_contact_pairs = false;
+      host_sim::RobotModel before(robot, chain);
+      profile("chains (kChain, broad phase; crawl6-sim --chain-model)", before, 5000);
+      host_sim::RobotModel after(robot, host_sim::default_simulation_config(robot).mjcf);
+      profile("simulation default (kSlides, foot-floor pairs)", after, 5000);
+    }
+    if (profile_only) return 0;
 
     const tables::TableSet& builtin = tables::builtin_table_set();
     const std::string crawl = host_sim::default_gait_name(builtin);
@@ -97,7 +184,7 @@ int main(int argc, char** argv) {
       sc.gait = "step_in_place";
       sc.cycles = cycles;
       std::printf("no crawl gait compiled in: benchmarking the step-in-place TEST FIXTURE\n");
-      return run(robot, fixture.set, sc, bare_us).completed ? 0 : 1;
+      return run(robot, fixture.set, sc, bare_us, chain).completed ? 0 : 1;
     }
     bool ok = true;
     // Issue 6 goals: crawl >= 95% of the step per cycle at 20 s (and still stable at 10 s), spin
@@ -112,7 +199,7 @@ int main(int argc, char** argv) {
       sc.gait = crawl;
       sc.cycles = cycles;
       sc.period_s = period_s;
-      const host_sim::Summary s = run(robot, builtin, sc, bare_us, timestep_s);
+      const host_sim::Summary s = run(robot, builtin, sc, bare_us, chain, timestep_s);
       ok = ok && s.completed;
       const double step_m = std::hypot(s.commanded_step_m[0], s.commanded_step_m[1]);
       double worst = 1e9;
@@ -130,13 +217,16 @@ int main(int argc, char** argv) {
       host_sim::ScenarioConfig sc;
       sc.gait = g.name;
       sc.cycles = cycles;
-      const host_sim::Summary s = run(robot, builtin, sc, bare_us);
+      const host_sim::Summary s = run(robot, builtin, sc, bare_us, chain);
       ok = ok && s.completed;
       double worst = 1e9;
       for (const host_sim::CycleFigures& c : s.cycles) worst = std::min(worst, c.dyaw_rad / g.rotation_rad);
       std::printf("  goal spin >= 80%% of the table's rotation per cycle (%+.1f deg): worst cycle %.0f%% -> %s\n",
                   g.rotation_rad * 180 / 3.14159265358979323846, 100 * worst, worst >= 0.8 ? "met" : "NOT met");
     }
+    std::printf("\nreal-time factor of the full simulation at 1e-4 s, worst run: %.2fx on one core (CPU time); goal >= "
+                "%.0fx -> %s\n",
+                g_worst_rtf, host_sim::kRealTimeGoal, g_worst_rtf >= host_sim::kRealTimeGoal ? "met" : "NOT met");
     return ok ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_sim: %s\n", e.what());
