@@ -95,7 +95,7 @@ void profile(const char* label, host_sim::RobotModel& model, int steps) {
     ncon_max = std::max(ncon_max, d->ncon);
   }
   mjcb_time = nullptr;
-  std::printf("profile %s: nbody %d, njnt %d, nv %d, ngeom %d (colliding %d), neq %d, ntendon %d, nefc <= %d, "
+  std::printf("profile %s: nbody %d, njnt %d, nv %d, ngeom %d (in the broad phase %d), neq %d, ntendon %d, nefc <= %d, "
               "ncon <= %d, solver iterations last step %d\n",
               label, m->nbody, m->njnt, m->nv, m->ngeom,
               static_cast<int>(std::count_if(m->geom_contype, m->geom_contype + m->ngeom, [](int c) { return c != 0; })) +
@@ -165,13 +165,10 @@ int main(int argc, char** argv) {
     const double bare_us = 1e6 * bare_cpu_s[chain ? 0 : 1] / bare_steps;
     if (chain) std::printf("goal figures below on the CHAINS (--chain-model)\n");
     {
-      gait::mjcf::MjcfOptions chain = host_sim::default_simulation_config(robot).mjcf;
-      chain.rod_mount = gait::mjcf::RodMount::kChain;
-      chain.explicit_contact_pairs = false;
-      host_sim::RobotModel before(robot, chain);
-      profile("chains (kChain, broad phase; crawl6-sim --chain-model)", before, 5000);
-      host_sim::RobotModel after(robot, host_sim::default_simulation_config(robot).mjcf);
-      profile("simulation default (kSlides, foot-floor pairs)", after, 5000);
+      host_sim::RobotModel before(robot, model_options(robot, true));
+      profile("chains (kChain, broad phase, visual geoms; --chain-model)", before, 5000);
+      host_sim::RobotModel after(robot, model_options(robot, false));
+      profile("simulation default (kSlides, foot-floor pairs, no visual geoms)", after, 5000);
     }
     if (profile_only) return 0;
 
