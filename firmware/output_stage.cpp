@@ -105,6 +105,28 @@ void OutputStage::recalibrate(const ServoCalibration* cal) {
 
 hal::Status OutputStage::write(const double* angle_rad, const double* rate_rad_s, double dt_s, const bool* relaxed) {
   for (auto& b : burst_) b = hal::pca9685::ChannelCommand{};  // full_off by default
+  // Targets and velocities in counts of every servo with a usable angle, shaped together.
+  double target_counts[kServos] = {};
+  double velocity_counts[kServos] = {};
+  bool shaped[kServos] = {};
+  std::uint16_t proposed[kServos] = {};
+  for (std::size_t i = 0; i < kServos; ++i) {
+    if ((relaxed && relaxed[i]) || !std::isfinite(angle_rad[i])) continue;
+    const ServoCalibration& c = cal_[i];
+    const double a = std::clamp(angle_rad[i], c.min_angle_rad, c.max_angle_rad);
+    target_counts[i] = angle_to_pulse_us(c, a) / us_per_count_;
+    const double rate = std::isfinite(rate_rad_s[i]) ? rate_rad_s[i] : 0.0;
+    // Signed counts per tick: a reversed servo's pulse falls as its angle rises.
+    velocity_counts[i] = c.direction * rate * dt_s * c.us_per_rad / us_per_count_;
+    shaped[i] = true;
+  }
+  if (deadband_.steps == DeadbandSteps::synchronous) {
+    shape_group(shaper_, target_counts, velocity_counts, shaped, kServos, proposed);
+  } else {
+    for (std::size_t i = 0; i < kServos; ++i) {
+      if (shaped[i]) proposed[i] = shaper_[i].shape(target_counts[i], std::fabs(velocity_counts[i]));
+    }
+  }
   for (std::size_t i = 0; i < kServos; ++i) {
     const ServoCalibration& c = cal_[i];
     if (relaxed && relaxed[i]) {
@@ -114,14 +136,8 @@ hal::Status OutputStage::write(const double* angle_rad, const double* rate_rad_s
       continue;
     }
     std::uint16_t n = last_[i];  // a non-finite angle holds the last count...
-    if (!std::isfinite(angle_rad[i]) && !sent_[i]) continue;  // ...or stays off if there is none
-    if (std::isfinite(angle_rad[i])) {
-      const double a = std::clamp(angle_rad[i], c.min_angle_rad, c.max_angle_rad);
-      const double target_counts = angle_to_pulse_us(c, a) / us_per_count_;
-      const double rate = std::isfinite(rate_rad_s[i]) ? rate_rad_s[i] : 0.0;
-      const double motion_counts = std::fabs(rate * dt_s) * c.us_per_rad / us_per_count_;
-      n = shaper_[i].shape(target_counts, motion_counts);
-    }
+    if (!shaped[i] && !sent_[i]) continue;  // ...or stays off if there is none
+    if (shaped[i]) n = proposed[i];
     // Hard limits after every other stage: joint window, then servo_map's pulse clamp.
     n = std::clamp(n, lo_[i], hi_[i]);
     n = pulse_us_to_counts(c, counts_to_pulse_us(n, period_us_), period_us_);

@@ -4,7 +4,8 @@
 // 50 Hz = 0.44 deg at ~637 us/rad, nearly the servo's 0.5 deg dead zone, so the smallest step
 // a servo takes is 2 counts (0.88 deg). At 300 Hz a count is 0.81 us (0.07 deg) and the step
 // is the dead zone itself; bench_daemon measures mean tracking error 0.22 deg (50 Hz) vs
-// 0.15 deg (300 Hz) with shaping. Only digital servos accept 200-333 Hz frames; an analogue
+// 0.15 deg (300 Hz) with each servo shaped on its own, 0.25 vs 0.16 deg with synchronous steps
+// (the default, firmware/deadband.h). Only digital servos accept 200-333 Hz frames; an analogue
 // servo driven that fast overheats or jitters, so raise it only for servos rated for it.
 #pragma once
 
@@ -33,7 +34,8 @@ class OutputStage {
   OutputStage& operator=(const OutputStage&) = delete;
 
   // One tick: angles (rad) and their rates (rad/s) of servos 1..6 over dt_s. Order of the
-  // stages: joint-limit clamp -> pulse line -> deadband shaping in counts -> final clamp into
+  // stages: joint-limit clamp -> pulse line -> deadband shaping in counts (all six servos
+  // together when DeadbandConfig::steps is synchronous) -> final clamp into
   // the count window (joint limits AND calibrated pulse limits, rounded inward) ->
   // servo_map's pulse_us_to_counts clamp -> one burst over the channel span (channels in the
   // span that no servo uses are held full-off). A non-finite angle repeats the servo's last

@@ -232,7 +232,7 @@ struct Tracking {
 
 // Walks the wave for `cycles` cycles at period_s with a deadband servo model on every channel,
 // comparing the servo's setpoint angle with the continuous commanded trajectory.
-Tracking track(bool shaping, double pwm_hz, double period_s, int cycles) {
+Tracking track(bool shaping, firmware::DeadbandSteps steps, double pwm_hz, double period_s, int cycles) {
   test::WaveFixture f;
   test::CoreRig rig(pwm_hz);
   // The rig's tight pulse limits on servos 3 and 6 would clip the wave; here only the deadband
@@ -243,6 +243,7 @@ Tracking track(bool shaping, double pwm_hz, double period_s, int cycles) {
   }
   firmware::CoreConfig cfg;
   cfg.deadband.shaping = shaping;
+  cfg.deadband.steps = steps;
   firmware::RtCore core(f.set, rig.cal, rig.driver, cfg, firmware::SafetyLines{});
   const double upc = rig.driver.period_us() / hal::pca9685::kCountsPerPeriod;
   std::vector<firmware::DeadbandServoModel> servo;
@@ -294,16 +295,23 @@ Tracking track(bool shaping, double pwm_hz, double period_s, int cycles) {
 
 void bench_deadband() {
   std::printf("deadband 0.5 deg servo model, wave fixture, 2 cycles at 20 s (thesis pace), error = servo\n"
-              "setpoint - commanded trajectory, sampled 10x per tick over all six servos:\n");
+              "setpoint - commanded trajectory, sampled 10x per tick over all six servos; shaped = the\n"
+              "servos' staircases on their own (independent) or stepping in the same ticks (synchronous):\n");
+  using firmware::DeadbandSteps;
   for (double pwm : {50.0, 300.0}) {
-    const Tracking nv = track(false, pwm, 20.0, 2);
-    const Tracking sh = track(true, pwm, 20.0, 2);
-    for (const auto& [name, t] : {std::pair<const char*, const Tracking&>{"naive ", nv}, {"shaped", sh}}) {
+    const Tracking nv = track(false, DeadbandSteps::independent, pwm, 20.0, 2);
+    const Tracking in = track(true, DeadbandSteps::independent, pwm, 20.0, 2);
+    const Tracking sy = track(true, DeadbandSteps::synchronous, pwm, 20.0, 2);
+    for (const auto& [name, t] : {std::pair<const char*, const Tracking&>{"naive      ", nv},
+                                  {"independent", in},
+                                  {"synchronous", sy}}) {
       std::printf("  PWM %3.0f Hz  %s: mean %+.4f  along motion %+.4f  mean|e| %.4f  max %.4f deg  steps %4u  rest moves %u\n",
                   pwm, name, t.mean_deg, t.lead_deg, t.mean_abs_deg, t.max_abs_deg, t.accepted, t.rest_moves);
     }
-    std::printf("  PWM %3.0f Hz  shaped/naive: mean|e| %.2fx, max %.2fx\n", pwm, sh.mean_abs_deg / nv.mean_abs_deg,
-                sh.max_abs_deg / nv.max_abs_deg);
+    for (const auto& [name, t] : {std::pair<const char*, const Tracking&>{"independent", in}, {"synchronous", sy}}) {
+      std::printf("  PWM %3.0f Hz  %s/naive: mean|e| %.2fx, max %.2fx\n", pwm, name, t.mean_abs_deg / nv.mean_abs_deg,
+                  t.max_abs_deg / nv.max_abs_deg);
+    }
   }
 }
 
@@ -341,11 +349,14 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--loop-seconds") == 0 && i + 1 < argc) {
       loop_s = std::atof(argv[++i]);
+    } else if (std::strcmp(argv[i], "--deadband-only") == 0) {
+      bench_deadband();
+      return 0;
     } else if (std::strcmp(argv[i], "--ticks-only") == 0 && i + 1 < argc) {
       ticks_only(std::atoi(argv[++i]));
       return 0;
     } else {
-      std::fprintf(stderr, "usage: bench_daemon [--loop-seconds S] | --ticks-only N\n");
+      std::fprintf(stderr, "usage: bench_daemon [--loop-seconds S] | --ticks-only N | --deadband-only\n");
       return 2;
     }
   }
