@@ -73,6 +73,10 @@ DaemonConfig parse_daemon_config(const std::string& text, const std::string& fil
   {
     Section s = root.table("motion");
     c.motion.deadband_deg = s.number("deadband_deg", 0, B::kMaxDeadbandDeg, c.motion.deadband_deg);
+    c.motion.deadband_steps = s.choice("deadband_steps", {"synchronous", "independent"},
+                                       to_string(c.motion.deadband_steps)) == std::string("independent")
+                                  ? DeadbandSteps::independent
+                                  : DeadbandSteps::synchronous;
     c.motion.slew_limit_deg_per_tick = s.number("slew_limit_deg_per_tick", B::kMinSlewDegPerTick,
                                                 B::kMaxSlewDegPerTick, c.motion.slew_limit_deg_per_tick);
     c.motion.stop_timeout_s = s.number("stop_timeout_s", B::kMinStopTimeoutS, B::kMaxStopTimeoutS,
@@ -137,7 +141,7 @@ std::string summarize(const DaemonConfig& c) {
     << ", pwm " << c.pwm.freq_hz << " Hz (osc " << c.pwm.oscillator_hz / 1e6 << " MHz)"
     << ", loop " << c.loop.rate_hz << " Hz (overrun streak " << c.loop.overrun_streak_limit << ", fifo "
     << c.loop.rt_priority << ")"
-    << ", deadband " << c.motion.deadband_deg << " deg, slew " << c.motion.slew_limit_deg_per_tick
+    << ", deadband " << c.motion.deadband_deg << " deg (" << to_string(c.motion.deadband_steps) << " steps), slew " << c.motion.slew_limit_deg_per_tick
     << " deg/tick, stop timeout " << c.motion.stop_timeout_s << " s";
   gpio("estop", c.estop);
   gpio("power", c.power_enable);

@@ -445,6 +445,7 @@ Inputs load_inputs(const std::string& config_path, const std::string& calibratio
   const fw::DaemonConfig& c = in.config;
   in.core.controller.max_slew_rad_per_s = c.motion.slew_limit_deg_per_tick / kDegPerRad * c.loop.rate_hz;
   in.core.deadband.deadband_rad = c.motion.deadband_deg / kDegPerRad;
+  in.core.deadband.steps = c.motion.deadband_steps;
   in.core.safety.i2c_retry_budget = static_cast<int>(c.i2c.retry_budget);
   in.core.safety.missed_deadline_limit = static_cast<int>(c.loop.overrun_streak_limit);
   in.core.safety.terminate_timeout_s = c.motion.stop_timeout_s;

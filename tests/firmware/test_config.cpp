@@ -28,6 +28,7 @@ void only_the_robot_hash_is_required(void**) {
   assert_true(c.pwm.freq_hz == 50.0);
   assert_true(c.loop.rate_hz == 50.0);
   assert_true(c.motion.deadband_deg == 0.5);
+  assert_true(c.motion.deadband_steps == crawl6::firmware::DeadbandSteps::synchronous);
   assert_false(c.estop.enabled);
   assert_true(c.estop.active_low);          // e-stop input defaults to active-low
   assert_false(c.power_enable.active_low);  // outputs to active-high
@@ -41,7 +42,7 @@ void reads_every_section(void**) {
       "[i2c]\ndevice = \"/dev/i2c-1\"\naddress = 0x41\nretry_budget = 7\n"
       "[pwm]\noscillator_hz = 25.3e6\nfreq_hz = 200\n"
       "[loop]\nrate_hz = 100.0\noverrun_streak_limit = 9\n"
-      "[motion]\ndeadband_deg = 0.25\nslew_limit_deg_per_tick = 1.5\nstop_timeout_s = 30\n"
+      "[motion]\ndeadband_deg = 0.25\ndeadband_steps = \"independent\"\nslew_limit_deg_per_tick = 1.5\nstop_timeout_s = 30\n"
       "[gpio.estop]\nenabled = true\nchip = \"gpiochip0\"\nline = \"28\"\nactive_level = \"high\"\nbias = \"pull-up\"\n"
       "[gpio.status_led]\nenabled = true\nchip = \"/dev/gpiochip2\"\nline = \"LED\"\nactive_level = \"low\"\n" +
           kRobot +
@@ -55,6 +56,7 @@ void reads_every_section(void**) {
   assert_true(c.loop.rate_hz == 100.0);
   assert_int_equal(c.loop.overrun_streak_limit, 9);
   assert_true(c.motion.slew_limit_deg_per_tick == 1.5);
+  assert_true(c.motion.deadband_steps == crawl6::firmware::DeadbandSteps::independent);
   assert_true(c.motion.stop_timeout_s == 30.0);
   assert_true(c.estop.enabled);
   assert_false(c.estop.active_low);
@@ -76,6 +78,8 @@ void out_of_range_names_file_key_and_range(void**) {
   expect_error("[i2c]\naddress = 0x80\n" + kRobot, std::string(kFile) + ": i2c.address: 128 is outside [8, 119]");
   expect_error("[i2c]\nretry_budget = -1\n" + kRobot, std::string(kFile) + ": i2c.retry_budget: -1 is outside [0, 10]");
   expect_error("[motion]\ndeadband_deg = 6\n" + kRobot, std::string(kFile) + ": motion.deadband_deg: 6 is outside [0, 5]");
+  expect_error("[motion]\ndeadband_steps = \"together\"\n" + kRobot,
+               std::string(kFile) + ": motion.deadband_steps: \"together\" is not one of \"synchronous\", \"independent\"");
   expect_error("[motion]\nslew_limit_deg_per_tick = 0\n" + kRobot,
                std::string(kFile) + ": motion.slew_limit_deg_per_tick: 0 is outside [0.01, 30]");
   expect_error("[loop]\nrate_hz = nan\n" + kRobot, std::string(kFile) + ": loop.rate_hz: nan is not a finite number");
