@@ -295,9 +295,12 @@ double max_lift_m(const host_sim::Simulation& sim) {
   return lift;
 }
 
-void step_fixture_cycle_lifts_each_foot_stays_upright_and_ends_standing_on_four_feet(void**) {
-  host_sim::MujocoErrorScope errors;
-  host_sim::Simulation sim(hil_config(), fixture().set);
+// The fixture's bounds on the robot's end position and the worst foot-centre travel while down.
+// The fixture balances with a margin of only ~lift / 2, and its drift depends on the model: with
+// crawl6d's synchronous deadband steps (8b04a06) measured 0.6 mm and 5.7 mm on the chains, 5.5 mm
+// and 9.0 mm on the translating rods (the simulation's model), contact point sliding 11.1 / 13.0 mm.
+void check_step_fixture_cycle(const host_sim::SimulationConfig& config, double max_drift_m, double max_slip_m) {
+  host_sim::Simulation sim(config, fixture().set);
   host_sim::ScenarioConfig sc;
   sc.gait = "step_in_place";
   sc.cycles = 1;
@@ -320,14 +323,25 @@ void step_fixture_cycle_lifts_each_foot_stays_upright_and_ends_standing_on_four_
   }
   assert_true(s.ended_all_feet_down);
   assert_string_equal(s.end_state.c_str(), "standing/hold");
-  // In place: the robot ends where it started (slip only; 4.4 mm at most with the 20 ms servo
-  // response, 15 mm when every deadband stair was a full-torque jump). The worst foot's centre
-  // travel while down: 10.8 mm on the translating-rod model (5.2 mm on the chains, --chain-model),
-  // its contact point sliding the same on both (11.7 / 11.0 mm).
-  assert_true(std::hypot(s.total_dx_m, s.total_dy_m) < 5e-3);
-  assert_true(s.max_foot_slip_m < 15e-3);
+  // In place: the robot ends where it started (slip only; on the chains 4.4 mm at most with the
+  // 20 ms servo response and independent deadband steps, 15 mm when every deadband stair was a
+  // full-torque jump).
+  std::printf("end position off by %.1f mm (bound %.1f), worst slip %.1f mm (bound %.1f)\n",
+              1e3 * std::hypot(s.total_dx_m, s.total_dy_m), 1e3 * max_drift_m, 1e3 * s.max_foot_slip_m, 1e3 * max_slip_m);
+  assert_true(std::hypot(s.total_dx_m, s.total_dy_m) < max_drift_m);
+  assert_true(s.max_foot_slip_m < max_slip_m);
   assert_true(s.max_foot_slid_m < 25e-3);  // contact-point sliding over the whole run: 11.4 mm measured
   assert_true(s.max_foot_space_error_m < 5e-3);
+}
+
+void step_fixture_cycle_lifts_each_foot_stays_upright_and_ends_standing_on_four_feet(void**) {
+  host_sim::MujocoErrorScope errors;
+  check_step_fixture_cycle(hil_config(), 8e-3, 15e-3);
+  // The chains (crawl6-sim --chain-model) keep the tighter bounds.
+  host_sim::SimulationConfig chains = hil_config();
+  chains.mjcf.rod_mount = gait::mjcf::RodMount::kChain;
+  chains.mjcf.explicit_contact_pairs = false;
+  check_step_fixture_cycle(chains, 5e-3, 8e-3);
 }
 
 void stop_mid_step_finishes_at_a_transition_point_with_all_feet_down(void**) {
