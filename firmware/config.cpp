@@ -74,9 +74,9 @@ DaemonConfig parse_daemon_config(const std::string& text, const std::string& fil
     Section s = root.table("motion");
     c.motion.deadband_deg = s.number("deadband_deg", 0, B::kMaxDeadbandDeg, c.motion.deadband_deg);
     c.motion.deadband_steps = s.choice("deadband_steps", {"synchronous", "independent"},
-                                       to_string(c.motion.deadband_steps)) == std::string("independent")
-                                  ? DeadbandSteps::independent
-                                  : DeadbandSteps::synchronous;
+                                       to_string(c.motion.deadband_steps)) == std::string("synchronous")
+                                  ? DeadbandSteps::synchronous
+                                  : DeadbandSteps::independent;
     c.motion.slew_limit_deg_per_tick = s.number("slew_limit_deg_per_tick", B::kMinSlewDegPerTick,
                                                 B::kMaxSlewDegPerTick, c.motion.slew_limit_deg_per_tick);
     c.motion.stop_timeout_s = s.number("stop_timeout_s", B::kMinStopTimeoutS, B::kMaxStopTimeoutS,

@@ -60,9 +60,9 @@ struct DaemonConfig {
 
   struct Motion {
     double deadband_deg = 0.5;             // servo ignores a change smaller than this
-    // synchronous: servos due a deadband step take it in the same tick (less stance-foot
-    // sliding in host_sim); independent: each servo's staircase on its own (firmware/deadband.h).
-    DeadbandSteps deadband_steps = DeadbandSteps::synchronous;
+    // independent (default): each servo's staircase on its own, the tighter tracking;
+    // synchronous: servos due a step take it in the same tick (less sliding, more overshoot).
+    DeadbandSteps deadband_steps = DeadbandSteps::independent;
     double slew_limit_deg_per_tick = 2.0;  // largest commanded step between ticks (ramps)
     double stop_timeout_s = 30.0;          // SIGTERM: reach a transition point within this
   } motion;

@@ -48,7 +48,7 @@ struct DeadbandConfig {
   double deadband_rad = 0.5 * 3.14159265358979323846 / 180.0;  // servo dead zone, 0..5 deg
   double margin_rad = 0.05 * 3.14159265358979323846 / 180.0;   // extra so a step is surely taken
   bool shaping = true;  // false: send round(target) every tick (the naive baseline)
-  DeadbandSteps steps = DeadbandSteps::synchronous;
+  DeadbandSteps steps = DeadbandSteps::independent;
 };
 bool validate(const DeadbandConfig& config, std::string* why);
 

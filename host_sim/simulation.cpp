@@ -91,6 +91,7 @@ SimulationConfig default_simulation_config(const gait::RobotDescription& robot) 
   c.loop_rate_hz = daemon.loop.rate_hz;
   c.pwm_freq_hz = daemon.pwm.freq_hz;
   c.core.deadband.deadband_rad = daemon.motion.deadband_deg * kPi / 180.0;
+  c.core.deadband.steps = daemon.motion.deadband_steps;
   c.core.controller.max_slew_rad_per_s = daemon.motion.slew_limit_deg_per_tick * kPi / 180.0 * daemon.loop.rate_hz;
   c.core.safety.i2c_retry_budget = static_cast<int>(daemon.i2c.retry_budget);
   c.core.safety.missed_deadline_limit = static_cast<int>(daemon.loop.overrun_streak_limit);

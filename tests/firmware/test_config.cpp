@@ -28,7 +28,7 @@ void only_the_robot_hash_is_required(void**) {
   assert_true(c.pwm.freq_hz == 50.0);
   assert_true(c.loop.rate_hz == 50.0);
   assert_true(c.motion.deadband_deg == 0.5);
-  assert_true(c.motion.deadband_steps == crawl6::firmware::DeadbandSteps::synchronous);
+  assert_true(c.motion.deadband_steps == crawl6::firmware::DeadbandSteps::independent);
   assert_false(c.estop.enabled);
   assert_true(c.estop.active_low);          // e-stop input defaults to active-low
   assert_false(c.power_enable.active_low);  // outputs to active-high

@@ -28,7 +28,7 @@ stage="$work/out/stage"
 for lib in $(for b in "$stage/usr/sbin/crawl6d" "$stage/usr/bin/crawl6ctl"; do readelf -d "$b"; done |
              sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p' | sort -u); do
   case $lib in
-    libc.so.6|libm.so.6) pkg=libc6 ;;
+    libc.so.6|libm.so.6|ld-linux-armhf.so.3) pkg=libc6 ;;  # ld.so: -fstack-protector's guard lives there on ARM
     libstdc++.so.6) pkg=libstdc++6 ;;
     libgcc_s.so.1) pkg=libgcc-s1 ;;
     libgpiod.so.2) pkg=libgpiod2 ;;
