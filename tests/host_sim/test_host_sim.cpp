@@ -297,8 +297,9 @@ double max_lift_m(const host_sim::Simulation& sim) {
 
 // The fixture's bounds on the robot's end position and the worst foot-centre travel while down.
 // The fixture balances with a margin of only ~lift / 2, and its drift depends on the model: with
-// crawl6d's synchronous deadband steps (8b04a06) measured 0.6 mm and 5.7 mm on the chains, 5.5 mm
-// and 9.0 mm on the translating rods (the simulation's model), contact point sliding 11.1 / 13.0 mm.
+// the (optional) synchronous deadband steps measured 0.6 mm and 5.7 mm on the chains, 5.5 mm
+// and 9.0 mm on the translating rods (the simulation's model), contact point sliding 11.1 / 13.0 mm;
+// with the default independent steps the rods measured 10.8 mm of slip.
 void check_step_fixture_cycle(const host_sim::SimulationConfig& config, double max_drift_m, double max_slip_m) {
   host_sim::Simulation sim(config, fixture().set);
   host_sim::ScenarioConfig sc;
