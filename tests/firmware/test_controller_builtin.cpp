@@ -1,6 +1,7 @@
 // The state machine on the gait tables crawl6d really links: wherever a stop, a SIGTERM park or
-// a switch to another gait comes, it ends on a transition point that has an exit (some compiled
-// gaits have transition points without one), and walking resumes from exactly the stand pose.
+// a switch to another gait comes, it ends on a transition point that has an exit (every compiled
+// gait has one at each transition point today; the check holds for tables that do not), and
+// walking resumes from exactly the stand pose.
 #include <cmath>
 #include <cstdio>
 #include <cstring>

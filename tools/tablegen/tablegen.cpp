@@ -209,6 +209,27 @@ std::string text(const json& j, const std::string& key, const std::string& where
   return j[key].get<std::string>();
 }
 
+// `p` as an [x, y] pair of numbers in m; `error` names the key and what it must be.
+search::Vec2 xy(const json& p, const std::string& error) {
+  if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number()) throw std::runtime_error(error);
+  return {p[0].get<double>(), p[1].get<double>()};
+}
+
+search::Vec2 xy(const json& j, const std::string& key, const std::string& error) {
+  if (!j.contains(key)) throw std::runtime_error(error);
+  return xy(j[key], error);
+}
+
+// `key` of `j` as four [x, y] feet, foot 1 first; `prefix` is the error's "<file>: " or "<where>.".
+std::array<search::Vec2, search::kFeet> feet_xy(const json& j, const std::string& key, const std::string& prefix) {
+  if (!j.contains(key) || !j[key].is_array() || j[key].size() != search::kFeet)
+    throw std::runtime_error(prefix + key + ": four [x, y] pairs");
+  std::array<search::Vec2, search::kFeet> feet{};
+  for (std::size_t f = 0; f < feet.size(); ++f)
+    feet[f] = xy(j[key][f], prefix + key + "[" + std::to_string(f) + "]: [x, y] in m");
+  return feet;
+}
+
 std::string ident(const std::string& name) {
   std::string out = "k";
   bool up = true;
@@ -414,14 +435,7 @@ Selection selection_from_json(const std::string& text_in, const std::string& sou
   if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != 1)
     throw std::runtime_error(source + ": version: only version 1 is understood");
   s.robot_hash = text(j, "robot_hash", source);
-  if (!j.contains("home_feet_m") || !j["home_feet_m"].is_array() || j["home_feet_m"].size() != 4)
-    throw std::runtime_error(source + ": home_feet_m: four [x, y] pairs");
-  for (int f = 0; f < 4; ++f) {
-    const json& p = j["home_feet_m"][f];
-    if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number())
-      throw std::runtime_error(source + ": home_feet_m[" + std::to_string(f) + "]: [x, y] in m");
-    s.home_feet_m[f] = {p[0].get<double>(), p[1].get<double>()};
-  }
+  s.home_feet_m = feet_xy(j, "home_feet_m", source + ": ");
   if (!j.contains("gaits") || !j["gaits"].is_array() || j["gaits"].empty())
     throw std::runtime_error(source + ": gaits: missing or empty");
   for (std::size_t i = 0; i < j["gaits"].size(); ++i) {
@@ -440,24 +454,13 @@ Selection selection_from_json(const std::string& text_in, const std::string& sou
     } catch (const std::invalid_argument& ex) {
       throw std::runtime_error(w + ".sequence: " + ex.what());
     }
-    if (!e.contains("initial_feet_m") || !e["initial_feet_m"].is_array() || e["initial_feet_m"].size() != 4)
-      throw std::runtime_error(w + ".initial_feet_m: four [x, y] pairs");
-    for (int f = 0; f < 4; ++f) {
-      const json& p = e["initial_feet_m"][f];
-      if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number())
-        throw std::runtime_error(w + ".initial_feet_m[" + std::to_string(f) + "]: [x, y] in m");
-      g.initial_feet_m[f] = {p[0].get<double>(), p[1].get<double>()};
-    }
+    g.initial_feet_m = feet_xy(e, "initial_feet_m", w + ".");
     if (g.spin) {
       g.beta_rad = number(e, "beta_rad", w);
       if (g.beta_rad == 0.0 || std::fabs(g.beta_rad) > kPi / 4) throw std::runtime_error(w + ".beta_rad: must be in (0, pi/4] in magnitude");
-      if (!e.contains("centre_m") || !e["centre_m"].is_array() || e["centre_m"].size() != 2)
-        throw std::runtime_error(w + ".centre_m: [x, y] rotation centre in m");
-      g.spin_centre_m = {e["centre_m"][0].get<double>(), e["centre_m"][1].get<double>()};
+      g.spin_centre_m = xy(e, "centre_m", w + ".centre_m: [x, y] rotation centre in m");
     } else {
-      if (!e.contains("step_m") || !e["step_m"].is_array() || e["step_m"].size() != 2)
-        throw std::runtime_error(w + ".step_m: [x, y] in m");
-      g.step_m = {e["step_m"][0].get<double>(), e["step_m"][1].get<double>()};
+      g.step_m = xy(e, "step_m", w + ".step_m: [x, y] in m");
     }
     g.lift_height_m = number(e, "lift_height_m", w);
     if (!(g.lift_height_m > 0.0 && g.lift_height_m <= 0.1)) throw std::runtime_error(w + ".lift_height_m: must be in (0, 0.1]");
