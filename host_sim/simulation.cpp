@@ -184,7 +184,7 @@ std::int64_t Simulation::run_ticks(std::int64_t n) {
   const double cpu0_s = thread_cpu_s();
   std::int64_t ran = 0;
   for (std::int64_t i = 0; i < n; ++i) {
-    if (loop_->run(body_, nullptr, 1) != 1) break;
+    if (stop_requested_ || loop_->run(body_, nullptr, 1) != 1) break;
     ++ran;
     if (core_->finished()) break;
   }

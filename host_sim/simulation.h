@@ -119,7 +119,7 @@ class Simulation {
   const std::vector<std::string>& refused() const { return refused_; }
 
   // Runs n daemon ticks, each followed by one tick period of physics. Returns ticks run (fewer when
-  // the core finished, e.g. after SIGTERM).
+  // the core finished, e.g. after SIGTERM, or after request_stop()).
   std::int64_t run_ticks(std::int64_t n);
   // Runs until a sample satisfies `done` or max_ticks ran; true when `done` was met.
   template <typename Pred>
@@ -137,6 +137,10 @@ class Simulation {
   const std::vector<Sample>& samples() const { return samples_; }
   // Called after each sample is recorded (e.g. to render a frame); must not change the simulation.
   void set_on_sample(std::function<void(const Sample&)> hook) { on_sample_ = std::move(hook); }
+  // Ends the run early (e.g. from the sample hook, the viewer's window closed): run_ticks runs no
+  // further tick. The samples so far stay as they are.
+  void request_stop() { stop_requested_ = true; }
+  bool stop_requested() const { return stop_requested_; }
   double wall_s() const { return wall_s_; }  // wall time spent in run_ticks (not part of results)
   double cpu_s() const { return cpu_s_; }    // CPU time of the calling thread in run_ticks (ditto)
 
@@ -191,6 +195,7 @@ class Simulation {
   std::vector<std::string> refused_;
   std::vector<Sample> samples_;
   std::function<void(const Sample&)> on_sample_;
+  bool stop_requested_ = false;
   std::chrono::steady_clock::time_point wall0_;
   double wall_s_ = 0.0;
   double cpu_s_ = 0.0;
