@@ -47,12 +47,13 @@ target_include_directories(crawl6_cli11 SYSTEM INTERFACE ${CLI11_INCLUDE_DIR})
 
 enable_testing()
 
-# crawl6_add_test(NAME SOURCES a.cpp ... [LIBS l ...] [WRAP sym ...] [HOST_ONLY])
+# crawl6_add_test(NAME SOURCES a.cpp ... [LIBS l ...] [WRAP sym ...] [HOST_ONLY] [RUN_WITH cmd ...])
 # A CMocka test executable registered with CTest. When cross compiling, CTest runs it
 # through CMAKE_CROSSCOMPILING_EMULATOR (qemu-arm, see toolchain.cmake).
 # WRAP adds -Wl,--wrap=sym so the test can define __wrap_sym mocks.
+# RUN_WITH runs the test through a wrapper command (e.g. xvfb-run -a for a display).
 function(crawl6_add_test name)
-  cmake_parse_arguments(T "HOST_ONLY" "" "SOURCES;LIBS;WRAP;LABELS" ${ARGN})
+  cmake_parse_arguments(T "HOST_ONLY" "" "SOURCES;LIBS;WRAP;LABELS;RUN_WITH" ${ARGN})
   if(T_HOST_ONLY AND CMAKE_CROSSCOMPILING)
     return()
   endif()
@@ -62,7 +63,11 @@ function(crawl6_add_test name)
   foreach(sym IN LISTS T_WRAP)
     target_link_options(${name} PRIVATE "-Wl,--wrap=${sym}")
   endforeach()
-  add_test(NAME ${name} COMMAND ${name})
+  if(T_RUN_WITH)
+    add_test(NAME ${name} COMMAND ${T_RUN_WITH} $<TARGET_FILE:${name}>)
+  else()
+    add_test(NAME ${name} COMMAND ${name})
+  endif()
   set_tests_properties(${name} PROPERTIES TIMEOUT 300
                        ENVIRONMENT "CRAWL6_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
   if(T_LABELS)

@@ -34,6 +34,15 @@ else()
   message(STATUS "crawl6-sim: no EGL/zlib: --frames not available")
 endif()
 
+# Interactive window (--view): GLFW 3.3 (X11/GLX; Mesa's llvmpipe also draws under Xvfb), when found.
+find_package(glfw3 3.3 QUIET)
+if(glfw3_FOUND)
+  add_library(crawl6_host_sim_view STATIC viewer.cpp)
+  target_link_libraries(crawl6_host_sim_view PUBLIC crawl6_host_sim PRIVATE glfw)
+else()
+  message(STATUS "crawl6-sim: no GLFW (libglfw3-dev): --view not available")
+endif()
+
 # crawl6-sim plays the table set compiled into crawl6d: the generated one (crawl6_tables_builtin)
 # when tables/ provides it, else the daemon's stand-only set. tables/ is configured after
 # firmware/ (CMakeLists order: tables after firmware), hence the generator expression, as crawl6d.
@@ -45,6 +54,10 @@ if(TARGET crawl6d_stand_only_tables)
   if(TARGET crawl6_host_sim_render)
     target_link_libraries(crawl6-sim PRIVATE crawl6_host_sim_render)
     target_compile_definitions(crawl6-sim PRIVATE CRAWL6_SIM_FRAMES=1)
+  endif()
+  if(TARGET crawl6_host_sim_view)
+    target_link_libraries(crawl6-sim PRIVATE crawl6_host_sim_view)
+    target_compile_definitions(crawl6-sim PRIVATE CRAWL6_SIM_VIEW=1)
   endif()
 else()
   message(STATUS "crawl6-sim: no compiled-in table set target (crawl6d_stand_only_tables) yet; not built")

@@ -19,6 +19,9 @@
 #ifdef CRAWL6_SIM_FRAMES
 #include "host_sim/render.h"
 #endif
+#ifdef CRAWL6_SIM_VIEW
+#include "host_sim/viewer.h"
+#endif
 
 namespace {
 
@@ -107,19 +110,45 @@ int run(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   app.add_flag("--video", video, "assemble the --frames into DIR/top.mp4 and DIR/side.mp4 with ffmpeg");
-  app.add_flag("--view", view, "interactive MuJoCo window (not available in this build: no viewer, no GLFW)");
+  app.add_flag("--view", view,
+               "interactive MuJoCo window on the run (needs a display and a build with GLFW), paced to the wall "
+               "clock; camera follows the robot: left drag rotates, right drag pans, scroll zooms; Space pauses, "
+               "Esc or closing the window ends the run early (outputs still written, the summary says so)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
 
+  // --view: checked before anything runs. CRAWL6_SIM_VIEW_CLOSE_AT (simulated s) closes the
+  // window as a user would (the tests' scripted close).
+  double view_close_at_s = -1.0;
   if (view) {
+#ifndef CRAWL6_SIM_VIEW
     std::fprintf(stderr,
-                 "crawl6-sim: --view is not available in this build: libmujoco-dev 2.2.2 ships the UI library "
-                 "(mjui.h) but no viewer program, and a window of our own would need GLFW (libglfw3-dev, not a "
-                 "dependency) and an X display; use --frames DIR [--video] for pictures and an MP4\n");
+                 "crawl6-sim: --view is not available in this build: it was built without GLFW (install "
+                 "libglfw3-dev and reconfigure); use --frames DIR [--video] for pictures and an MP4\n");
     return 2;
+#else
+    if (!host_sim::display_named()) {
+      std::fprintf(stderr,
+                   "crawl6-sim: --view needs a display (neither DISPLAY nor WAYLAND_DISPLAY is set); for headless "
+                   "runs use --frames DIR [--video]\n");
+      return 2;
+    }
+    if (!frames_dir.empty()) {
+      std::fprintf(stderr, "crawl6-sim: --view and --frames cannot be combined (one OpenGL context each); pick one\n");
+      return 2;
+    }
+    if (const char* env = std::getenv("CRAWL6_SIM_VIEW_CLOSE_AT")) {
+      char* end = nullptr;
+      view_close_at_s = std::strtod(env, &end);
+      if (end == env || *end != '\0' || !(view_close_at_s >= 0)) {
+        std::fprintf(stderr, "crawl6-sim: CRAWL6_SIM_VIEW_CLOSE_AT='%s': expected simulated seconds >= 0\n", env);
+        return 2;
+      }
+    }
+#endif
   }
 #ifndef CRAWL6_SIM_FRAMES
   if (!frames_dir.empty() || video) {
@@ -154,12 +183,12 @@ int run(int argc, char** argv) {
   host_sim::SimulationConfig config = host_sim::default_simulation_config(robot);
   config.mjcf.timestep_s = timestep_s;
   config.mjcf.floor_friction = friction;
-  config.mjcf.visual_geoms = !frames_dir.empty();  // only the pictures need them
+  config.mjcf.visual_geoms = !frames_dir.empty() || view;  // only the pictures need them
   if (chain_model) {
     config.mjcf.rod_mount = gait::mjcf::RodMount::kChain;
     config.mjcf.explicit_contact_pairs = false;
   }
-  config.realtime = realtime;
+  config.realtime = realtime && !view;  // the viewer paces itself (pauses must not be caught up)
   config.servos.pulse_noise_us = noise_us;
   config.servos.seed = seed;
   config.servos.response_time_s = servo_lag_ms * 1e-3;
@@ -229,7 +258,29 @@ int run(int argc, char** argv) {
     });
   }
 #endif
-  const host_sim::Summary summary = host_sim::run_scenario(sim, sc);
+#ifdef CRAWL6_SIM_VIEW
+  std::unique_ptr<host_sim::Viewer> viewer;
+  if (view) {
+    host_sim::ViewerOptions vo;
+    vo.title = "crawl6-sim: " + (sc.gait.empty() ? std::string("stand") : "gait " + sc.gait);
+    vo.close_at_s = view_close_at_s;
+    try {
+      viewer = std::make_unique<host_sim::Viewer>(sim.robot(), vo);
+    } catch (const std::runtime_error& e) {
+      std::fprintf(stderr, "crawl6-sim: %s\n", e.what());
+      return 2;
+    }
+    sim.set_on_sample([&](const host_sim::Sample& s) {
+      if (!viewer->on_sample(sim.robot(), s)) sim.request_stop();
+    });
+  }
+#endif
+  host_sim::Summary summary = host_sim::run_scenario(sim, sc);
+  if (sim.stop_requested() && !summary.completed) {
+    char why[96];
+    std::snprintf(why, sizeof why, "run cut short by the viewer: window closed at t = %.2f s", sim.time_s());
+    summary.problems.push_back(why);
+  }
 
   host_sim::make_directories(out_dir);
   host_sim::write_csv(sim, out_dir + "/sim.csv");
@@ -265,6 +316,13 @@ int run(int argc, char** argv) {
         std::printf("video:    %s/%s.mp4\n", frames_dir.c_str(), view_name);
       }
     }
+  }
+#endif
+#ifdef CRAWL6_SIM_VIEW
+  if (viewer && !viewer->closed()) {
+    if (view_close_at_s < 0) std::printf("viewer:   the run ended; close the window (Esc) to exit\n");
+    std::fflush(stdout);
+    viewer->hold_until_closed(sim.robot());
   }
 #endif
   return summary.completed && summary.falls == 0 ? 0 : 1;

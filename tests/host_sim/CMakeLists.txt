@@ -16,16 +16,31 @@ if(TARGET crawl6_host_sim_render)
   crawl6_add_test(test_host_sim_render HOST_ONLY LABELS "mujoco;no-asan" SOURCES test_host_sim_render.cpp
                   LIBS crawl6_host_sim_render)
 endif()
-# The crawl6-sim command line: --view refuses with a reason (no viewer, no GLFW), --video turns the
-# --frames into MP4s when ffmpeg exists (a short stand; skipped, and says so, without ffmpeg).
+# The crawl6-sim command line: --video turns the --frames into MP4s when ffmpeg exists (a short
+# stand; skipped, and says so, without ffmpeg).
 if(TARGET crawl6-sim)
-  add_test(NAME crawl6_sim_view_refuses_naming_what_is_missing
-           COMMAND sh -c "out=$($<TARGET_FILE:crawl6-sim> --view 2>&1); rc=$?; echo \"$out\"; [ $rc -eq 2 ] && echo \"$out\" | grep -q 'no viewer program'")
-  set_tests_properties(crawl6_sim_view_refuses_naming_what_is_missing PROPERTIES LABELS mujoco)
   if(TARGET crawl6_host_sim_render)
     add_test(NAME crawl6_sim_video_assembles_the_frames_with_ffmpeg
              COMMAND sh -c "command -v ffmpeg >/dev/null || { echo 'ffmpeg missing: skipped'; exit 0; }; d=$(mktemp -d) && $<TARGET_FILE:crawl6-sim> --stand --stand-time 0.2 --frames $d/f --video --no-plots --out $d/o && test -s $d/f/top.mp4 && test -s $d/f/side.mp4 && ffprobe -v error -count_frames -show_entries stream=nb_read_frames -of csv=p=0 $d/f/top.mp4 | grep -qv '^0$'; rc=$?; rm -rf $d; exit $rc")
     set_tests_properties(crawl6_sim_video_assembles_the_frames_with_ffmpeg PROPERTIES LABELS "mujoco;no-asan"
                          ENVIRONMENT "CRAWL6_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
   endif()
+endif()
+# --view: the GLFW window under Xvfb (xvfb-run -a gives the test its own display; Mesa's llvmpipe
+# draws): robot in the picture, pacing, scripted close, no-display and GLFW errors, same CSV bytes
+# with and without the window. Mesa keeps allocations LeakSanitizer reports: no-asan.
+find_program(CRAWL6_XVFB_RUN xvfb-run)
+if(TARGET crawl6-sim AND TARGET crawl6_host_sim_view)
+  if(CRAWL6_XVFB_RUN)
+    crawl6_add_test(test_host_sim_view HOST_ONLY LABELS "mujoco;no-asan" SOURCES test_host_sim_view.cpp
+                    LIBS crawl6_host_sim_view RUN_WITH ${CRAWL6_XVFB_RUN} -a)
+    target_compile_definitions(test_host_sim_view PRIVATE CRAWL6_SIM_EXE="$<TARGET_FILE:crawl6-sim>")
+    add_dependencies(test_host_sim_view crawl6-sim)
+  else()
+    message(STATUS "tests: no xvfb-run (xvfb, xauth): test_host_sim_view not built")
+  endif()
+elseif(TARGET crawl6-sim)
+  add_test(NAME crawl6_sim_view_refuses_without_glfw
+           COMMAND sh -c "out=$($<TARGET_FILE:crawl6-sim> --view 2>&1); rc=$?; echo \"$out\"; [ $rc -eq 2 ] && echo \"$out\" | grep -q 'built without GLFW'")
+  set_tests_properties(crawl6_sim_view_refuses_without_glfw PROPERTIES LABELS mujoco)
 endif()
