@@ -1,6 +1,7 @@
 // crawl6-sim --view under Xvfb (the test runs inside xvfb-run): the window draws the robot, paces to
 // the wall clock and closes on request; no display -> exit 2 before any simulation; a viewed run
-// writes the same CSV bytes as an unviewed one, and a run cut short by the window a prefix of them.
+// writes the same CSV and summary bytes as an unviewed one, and a run cut short by the window a
+// prefix of the CSV.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -144,6 +145,7 @@ void viewed_run_writes_the_same_csv_bytes_and_a_closed_one_a_prefix(void**) {
   const std::string viewed = slurp(d + "/viewed/sim.csv");
   assert_true(plain.size() > 1000);
   assert_true(plain == viewed);
+  assert_true(slurp(d + "/plain/summary.txt") == slurp(d + "/viewed/summary.txt"));
   // Closed at 0.5 s simulated: cut short (exit 1, the summary says why), the samples so far unchanged.
   assert_int_equal(run("CRAWL6_SIM_VIEW_CLOSE_AT=0.5 " + exe + " --view" + kShortRun + " --out " + d + "/cut > /dev/null"), 1);
   const std::string cut = slurp(d + "/cut/sim.csv");
