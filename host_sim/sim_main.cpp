@@ -122,7 +122,9 @@ int run(int argc, char** argv) {
 
   // --view: checked before anything runs. CRAWL6_SIM_VIEW_CLOSE_AT (simulated s) closes the
   // window as a user would (the tests' scripted close).
+#ifdef CRAWL6_SIM_VIEW
   double view_close_at_s = -1.0;
+#endif
   if (view) {
 #ifndef CRAWL6_SIM_VIEW
     std::fprintf(stderr,
