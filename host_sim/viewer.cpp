@@ -74,6 +74,11 @@ struct Viewer::Impl {
 
   static Impl& of(GLFWwindow* w) { return *static_cast<Impl*>(glfwGetWindowUserPointer(w)); }
 
+  void on_key(int key) {
+    if (key == GLFW_KEY_SPACE && !finished) set_paused(!paused);
+    if (key == GLFW_KEY_ESCAPE) glfwSetWindowShouldClose(window, GLFW_TRUE);
+  }
+
   void set_paused(bool p) {
     if (p == paused) return;
     paused = p;
@@ -154,10 +159,7 @@ Viewer::Viewer(const RobotModel& robot, ViewerOptions options) : impl_(std::make
   v.scratch = mj_makeData(robot.model());
 
   glfwSetKeyCallback(v.window, [](GLFWwindow* w, int key, int /*scancode*/, int action, int /*mods*/) {
-    if (action != GLFW_PRESS) return;
-    Impl& s = Impl::of(w);
-    if (key == GLFW_KEY_SPACE && !s.finished) s.set_paused(!s.paused);
-    if (key == GLFW_KEY_ESCAPE) glfwSetWindowShouldClose(w, GLFW_TRUE);
+    if (action == GLFW_PRESS) Impl::of(w).on_key(key);
   });
   glfwSetMouseButtonCallback(v.window, [](GLFWwindow* w, int /*button*/, int /*action*/, int /*mods*/) {
     Impl& s = Impl::of(w);
@@ -200,6 +202,13 @@ Viewer::~Viewer() {
 mjvOption& Viewer::option() { return impl_->option; }
 
 bool Viewer::closed() const { return glfwWindowShouldClose(impl_->window) != 0; }
+
+void Viewer::press_key(int glfw_key) { impl_->on_key(glfw_key); }
+
+void Viewer::request_close() {
+  glfwSetWindowShouldClose(impl_->window, GLFW_TRUE);
+  glfwPostEmptyEvent();  // wakes a paused on_sample waiting for events
+}
 
 void Viewer::draw(const RobotModel& robot, const Sample* sample) {
   Impl& v = *impl_;

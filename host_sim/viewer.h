@@ -42,6 +42,10 @@ class Viewer {
   // After the run: shows the last state ("finished" in the title) until the window is closed.
   void hold_until_closed(const RobotModel& robot);
   bool closed() const;
+  // As the user pressing a key (GLFW_KEY_SPACE, GLFW_KEY_ESCAPE), for tests: the window's own handler.
+  void press_key(int glfw_key);
+  // As the user closing the window; callable from any thread (GLFW allows both calls there).
+  void request_close();
 
   // Draws the robot's present state into the back buffer (no swap), camera tracking the base.
   void draw(const RobotModel& robot, const Sample* sample);

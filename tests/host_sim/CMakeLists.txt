@@ -27,13 +27,14 @@ if(TARGET crawl6-sim)
   endif()
 endif()
 # --view: the GLFW window under Xvfb (xvfb-run -a gives the test its own display; Mesa's llvmpipe
-# draws): robot in the picture, pacing, scripted close, no-display and GLFW errors, same CSV bytes
+# draws): robot in the picture, pacing, pause, Esc, scripted close, no-display and GLFW errors, same CSV bytes
 # with and without the window. Mesa keeps allocations LeakSanitizer reports: no-asan.
 find_program(CRAWL6_XVFB_RUN xvfb-run)
+find_package(Threads REQUIRED)  # the pause test closes the window from a second thread
 if(TARGET crawl6-sim AND TARGET crawl6_host_sim_view)
   if(CRAWL6_XVFB_RUN)
     crawl6_add_test(test_host_sim_view HOST_ONLY LABELS "mujoco;no-asan" SOURCES test_host_sim_view.cpp
-                    LIBS crawl6_host_sim_view RUN_WITH ${CRAWL6_XVFB_RUN} -a)
+                    LIBS crawl6_host_sim_view glfw Threads::Threads RUN_WITH ${CRAWL6_XVFB_RUN} -a)
     target_compile_definitions(test_host_sim_view PRIVATE CRAWL6_SIM_EXE="$<TARGET_FILE:crawl6-sim>")
     add_dependencies(test_host_sim_view crawl6-sim)
   else()

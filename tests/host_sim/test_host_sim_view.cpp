@@ -1,14 +1,17 @@
 // crawl6-sim --view under Xvfb (the test runs inside xvfb-run): the window draws the robot, paces to
-// the wall clock and closes on request; no display -> exit 2 before any simulation; a viewed run
-// writes the same CSV and summary bytes as an unviewed one, and a run cut short by the window a
-// prefix of the CSV.
+// the wall clock, Space pauses (not caught up), Esc and a scripted close end it; no display -> exit 2
+// before any simulation; a viewed run writes the same CSV and summary bytes as an unviewed one, and
+// a run cut short by the window a prefix of the CSV.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <sys/wait.h>
+#include <thread>
 #include <unistd.h>
 #include <vector>
+
+#include <GLFW/glfw3.h>
 
 #include "host_sim/viewer.h"
 #include "tests/host_sim/host_sim_test_support.h"
@@ -108,6 +111,45 @@ void paces_samples_to_the_wall_clock_and_closes_on_request(void**) {
   assert_true(viewer.closed());
 }
 
+void space_pauses_without_catching_up_and_escape_closes(void**) {
+  host_sim::MujocoErrorScope errors;
+  host_sim::RobotModel model(test::reference_robot(), gait::mjcf::MjcfOptions{});
+  host_sim::Viewer viewer(model, window(160, 120));
+  host_sim::Sample s;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto since_s = [&t0] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  assert_true(viewer.on_sample(model, s));
+  // Paused 0.2 s between samples: the next one, 0.1 s later in simulated time, is due 0.3 s in.
+  viewer.press_key(GLFW_KEY_SPACE);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  viewer.press_key(GLFW_KEY_SPACE);
+  s.t_s = 0.1;
+  assert_true(viewer.on_sample(model, s));
+  const double resumed_s = since_s();
+  // Paused, a sample blocks until the window is closed (here from another thread after 0.3 s).
+  viewer.press_key(GLFW_KEY_SPACE);
+  std::thread closer([&viewer] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    viewer.request_close();
+  });
+  s.t_s = 0.12;
+  const bool open = viewer.on_sample(model, s);
+  closer.join();
+  const double closed_s = since_s();
+  std::printf("resumed sample returned at %.3f s (due 0.3), paused one at %.3f s (closed at %.3f + 0.3)\n", resumed_s,
+              closed_s, resumed_s);
+  assert_true(resumed_s >= 0.295 && resumed_s < 2.0);
+  assert_false(open);
+  assert_true(closed_s - resumed_s >= 0.29);
+  // Esc closes.
+  host_sim::Viewer other(model, window(160, 120));
+  assert_false(other.closed());
+  other.press_key(GLFW_KEY_ESCAPE);
+  assert_true(other.closed());
+  s.t_s = 0.0;
+  assert_false(other.on_sample(model, s));
+}
+
 void view_without_a_display_exits_2_naming_it_before_simulating(void**) {
   const std::string d = temp_dir();
   const std::string cmd = std::string("env -u DISPLAY -u WAYLAND_DISPLAY ") + CRAWL6_SIM_EXE + " --view --stand --out " +
@@ -164,6 +206,7 @@ int main() {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(window_draws_the_robot_in_the_centre),
       cmocka_unit_test(paces_samples_to_the_wall_clock_and_closes_on_request),
+      cmocka_unit_test(space_pauses_without_catching_up_and_escape_closes),
       cmocka_unit_test(view_without_a_display_exits_2_naming_it_before_simulating),
       cmocka_unit_test(glfw_failure_reports_glfw_text),
       cmocka_unit_test(viewed_run_writes_the_same_csv_bytes_and_a_closed_one_a_prefix),
