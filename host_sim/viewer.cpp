@@ -17,6 +17,9 @@ namespace {
 constexpr double kRedrawPeriodS = 1.0 / 60.0;  // at most ~60 redraws per wall second
 // Behind the wall clock (a slow software renderer), redraw only this often so the run catches up.
 constexpr double kBehindRedrawPeriodS = 0.25;
+// Paused or finished without input the picture stands still: redraw rarely (an idle window on a
+// software renderer would otherwise keep a core busy).
+constexpr double kIdleRedrawPeriodS = 0.5;
 
 // GLFW reports errors through a callback only: keep the last text for the exception.
 std::string g_glfw_error;
@@ -68,6 +71,7 @@ struct Viewer::Impl {
   bool started = false, paused = false, finished = false;
   double wall0_s = 0, sim0_s = 0, paused_total_s = 0, pause_began_s = 0;
   double last_draw_s = -1;
+  bool input = false;  // a key or camera move since the last redraw
   Sample last;
   bool have_last = false;
   std::string shown_title;
@@ -75,6 +79,7 @@ struct Viewer::Impl {
   static Impl& of(GLFWwindow* w) { return *static_cast<Impl*>(glfwGetWindowUserPointer(w)); }
 
   void on_key(int key) {
+    input = true;
     if (key == GLFW_KEY_SPACE && !finished) set_paused(!paused);
     if (key == GLFW_KEY_ESCAPE) glfwSetWindowShouldClose(window, GLFW_TRUE);
   }
@@ -109,9 +114,16 @@ struct Viewer::Impl {
     const double t = now_s();
     if (last_draw_s >= 0 && t - last_draw_s < period_s) return;
     last_draw_s = t;
+    input = false;
     v.draw(robot, have_last ? &last : nullptr);
     glfwSwapBuffers(window);
     update_title();
+  }
+
+  // One wait of a paused or finished window: input is drawn at most kRedrawPeriodS apart.
+  void idle(Viewer& v, const RobotModel& robot) {
+    redraw_if_due(v, robot, input ? kRedrawPeriodS : kIdleRedrawPeriodS);
+    glfwWaitEventsTimeout(input ? std::max(1e-4, last_draw_s + kRedrawPeriodS - now_s()) : kIdleRedrawPeriodS);
   }
 };
 
@@ -166,6 +178,7 @@ Viewer::Viewer(const RobotModel& robot, ViewerOptions options) : impl_(std::make
     s.left = glfwGetMouseButton(w, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS;
     s.right = glfwGetMouseButton(w, GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS;
     s.middle = glfwGetMouseButton(w, GLFW_MOUSE_BUTTON_MIDDLE) == GLFW_PRESS;
+    s.input = true;
     glfwGetCursorPos(w, &s.cursor_x, &s.cursor_y);
   });
   glfwSetCursorPosCallback(v.window, [](GLFWwindow* w, double x, double y) {
@@ -183,10 +196,12 @@ Viewer::Viewer(const RobotModel& robot, ViewerOptions options) : impl_(std::make
     if (height <= 0) return;
     // simulate's scaling: motion relative to the window height
     mjv_moveCamera(s.model, action, dx / height, dy / height, &s.scene, &s.camera);
+    s.input = true;
   });
   glfwSetScrollCallback(v.window, [](GLFWwindow* w, double /*x*/, double y) {
     Impl& s = Impl::of(w);
     mjv_moveCamera(s.model, mjMOUSE_ZOOM, 0, -0.05 * y, &s.scene, &s.camera);
+    s.input = true;
   });
 }
 
@@ -254,8 +269,7 @@ bool Viewer::on_sample(const RobotModel& robot, const Sample& sample) {
     glfwPollEvents();
     if (closed()) return false;
     if (v.paused) {
-      v.redraw_if_due(*this, robot);
-      glfwWaitEventsTimeout(kRedrawPeriodS);
+      v.idle(*this, robot);
       continue;
     }
     const double due_s = v.wall0_s + (sample.t_s - v.sim0_s) + v.paused_total_s;
@@ -274,10 +288,7 @@ void Viewer::hold_until_closed(const RobotModel& robot) {
   v.finished = true;
   if (v.options.close_at_s >= 0) glfwSetWindowShouldClose(v.window, GLFW_TRUE);
   v.last_draw_s = -1;  // show "finished" now
-  while (!closed()) {
-    v.redraw_if_due(*this, robot);
-    glfwWaitEventsTimeout(kRedrawPeriodS);
-  }
+  while (!closed()) v.idle(*this, robot);
 }
 
 }  // namespace crawl6::host_sim
