@@ -76,6 +76,18 @@ struct Viewer::Impl {
   bool have_last = false;
   std::string shown_title;
 
+  Impl() = default;
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
+  // Here rather than in ~Viewer: also releases what a constructor that threw halfway made.
+  ~Impl() {
+    if (scratch) mj_deleteData(scratch);
+    if (render_made) mjr_freeContext(&render);
+    if (scene_made) mjv_freeScene(&scene);
+    if (window) glfwDestroyWindow(window);
+    if (glfw_up) glfwTerminate();
+  }
+
   static Impl& of(GLFWwindow* w) { return *static_cast<Impl*>(glfwGetWindowUserPointer(w)); }
 
   void on_key(int key) {
@@ -135,15 +147,12 @@ Viewer::Viewer(const RobotModel& robot, ViewerOptions options) : impl_(std::make
   if (!glfwInit()) throw std::runtime_error("--view: glfwInit failed: " + g_glfw_error);
   v.glfw_up = true;
   // 4x multisampling as MuJoCo's simulate, except on Mesa's software rasterisers (llvmpipe under
-  // Xvfb or without a GPU), where it costs ~2x per frame (1280x800: 138 vs 63 ms measured).
+  // Xvfb or without a GPU), where it costs ~2x per frame (1280x800: 138 vs 63 ms measured on the
+  // shared build host).
   for (const int samples : {4, 0}) {
     glfwWindowHint(GLFW_SAMPLES, samples);
     v.window = glfwCreateWindow(v.options.width_px, v.options.height_px, v.options.title.c_str(), nullptr, nullptr);
-    if (!v.window) {
-      glfwTerminate();
-      v.glfw_up = false;
-      throw std::runtime_error("--view: cannot open the window: " + g_glfw_error);
-    }
+    if (!v.window) throw std::runtime_error("--view: cannot open the window: " + g_glfw_error);
     glfwMakeContextCurrent(v.window);
     if (samples == 0 || !software_renderer()) break;
     glfwDestroyWindow(v.window);
@@ -205,14 +214,7 @@ Viewer::Viewer(const RobotModel& robot, ViewerOptions options) : impl_(std::make
   });
 }
 
-Viewer::~Viewer() {
-  Impl& v = *impl_;
-  if (v.scratch) mj_deleteData(v.scratch);
-  if (v.render_made) mjr_freeContext(&v.render);
-  if (v.scene_made) mjv_freeScene(&v.scene);
-  if (v.window) glfwDestroyWindow(v.window);
-  if (v.glfw_up) glfwTerminate();
-}
+Viewer::~Viewer() = default;
 
 mjvOption& Viewer::option() { return impl_->option; }
 
