@@ -58,17 +58,36 @@ Vec2 CycleMotion::land(const Vec2& p) const {
   return rotate_about(p, centre_m, beta_rad);
 }
 
-Vec3 CycleMotion::swing_point(const Vec2& start, double s) const {
+Vec2 CycleMotion::slide_of(int leg) const { return leg >= 0 && leg < kFeet ? lift_slide_m[leg] : Vec2{0.0, 0.0}; }
+
+bool CycleMotion::sliding(double s, int leg) const {
+  const Vec2 d = slide_of(leg);
+  return (d.x != 0.0 || d.y != 0.0) && s > 0.0 && s <= 1.0 / 6.0;
+}
+
+Vec3 CycleMotion::swing_point(const Vec2& start, double s, int leg) const {
   s = std::clamp(s, 0.0, 1.0);
   const double third = 1.0 / 3.0;
-  if (s <= third) return {start.x, start.y, lift_height_m * smooth_time(s / third)};
+  const Vec2 d = slide_of(leg);
+  const bool slides = d.x != 0.0 || d.y != 0.0;
+  if (s <= third) {
+    if (!slides) return {start.x, start.y, lift_height_m * smooth_time(s / third)};
+    // Slide on the floor in the first half of the lift part, then straight up in the second.
+    const double u = s / third;
+    if (u <= 0.5) {
+      const double w = smooth_time(2.0 * u);
+      return {start.x + w * d.x, start.y + w * d.y, 0.0};
+    }
+    return {start.x + d.x, start.y + d.y, lift_height_m * smooth_time(2.0 * u - 1.0)};
+  }
   const Vec2 end = land(start);
   if (s >= 2 * third) return {end.x, end.y, lift_height_m * (1.0 - smooth_time((s - 2 * third) / third))};
   const double u = smooth_time((s - third) / third);
-  if (!spin) return {start.x + u * step_m.x, start.y + u * step_m.y, lift_height_m};
+  const double keep = 1.0 - u;  // the slide's offset fades out along the traverse
+  if (!spin) return {start.x + u * step_m.x + keep * d.x, start.y + u * step_m.y + keep * d.y, lift_height_m};
   // eq. 5.1-5.2: rotate the start point about the centre by the fraction u of beta.
   const Vec2 q = rotate_about(start, centre_m, u * beta_rad);
-  return {q.x, q.y, lift_height_m};
+  return {q.x + keep * d.x, q.y + keep * d.y, lift_height_m};
 }
 
 PathResult evaluate_cycle(const Kinematics& kin, const std::array<Vec2, kFeet>& initial_feet,
@@ -105,7 +124,8 @@ PathResult evaluate_cycle(const Kinematics& kin, const std::array<Vec2, kFeet>& 
     const Vec2 from = feet[leg];
     for (int i = (k == 0 ? 0 : 1); i <= per_step; ++i) {
       const double s = static_cast<double>(i) / per_step;
-      const Vec3 p = motion.swing_point(from, s);
+      const Vec3 p = motion.swing_point(from, s, leg);
+      const bool slide = motion.sliding(s, leg);  // four feet on the floor
       const IkResult r = kin.solve_step(stance, leg, centre_of(p, radius), &prev, opt.ik);
       PathSample smp;
       smp.cycle_phase = (k + s) / kFeet;
@@ -127,7 +147,7 @@ PathResult evaluate_cycle(const Kinematics& kin, const std::array<Vec2, kFeet>& 
       for (int j = 0; j < kLegCount; ++j) {
         const Eigen::Vector3d w = r.foot_centre_world_m(j);
         if (j == leg) {
-          if (i > 0 && i < per_step && w.z() - radius <= opt.min_swing_height_m) {
+          if (i > 0 && i < per_step && !slide && w.z() - radius <= opt.min_swing_height_m) {
             fail(where(k, foot, s) + "swing foot touches the floor");
           }
           continue;
@@ -140,6 +160,12 @@ PathResult evaluate_cycle(const Kinematics& kin, const std::array<Vec2, kFeet>& 
       const SupportTriangle& sp = st.sp[leg];
       smp.com_xy_m = {st.com_xy_m.x(), st.com_xy_m.y()};
       smp.margin_m = sp.margin_m;
+      smp.sliding = slide;
+      if (slide) {  // the sliding foot still supports: no tipping, not a swing sample
+        res.samples.push_back(smp);
+        prev = r;
+        continue;
+      }
       if (sp.margin_m < 0) {
         smp.tipping = beyond_long_diagonal_only(st.com_xy_m, sp.vertices_xy_m);
         if (!smp.tipping) fail(where(k, foot, s) + "CoM outside SP" + std::to_string(foot) + " across an outer edge");
@@ -283,11 +309,67 @@ TransitionMargins transition_margins(const Kinematics& kin, const std::array<Vec
     for (const LimitViolation& v : r.limit_violations) out.limit_excess_rad = std::max(out.limit_excess_rad, v.excess_rad);
     ok = ok && r.within_limits() && self_clearance(d, r.legs).ok;
     const StabilityReport st = stability(d, r);
-    out.lift_m = std::min(out.lift_m, st.sp[gait[k] - 1].margin_m);
+    const int lift_leg = gait[k] - 1;
+    const Vec2 slide = motion.slide_of(lift_leg);
+    if (slide.x != 0.0 || slide.y != 0.0) {
+      // The foot lifts where its slide ends: that stance must hold the CoM.
+      target[lift_leg] += Eigen::Vector3d(slide.x, slide.y, 0.0);
+      const IkResult e = kin.solve_step(r, lift_leg, target[lift_leg], &r);
+      if (!e.report.converged || !e.assembly_ok) {
+        out.lift_m = out.touchdown_m = -std::numeric_limits<double>::infinity();
+        return out;
+      }
+      for (const LimitViolation& v : e.limit_violations) out.limit_excess_rad = std::max(out.limit_excess_rad, v.excess_rad);
+      ok = ok && e.within_limits() && self_clearance(d, e.legs).ok;
+      out.lift_m = std::min(out.lift_m, stability(d, e).sp[lift_leg].margin_m);
+    } else {
+      out.lift_m = std::min(out.lift_m, st.sp[lift_leg].margin_m);
+    }
     // TP0's touch-down is that of the last foot of the previous cycle (the same shape turned).
     out.touchdown_m = std::min(out.touchdown_m, st.sp[gait[(k + kFeet - 1) % kFeet] - 1].margin_m);
   }
   out.feasible = ok;
+  return out;
+}
+
+CycleMotion choose_lift_slides(const Kinematics& kin, const std::array<Vec2, kFeet>& initial_feet,
+                               const GaitSequence& gait, const CycleMotion& motion, double target_m,
+                               double max_slide_m, std::array<double, kFeet>* margins_m) {
+  const RobotDescription& d = kin.description();
+  CycleMotion out = motion;
+  out.lift_slide_m = {};
+  std::array<Vec2, kFeet> feet = initial_feet;
+  for (int k = 0; k < kFeet; ++k) {
+    if (k > 0) feet[gait[k - 1] - 1] = motion.land(feet[gait[k - 1] - 1]);
+    const int leg = gait[k] - 1;
+    std::array<Eigen::Vector3d, kLegCount> target;
+    for (int i = 0; i < kFeet; ++i) target[i] = Eigen::Vector3d(feet[i].x, feet[i].y, d.rod.foot_radius_m);
+    const IkResult tp = kin.solve_stance(target);
+    double best = tp.report.converged ? stability(d, tp).sp[leg].margin_m : -std::numeric_limits<double>::infinity();
+    Vec2 best_slide{0.0, 0.0};
+    if (tp.report.converged && best < target_m) {
+      // Shortest first: the first length that reaches the target wins; ties in margin go to
+      // the lower direction index, so the choice is deterministic.
+      bool reached = false;
+      IkResult warm = tp;
+      for (int mm = 1; !reached && mm <= static_cast<int>(std::floor(max_slide_m * 1e3 + 1e-9)); ++mm) {
+        for (int a = 0; a < 24; ++a) {
+          const double ang = a * kPi / 12.0, len = mm * 1e-3;
+          const Eigen::Vector3d p = target[leg] + Eigen::Vector3d(len * std::cos(ang), len * std::sin(ang), 0.0);
+          const IkResult r = kin.solve_step(tp, leg, p, &warm);
+          if (!r.report.converged || !r.assembly_ok || !r.within_limits() || !self_clearance(d, r.legs).ok) continue;
+          const double m = stability(d, r).sp[leg].margin_m;
+          if (m > best + 1e-12) {
+            best = m;
+            best_slide = {len * std::cos(ang), len * std::sin(ang)};
+          }
+        }
+        reached = best >= target_m;
+      }
+    }
+    out.lift_slide_m[leg] = best_slide;
+    if (margins_m) (*margins_m)[leg] = best;
+  }
   return out;
 }
 

@@ -33,10 +33,22 @@ struct CycleMotion {
   double beta_rad = 0.0;     // spinning: > 0 anticlockwise seen from above
   Vec2 centre_m{0.0, 0.0};   // spinning: rotation centre on the floor (the thesis: the origin)
   double lift_height_m = 0.03;
+  // Lift-off slide per leg (index foot - 1), floor frame: before it lifts, the foot slides this far
+  // on the floor in the first half of the lift part, then rises straight up; the traverse blends
+  // the offset out. A foot whose support triangle holds the CoM only by a hair (or not at all) at
+  // its transition point would stay loaded when it lifts: the robot tips onto it across the long
+  // diagonal and the diagonal foot rises instead (crawl6-sim, both spins before the slides). With
+  // four feet down the body moves while the foot slides (the workspace is zero-dimensional), so
+  // the CoM can be carried into the triangle first. Zero: the thesis's vertical lift.
+  std::array<Vec2, kFeet> lift_slide_m{};
   Vec2 land(const Vec2& start) const;  // where a foot starting at `start` touches down
   // Contact point of a swing foot at step phase s in [0, 1] (eq. 3.4 with eq. 3.5; for a spin
-  // the traverse follows the arc about the origin, eq. 5.1-5.2).
-  Vec3 swing_point(const Vec2& start, double s) const;
+  // the traverse follows the arc about the origin, eq. 5.1-5.2). leg (0-3) selects the lift-off
+  // slide; -1 = none.
+  Vec3 swing_point(const Vec2& start, double s, int leg = -1) const;
+  // The slide of `leg` (zero for -1) and whether step phase s is inside it (foot on the floor).
+  Vec2 slide_of(int leg) const;
+  bool sliding(double s, int leg) const;
 };
 
 // eq. 3.5: smoothed time within one part of a step, u in [0, 1] -> [0, 1].
@@ -59,6 +71,7 @@ struct PathSample {
   Vec2 com_xy_m;
   double margin_m = 0.0;                // signed margin to SP of the swing foot
   bool tipping = false;                 // CoM beyond the long diagonal only (allowed, 3.1)
+  bool sliding = false;                 // lift-off slide: the foot is still on the floor
 };
 
 struct PathResult {
@@ -156,6 +169,15 @@ struct TransitionMargins {
 };
 TransitionMargins transition_margins(const Kinematics& kin, const std::array<Vec2, kFeet>& initial_feet_m,
                                      const GaitSequence& gait, const CycleMotion& motion);
+
+// Lift-off slides for a cycle (CycleMotion::lift_slide_m): for each step whose thesis-criterion
+// margin at its transition point is below target_m, the shortest floor slide (24 directions,
+// 1 mm length steps up to max_slide_m, feet within the servo limits) that brings the CoM target_m
+// inside the triangle of the other feet, else the slide with the largest margin. Returns the
+// motion with the slides set; margins_m[leg] = the lift-off margin each foot then has.
+CycleMotion choose_lift_slides(const Kinematics& kin, const std::array<Vec2, kFeet>& initial_feet_m,
+                               const GaitSequence& gait, const CycleMotion& motion, double target_m,
+                               double max_slide_m, std::array<double, kFeet>* margins_m = nullptr);
 
 // Runs fn(i) for i in [0, count) on `threads` threads (results must go to slot i).
 void parallel_for(size_t count, int threads, const std::function<void(size_t)>& fn);

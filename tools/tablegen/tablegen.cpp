@@ -183,6 +183,13 @@ json gait_to_json(const GaitSpec& g) {
             {"lift_height_m", g.lift_height_m},
             {"period_s", {{"default", g.default_period_s}, {"min", g.min_period_s}, {"max", g.max_period_s}}},
             {"search", {{"avg_margin_m", g.avg_margin_m}, {"min_margin_m", g.min_margin_m}}}};
+  bool slides = false;
+  for (const auto& d : g.lift_slide_m) slides = slides || d.x != 0.0 || d.y != 0.0;
+  if (slides) {  // written only when used, so gaits without slides keep their entries
+    json sl = json::array();
+    for (const auto& d : g.lift_slide_m) sl.push_back({d.x, d.y});
+    j["lift_slide_m"] = sl;
+  }
   j["routes"] = json::array();
   for (const Route& r : g.routes) {
     json moves = json::array();
@@ -291,6 +298,7 @@ search::CycleMotion motion_of(const GaitSpec& g) {
   m.beta_rad = g.beta_rad;
   m.centre_m = g.spin_centre_m;
   m.lift_height_m = g.lift_height_m;
+  m.lift_slide_m = g.lift_slide_m;
   return m;
 }
 
@@ -303,9 +311,15 @@ std::vector<GaitRequest> default_requests() {
       {"crab_left", "crab left (+y), gait 1423, 0.06 m per cycle", false, "1423", {0, 4}, 0.0},
       {"crab_right", "crab right (-y), gait 1324, 0.06 m per cycle", false, "1324", {0, -4}, 0.0},
       // Spins (thesis 5.1.2): each step turns one foot by 10 deg, so the stance turns 10 deg per
-      // cycle; refined off the grid, see select_gaits.
-      {"spin_anticlockwise", "spin anticlockwise on the spot seen from above, gait 1234, 10 deg per cycle", true, "1234", {}, 10.0},
-      {"spin_clockwise", "spin clockwise on the spot seen from above, gait 1432, 10 deg per cycle", true, "1432", {}, -10.0},
+      // cycle; refined off the grid, see select_gaits. Lift-off slides (crawl6-sim, 3 cycles,
+      // friction 0.3, 0.5 deg deadband): the anticlockwise spin lifts three of its four feet with
+      // the CoM outside or on the edge of their triangle (-3.2, -0.3, -3.2 mm), so each of those
+      // stays loaded and the diagonal foot rises instead: 11/12/8% of beta per cycle; with slides
+      // every foot lifts in turn: 35/29/24%. The clockwise spin lifts two feet at -1.4 / -3.3 mm
+      // and still turns 81/60/52% without slides but 55/43/36% with them (the stance feet, not the
+      // sliding foot, gave way: at its transition points the robot rests on one diagonal pair).
+      {"spin_anticlockwise", "spin anticlockwise on the spot seen from above, gait 1234, 10 deg per cycle", true, "1234", {}, 10.0, true},
+      {"spin_clockwise", "spin clockwise on the spot seen from above, gait 1432, 10 deg per cycle", true, "1432", {}, -10.0, false},
   };
 }
 
@@ -341,6 +355,20 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
       const search::SpinRefinement ref =
           search::refine_spin(kin, sel.home_feet_m, seq, r.beta_deg * kPi / 180.0, ro, popt, threads);
       paths = {ref.best};
+      if (ref.found && r.lift_slides) {
+        // Feet that would lift with the CoM (nearly) outside their triangle slide first (see
+        // CycleMotion::lift_slide_m); kept only when the cycle stays feasible.
+        std::array<double, search::kFeet> lift_margins{};
+        const search::CycleMotion slid = search::choose_lift_slides(kin, ref.best.initial_feet_m, seq, ref.best.motion,
+                                                                    opt.lift_slide_target_m, opt.max_lift_slide_m, &lift_margins);
+        search::PathResult p = search::evaluate_cycle(kin, ref.best.initial_feet_m, seq, slid, popt);
+        if (p.feasible) {
+          p.transition_margin_m = static_cast<float>(search::transition_margins(kin, p.initial_feet_m, seq, slid).lift_m);
+          paths = {p};
+        } else if (notes) {
+          notes->push_back(r.name + ": lift-off slides make the cycle infeasible (" + p.failure + "); kept without");
+        }
+      }
       if (notes && ref.found) {
         char buf[200];
         std::snprintf(buf, sizeof buf, "%s: refined spin, worst margin %.4f m (lift-off %.4f, touch-down %.4f), tipping %.1f%%",
@@ -372,6 +400,13 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
                                                 : "traded for less tipping at touch-down");
         g.description += buf;
       }
+      double slide_m = 0.0;
+      for (const auto& sl : best->motion.lift_slide_m) slide_m = std::max(slide_m, std::hypot(sl.x, sl.y));
+      if (slide_m > 0) {
+        std::snprintf(buf, sizeof buf, "; feet slide up to %.0f mm before lifting, then lift with the CoM %.1f mm inside",
+                      slide_m * 1e3, best->transition_margin_m * 1e3);
+        g.description += buf;
+      }
       if (best->min_margin_m < 0) {
         std::snprintf(buf, sizeof buf, "; tips up to %.1f mm (%.0f%% of the cycle)", -best->min_margin_m * 1e3,
                       100 * best->tipping_fraction);
@@ -385,6 +420,7 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
     if (!r.spin) g.step_m = {r.step.mx * table.id.grid.spacing_m, r.step.my * table.id.grid.spacing_m};
     g.initial_feet_m = best->initial_feet_m;
     g.lift_height_m = best->motion.lift_height_m;
+    g.lift_slide_m = best->motion.lift_slide_m;
     g.avg_margin_m = best->avg_margin_m;
     g.min_margin_m = best->min_margin_m;
     search::CycleMotion motion = best->motion;
@@ -464,6 +500,12 @@ Selection selection_from_json(const std::string& text_in, const std::string& sou
     }
     g.lift_height_m = number(e, "lift_height_m", w);
     if (!(g.lift_height_m > 0.0 && g.lift_height_m <= 0.1)) throw std::runtime_error(w + ".lift_height_m: must be in (0, 0.1]");
+    if (e.contains("lift_slide_m")) {
+      g.lift_slide_m = feet_xy(e, "lift_slide_m", w + ".");
+      for (int f = 0; f < search::kFeet; ++f)
+        if (std::hypot(g.lift_slide_m[f].x, g.lift_slide_m[f].y) > 0.05)
+          throw std::runtime_error(w + ".lift_slide_m[" + std::to_string(f) + "]: a lift-off slide longer than 0.05 m");
+    }
     if (!e.contains("period_s") || !e["period_s"].is_object()) throw std::runtime_error(w + ".period_s: missing");
     g.default_period_s = number(e["period_s"], "default", w + ".period_s");
     g.min_period_s = number(e["period_s"], "min", w + ".period_s");

@@ -41,6 +41,8 @@ struct GaitSpec {
   search::Vec2 spin_centre_m{};
   std::array<search::Vec2, search::kFeet> initial_feet_m{};  // transition point 0, foot 1 first (W)
   double lift_height_m = 0.03;
+  // Lift-off slide per foot (search::CycleMotion::lift_slide_m), W; zero = straight up.
+  std::array<search::Vec2, search::kFeet> lift_slide_m{};
   double default_period_s = 20.0;
   double min_period_s = 8.0;
   double max_period_s = 60.0;
@@ -75,6 +77,7 @@ struct GaitRequest {
   std::string sequence;        // "1342"
   search::StepVector step{};   // crawling, grid steps
   double beta_deg = 0.0;       // spinning, per step (sign = direction)
+  bool lift_slides = false;    // spinning: slide feet before lifting (search::choose_lift_slides)
 };
 std::vector<GaitRequest> default_requests();
 
@@ -85,6 +88,10 @@ struct GenerateOptions {
   double move_duration_s = 5.0;       // one foot move of an entry/exit sequence at time scale 1
   double min_sequence_margin_m = 0.0; // entry/exit: CoM never outside the support triangle
   double route_edge_margin_m = 0.0005; // entry/exit routes: margin at each lift-off and touch-down
+  // Spins: a foot whose lift-off margin is below the target slides up to max_lift_slide_m first
+  // (search::choose_lift_slides); below ~2 mm the foot stayed loaded in crawl6-sim.
+  double lift_slide_target_m = 0.003;
+  double max_lift_slide_m = 0.03;
 };
 
 // Runs path evaluation / spin search per request and keeps the best feasible path (by average

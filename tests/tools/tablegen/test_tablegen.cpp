@@ -87,6 +87,9 @@ void selection_errors_name_the_field(void**) {
       {"\"name\": \"crawl_forward\"", "\"name\": \"Crawl Forward\"", "gaits[0].name"},
       {"\"lift_height_m\": 0.03", "\"lift_height_m\": -0.03", "gaits[0].lift_height_m"},
       {"\"default\": 20.0", "\"default\": 200.0", "gaits[0].period_s"},
+      // The anticlockwise spin (gaits[4]) slides its feet before lifting: four [x, y], each <= 5 cm.
+      {"\"lift_slide_m\": [", "\"lift_slide_m\": [[0.0, 0.0], ", "gaits[4].lift_slide_m"},
+      {"-0.019052558883257652", "-0.19052558883257652", "gaits[4].lift_slide_m[0]"},
   };
   for (const Case& c : cases) {
     std::string bad = good;
