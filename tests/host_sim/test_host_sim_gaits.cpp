@@ -1,13 +1,18 @@
 // Host simulation with the GENERATED gait tables compiled into crawl6d (crawl6_tables_builtin):
-// the crawl gait moves forward by about its step, the spin gaits turn the way their tables say, stopping mid-cycle
-// ends at a transition point with all feet down. Registered only when those tables exist.
+// the crawl gait moves forward by about its step, the spin gaits turn the way their tables say (and the
+// anticlockwise spin, whose feet slide before they lift, lifts the foot its table lifts in every step),
+// stopping mid-cycle ends at a transition point with all feet down. Registered only when those tables exist.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <string>
 
+#include <array>
+
 #include "firmware/builtin_tables.h"
+#include "gait/kinematics.h"
 #include "host_sim/scenario.h"
 #include "host_sim/simulation.h"
 #include "tests/host_sim/host_sim_test_support.h"
@@ -32,9 +37,11 @@ const tables::GaitTable* find_by(bool (*pick)(const tables::GaitTable&)) {
 // at the 20 s default are crawl6-sim figures.
 double test_period_s(const tables::GaitTable& g) { return std::max(g.min_period_s, std::min(10.0, g.default_period_s)); }
 
-host_sim::Summary walk(const tables::GaitTable& g, std::int64_t cycles) {
+host_sim::Summary walk(const tables::GaitTable& g, std::int64_t cycles,
+                       std::function<void(const host_sim::Sample&)> on_sample = nullptr) {
   host_sim::MujocoErrorScope errors;
   host_sim::Simulation sim(host_sim::default_simulation_config(robot()), tables::builtin_table_set());
+  if (on_sample) sim.set_on_sample(std::move(on_sample));
   host_sim::ScenarioConfig sc;
   sc.gait = g.name;
   sc.cycles = cycles;
@@ -63,22 +70,70 @@ void crawl_gait_moves_forward_without_falling(void**) {
   assert_true(s.ended_all_feet_down);
 }
 
+// The foot table g lifts in step k (0-3): the one foot whose distances to the others differ between
+// transition points k and k + 1 (the three stance feet keep theirs: they do not move on the floor).
+int planned_swing_foot(const gait::Kinematics& kin, const tables::GaitTable& g, int k) {
+  const auto feet_at = [&](std::size_t keyframe) {
+    gait::MotorAngles q;
+    for (int j = 0; j < 6; ++j) q[j] = g.keyframes[keyframe % g.keyframe_count].angle_rad[j];
+    const gait::FkResult fk = kin.forward(q);
+    assert_true(fk.report.converged);
+    std::array<Eigen::Vector3d, 4> f;
+    for (int l = 0; l < 4; ++l) f[l] = fk.legs[l].foot_centre_m;
+    return f;
+  };
+  const auto a = feet_at(g.transition_keyframe[k]), b = feet_at(g.transition_keyframe[(k + 1) % 4]);
+  int best = -1;
+  double best_change = 1e9;
+  for (int e = 0; e < 4; ++e) {
+    double change = 0.0;
+    for (int i = 0; i < 4; ++i)
+      for (int j = i + 1; j < 4; ++j)
+        if (i != e && j != e) change += std::fabs((a[i] - a[j]).norm() - (b[i] - b[j]).norm());
+    if (change < best_change) best_change = change, best = e;
+  }
+  assert_true(best_change < 1e-6);
+  return best;
+}
+
 void spin_gaits_turn_the_way_their_tables_say(void**) {
   const tables::TableSet& set = tables::builtin_table_set();
+  const gait::Kinematics kin(robot());
   int spins = 0;
   for (std::size_t i = 0; i < set.gait_count; ++i) {
     const tables::GaitTable& g = *set.gaits[i];
     if (g.rotation_rad == 0.0) continue;
     ++spins;
-    const host_sim::Summary s = walk(g, 1);
+    // Highest rise of each foot in each step of the walked cycle.
+    double rise_m[4][4] = {};
+    const host_sim::Summary s = walk(g, 1, [&](const host_sim::Sample& x) {
+      if (x.stage != firmware::Stage::cycle) return;
+      const int k = std::min(3, static_cast<int>(x.phase * 4));
+      for (int l = 0; l < 4; ++l)
+        rise_m[k][l] = std::max(rise_m[k][l], x.foot_m[l][2] - robot().rod.foot_radius_m);
+    });
     assert_true(s.completed);
     assert_int_equal(s.falls, 0);
     assert_int_equal(s.cycles.size(), 1);
     std::printf("%s: table %+.2f deg, turned %+.2f deg\n", g.name, g.rotation_rad / kDeg, s.cycles[0].dyaw_rad / kDeg);
-    // The right way and measurably (the feet's rotation, not the base's twist). Only by about 1.5
-    // to 8 deg per cycle at 10 s, where the tables say 40: the size is a bench figure (bench_sim).
+    // The right way and measurably (the feet's rotation, not the base's twist). Only by about 4
+    // to 8 deg per cycle at 10 s, where the tables say 10: the size is a bench figure (bench_sim).
     assert_true(s.cycles[0].dyaw_rad * g.rotation_rad > 0);
     assert_true(std::abs(s.cycles[0].dyaw_rad) > 0.5 * kDeg);
+    // Which foot rose in each step. A foot that lifts with the CoM outside its triangle stays
+    // loaded and the diagonal foot rises instead: the anticlockwise table slides those feet first
+    // (tables/selection.json lift_slide_m), so there every step must lift the planned foot (30 mm)
+    // and the others stay near the floor. spin_clockwise (no slides) is only printed: its steps 2
+    // and 4 lift feet 2 and 4 the wrong way round (measured, see host_sim/README).
+    for (int k = 0; k < 4; ++k) {
+      const int planned = planned_swing_foot(kin, g, k);
+      std::printf("%s step %d: table lifts foot %d; rose %.1f / %.1f / %.1f / %.1f mm\n", g.name, k + 1, planned + 1,
+                  1e3 * rise_m[k][0], 1e3 * rise_m[k][1], 1e3 * rise_m[k][2], 1e3 * rise_m[k][3]);
+      if (std::string(g.name) != "spin_anticlockwise") continue;
+      assert_true(rise_m[k][planned] > 0.02);
+      for (int l = 0; l < 4; ++l)
+        if (l != planned) assert_true(rise_m[k][l] < 0.015);
+    }
   }
   assert_true(spins > 0);
 }
