@@ -6,11 +6,12 @@
 // Without a compiled-in crawl gait: the IK step-in-place TEST FIXTURE of tests/host_sim (the
 // stand pose alone would leave the solver idle and flatter the figure).
 // Wall time on a shared machine includes other processes; the thread CPU time is the one-core figure.
-// Then the issue 6 walking goals, each from its own run (3 cycles by default): the default crawl at
+// Then the issue 6 walking goals, each from its own run (3 cycles, spins 10): the default crawl at
 // a 20 s and a 10 s cycle (and 20 s at a 2e-4 s time step), and every spin gait at its default cycle.
 // --profile: MuJoCo's per-stage timers and the model sizes of both models, then exit.
 // --chain-model: the goal figures on the chains model (the one before the translating rods).
-// Usage: bench_sim [--cycles N] [--profile] [--chain-model]   (default 3 cycles)
+// Usage: bench_sim [--cycles N] [--spin-cycles N] [--profile] [--chain-model]   (default 3 cycles,
+// spins 10: their turn per cycle scatters widely from cycle to cycle, so the mean is printed too)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -116,18 +117,20 @@ void profile(const char* label, host_sim::RobotModel& model, int steps) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::int64_t cycles = 3;
+  std::int64_t cycles = 3, spin_cycles = 10;
   bool profile_only = false;
   bool chain = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--cycles") == 0 && i + 1 < argc) {
       cycles = std::atoll(argv[++i]);
+    } else if (std::strcmp(argv[i], "--spin-cycles") == 0 && i + 1 < argc) {
+      spin_cycles = std::atoll(argv[++i]);
     } else if (std::strcmp(argv[i], "--profile") == 0) {
       profile_only = true;
     } else if (std::strcmp(argv[i], "--chain-model") == 0) {
       chain = true;
     } else {
-      std::fprintf(stderr, "usage: bench_sim [--cycles N] [--profile] [--chain-model]\n");
+      std::fprintf(stderr, "usage: bench_sim [--cycles N] [--spin-cycles N] [--profile] [--chain-model]\n");
       return 2;
     }
   }
@@ -213,13 +216,23 @@ int main(int argc, char** argv) {
       if (g.rotation_rad == 0.0) continue;
       host_sim::ScenarioConfig sc;
       sc.gait = g.name;
-      sc.cycles = cycles;
+      sc.cycles = spin_cycles;
       const host_sim::Summary s = run(robot, builtin, sc, bare_us, chain);
       ok = ok && s.completed;
-      double worst = 1e9;
-      for (const host_sim::CycleFigures& c : s.cycles) worst = std::min(worst, c.dyaw_rad / g.rotation_rad);
-      std::printf("  goal spin >= 80%% of the table's rotation per cycle (%+.1f deg): worst cycle %.0f%% -> %s\n",
-                  g.rotation_rad * 180 / 3.14159265358979323846, 100 * worst, worst >= 0.8 ? "met" : "NOT met");
+      double worst = 1e9, best = -1e9, sum = 0.0;
+      std::string each;
+      for (const host_sim::CycleFigures& c : s.cycles) {
+        const double f = c.dyaw_rad / g.rotation_rad;
+        worst = std::min(worst, f);
+        best = std::max(best, f);
+        sum += f;
+        each += (each.empty() ? "" : " ") + std::to_string(static_cast<int>(std::lround(100 * f)));
+      }
+      const double mean = s.cycles.empty() ? 0.0 : sum / s.cycles.size();
+      std::printf("  spin %s, %zu cycles, %% of the table's rotation (%+.1f deg) per cycle: %s\n", g.name, s.cycles.size(),
+                  g.rotation_rad * 180 / 3.14159265358979323846, each.c_str());
+      std::printf("  goal spin >= 80%% per cycle: worst cycle %.0f%% -> %s (best %.0f%%, mean over the cycles %.0f%%)\n",
+                  100 * worst, worst >= 0.8 ? "met" : "NOT met", 100 * best, 100 * mean);
     }
     std::printf("\nreal-time factor of the full simulation at 1e-4 s, worst run: %.2fx on one core (CPU time); goal >= "
                 "%.0fx -> %s\n",

@@ -311,13 +311,14 @@ std::vector<GaitRequest> default_requests() {
       {"crab_left", "crab left (+y), gait 1423, 0.06 m per cycle", false, "1423", {0, 4}, 0.0},
       {"crab_right", "crab right (-y), gait 1324, 0.06 m per cycle", false, "1324", {0, -4}, 0.0},
       // Spins (thesis 5.1.2): each step turns one foot by 10 deg, so the stance turns 10 deg per
-      // cycle; refined off the grid, see select_gaits. Lift-off slides (crawl6-sim, 3 cycles,
+      // cycle; refined off the grid, see select_gaits. Lift-off slides (crawl6-sim, 20 s cycle,
       // friction 0.3, 0.5 deg deadband): the anticlockwise spin lifts three of its four feet with
       // the CoM outside or on the edge of their triangle (-3.2, -0.3, -3.2 mm), so each of those
       // stays loaded and the diagonal foot rises instead: 11/12/8% of beta per cycle; with slides
-      // every foot lifts in turn: 35/29/24%. The clockwise spin lifts two feet at -1.4 / -3.3 mm
-      // and still turns 81/60/52% without slides but 55/43/36% with them (the stance feet, not the
-      // sliding foot, gave way: at its transition points the robot rests on one diagonal pair).
+      // (4 mm target, up to 35 mm) every foot lifts in turn: 50/44/39% (10 cycles: mean 48%,
+      // 29-89%). The clockwise spin lifts two feet at -1.4 / -3.3 mm and still turns 81/60/56%
+      // without slides (10 cycles: mean 89%, 56-149%) but 55/43/36% with them (the stance feet,
+      // not the sliding foot, gave way: at its transition points the robot rests on one diagonal).
       {"spin_anticlockwise", "spin anticlockwise on the spot seen from above, gait 1234, 10 deg per cycle", true, "1234", {}, 10.0, true},
       {"spin_clockwise", "spin clockwise on the spot seen from above, gait 1432, 10 deg per cycle", true, "1432", {}, -10.0, false},
   };
@@ -358,16 +359,22 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
       if (ref.found && r.lift_slides) {
         // Feet that would lift with the CoM (nearly) outside their triangle slide first (see
         // CycleMotion::lift_slide_m); kept only when the cycle stays feasible.
-        std::array<double, search::kFeet> lift_margins{};
-        const search::CycleMotion slid = search::choose_lift_slides(kin, ref.best.initial_feet_m, seq, ref.best.motion,
-                                                                    opt.lift_slide_target_m, opt.max_lift_slide_m, &lift_margins);
-        search::PathResult p = search::evaluate_cycle(kin, ref.best.initial_feet_m, seq, slid, popt);
-        if (p.feasible) {
-          p.transition_margin_m = static_cast<float>(search::transition_margins(kin, p.initial_feet_m, seq, slid).lift_m);
-          paths = {p};
-        } else if (notes) {
-          notes->push_back(r.name + ": lift-off slides make the cycle infeasible (" + p.failure + "); kept without");
+        // choose_lift_slides checks the slide's end, not the path after it: shorten the longest
+        // allowed slide by 5 mm until the whole cycle is feasible.
+        std::string why;
+        for (double max_m = opt.max_lift_slide_m; max_m > 0.005 - 1e-12; max_m -= 0.005) {
+          const search::CycleMotion slid = search::choose_lift_slides(kin, ref.best.initial_feet_m, seq, ref.best.motion,
+                                                                      opt.lift_slide_target_m, max_m);
+          search::PathResult p = search::evaluate_cycle(kin, ref.best.initial_feet_m, seq, slid, popt);
+          if (p.feasible) {
+            p.transition_margin_m = static_cast<float>(search::transition_margins(kin, p.initial_feet_m, seq, slid).lift_m);
+            paths = {p};
+            why.clear();
+            break;
+          }
+          if (why.empty()) why = p.failure;
         }
+        if (!why.empty() && notes) notes->push_back(r.name + ": lift-off slides make the cycle infeasible (" + why + "); kept without");
       }
       if (notes && ref.found) {
         char buf[200];

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "firmware/builtin_tables.h"
 #include "firmware/interpolate.h"
 #include "gait/kinematics.h"
@@ -10,6 +12,7 @@
 #include "tests/gait/gait_test_support.h"
 #include "tests/support/cmocka_cpp.h"
 #include "tests/support/source_tree.h"
+
 #include "tools/tablegen/tablegen.h"
 
 namespace tg = crawl6::tools::tablegen;
@@ -89,7 +92,6 @@ void selection_errors_name_the_field(void**) {
       {"\"default\": 20.0", "\"default\": 200.0", "gaits[0].period_s"},
       // The anticlockwise spin (gaits[4]) slides its feet before lifting: four [x, y], each <= 5 cm.
       {"\"lift_slide_m\": [", "\"lift_slide_m\": [[0.0, 0.0], ", "gaits[4].lift_slide_m"},
-      {"-0.019052558883257652", "-0.19052558883257652", "gaits[4].lift_slide_m[0]"},
   };
   for (const Case& c : cases) {
     std::string bad = good;
@@ -103,6 +105,18 @@ void selection_errors_name_the_field(void**) {
       const std::string msg = e.what();
       if (msg.find("sel.json: " + c.field) != 0) print_error("got: %s\n", msg.c_str());
       assert_true(msg.find("sel.json: " + c.field) == 0);
+    }
+  }
+  {
+    // A slide longer than 5 cm is refused and named.
+    nlohmann::json j = nlohmann::json::parse(good);
+    j["gaits"][4]["lift_slide_m"][1] = {0.06, 0.0};
+    try {
+      tg::selection_from_json(j.dump(1), "sel.json");
+      fail_msg("accepted a 6 cm lift-off slide");
+    } catch (const std::runtime_error& e) {
+      if (std::string(e.what()).find("sel.json: gaits[4].lift_slide_m[1]: a lift-off slide longer") != 0)
+        fail_msg("got: %s", e.what());
     }
   }
   try {
