@@ -60,18 +60,19 @@ Vec2 CycleMotion::land(const Vec2& p) const {
 
 Vec2 CycleMotion::slide_of(int leg) const { return leg >= 0 && leg < kFeet ? lift_slide_m[leg] : Vec2{0.0, 0.0}; }
 
-bool CycleMotion::sliding(double s, int leg) const {
+bool CycleMotion::slides(int leg) const {
   const Vec2 d = slide_of(leg);
-  return (d.x != 0.0 || d.y != 0.0) && s > 0.0 && s <= 1.0 / 6.0;
+  return d.x != 0.0 || d.y != 0.0;
 }
+
+bool CycleMotion::sliding(double s, int leg) const { return slides(leg) && s > 0.0 && s <= 1.0 / 6.0; }
 
 Vec3 CycleMotion::swing_point(const Vec2& start, double s, int leg) const {
   s = std::clamp(s, 0.0, 1.0);
   const double third = 1.0 / 3.0;
   const Vec2 d = slide_of(leg);
-  const bool slides = d.x != 0.0 || d.y != 0.0;
   if (s <= third) {
-    if (!slides) return {start.x, start.y, lift_height_m * smooth_time(s / third)};
+    if (!slides(leg)) return {start.x, start.y, lift_height_m * smooth_time(s / third)};
     // Slide on the floor in the first half of the lift part, then straight up in the second.
     const double u = s / third;
     if (u <= 0.5) {
@@ -310,8 +311,8 @@ TransitionMargins transition_margins(const Kinematics& kin, const std::array<Vec
     ok = ok && r.within_limits() && self_clearance(d, r.legs).ok;
     const StabilityReport st = stability(d, r);
     const int lift_leg = gait[k] - 1;
-    const Vec2 slide = motion.slide_of(lift_leg);
-    if (slide.x != 0.0 || slide.y != 0.0) {
+    if (motion.slides(lift_leg)) {
+      const Vec2 slide = motion.slide_of(lift_leg);
       // The foot lifts where its slide ends: that stance must hold the CoM.
       target[lift_leg] += Eigen::Vector3d(slide.x, slide.y, 0.0);
       const IkResult e = kin.solve_step(r, lift_leg, target[lift_leg], &r);
@@ -351,12 +352,11 @@ CycleMotion choose_lift_slides(const Kinematics& kin, const std::array<Vec2, kFe
       // Shortest first: the first length that reaches the target wins; ties in margin go to
       // the lower direction index, so the choice is deterministic.
       bool reached = false;
-      IkResult warm = tp;
       for (int mm = 1; !reached && mm <= static_cast<int>(std::floor(max_slide_m * 1e3 + 1e-9)); ++mm) {
         for (int a = 0; a < 24; ++a) {
           const double ang = a * kPi / 12.0, len = mm * 1e-3;
           const Eigen::Vector3d p = target[leg] + Eigen::Vector3d(len * std::cos(ang), len * std::sin(ang), 0.0);
-          const IkResult r = kin.solve_step(tp, leg, p, &warm);
+          const IkResult r = kin.solve_step(tp, leg, p, &tp);
           if (!r.report.converged || !r.assembly_ok || !r.within_limits() || !self_clearance(d, r.legs).ok) continue;
           const double m = stability(d, r).sp[leg].margin_m;
           if (m > best + 1e-12) {

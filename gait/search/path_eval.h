@@ -46,8 +46,10 @@ struct CycleMotion {
   // the traverse follows the arc about the origin, eq. 5.1-5.2). leg (0-3) selects the lift-off
   // slide; -1 = none.
   Vec3 swing_point(const Vec2& start, double s, int leg = -1) const;
-  // The slide of `leg` (zero for -1) and whether step phase s is inside it (foot on the floor).
+  // The slide of `leg` (zero for -1), whether it has one, and whether step phase s is inside it
+  // (foot on the floor).
   Vec2 slide_of(int leg) const;
+  bool slides(int leg) const;
   bool sliding(double s, int leg) const;
 };
 

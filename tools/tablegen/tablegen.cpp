@@ -183,9 +183,8 @@ json gait_to_json(const GaitSpec& g) {
             {"lift_height_m", g.lift_height_m},
             {"period_s", {{"default", g.default_period_s}, {"min", g.min_period_s}, {"max", g.max_period_s}}},
             {"search", {{"avg_margin_m", g.avg_margin_m}, {"min_margin_m", g.min_margin_m}}}};
-  bool slides = false;
-  for (const auto& d : g.lift_slide_m) slides = slides || d.x != 0.0 || d.y != 0.0;
-  if (slides) {  // written only when used, so gaits without slides keep their entries
+  const search::CycleMotion motion = motion_of(g);
+  if (motion.slides(0) || motion.slides(1) || motion.slides(2) || motion.slides(3)) {  // written only when used, so gaits without slides keep their entries
     json sl = json::array();
     for (const auto& d : g.lift_slide_m) sl.push_back({d.x, d.y});
     j["lift_slide_m"] = sl;
