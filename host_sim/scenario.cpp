@@ -177,7 +177,9 @@ Summary summarize(const Simulation& sim, const ScenarioConfig& sc) {
     what << "gait " << sc.gait << ", " << sc.cycles << " cycles";
     if (sc.period_s > 0) what << " at " << sc.period_s << " s";
   }
-  what << ", friction " << sim.config().mjcf.floor_friction << ", timestep " << sim.robot().timestep_s() << " s";
+  what << ", friction " << sim.config().mjcf.floor_friction
+       << (sim.config().mjcf.cone == gait::mjcf::FrictionCone::kElliptic ? " (elliptic cone)" : " (pyramidal cone)")
+       << ", timestep " << sim.robot().timestep_s() << " s";
   out.scenario = what.str();
   out.sim_s = sim.time_s();
   out.wall_s = sim.wall_s();

@@ -59,6 +59,7 @@ int run(int argc, char** argv) {
   bool stand_only = false;
   bool list = false;
   bool chain_model = false;
+  std::string cone = "elliptic";
   double stand_s = 5.0;
   double noise_us = 0.0;
   double servo_lag_ms = 20.0;
@@ -101,6 +102,11 @@ int run(int argc, char** argv) {
   app.add_option("--i2c-fault-at", i2c_fault_at_s, "every I2C transfer NACKs from this simulated time (s)")
       ->check(CLI::Range(0.0, 1e5));
   app.add_option("--stop-at", stop_at_s, "send `stop` at this simulated time (s)")->check(CLI::Range(0.0, 1e5));
+  app.add_option("--cone", cone,
+                 "friction cone of the foot-floor contacts: elliptic (mu in every direction) or pyramidal (MuJoCo's "
+                 "default: mu along two world axes, mu/sqrt(2) between them; ~20% faster)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"elliptic", "pyramidal"}));
   app.add_flag("--chain-model", chain_model,
                "rods on the full passive-joint chains (MjcfOptions kChain, the broad-phase collision) instead of "
                "the exact translating-rod model (the model before; ~1.4x slower per step)");
@@ -186,6 +192,7 @@ int run(int argc, char** argv) {
   config.mjcf.timestep_s = timestep_s;
   config.mjcf.floor_friction = friction;
   config.mjcf.visual_geoms = !frames_dir.empty() || view;  // only the pictures need them
+  config.mjcf.cone = cone == "pyramidal" ? gait::mjcf::FrictionCone::kPyramidal : gait::mjcf::FrictionCone::kElliptic;
   if (chain_model) {
     config.mjcf.rod_mount = gait::mjcf::RodMount::kChain;
     config.mjcf.explicit_contact_pairs = false;

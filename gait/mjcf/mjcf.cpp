@@ -245,7 +245,7 @@ class Writer {
     x_ << "  <option timestep=\"" << num(o_.timestep_s) << "\" integrator=\"" << integrator_name(o_.integrator)
        << "\" solver=\"Newton\" iterations=\"" << o_.solver_iterations << "\" tolerance=\""
        << num(o_.solver_tolerance) << "\" gravity=\"0 0 " << num(-o_.gravity_m_s2)
-       << "\" cone=\"pyramidal\"/>\n";
+       << "\" cone=\"" << (o_.cone == FrictionCone::kElliptic ? "elliptic" : "pyramidal") << "\"/>\n";
     // 16 connects x 3 rows + 6 limits + 4 feet x 4 pyramid rows is ~70 rows; leave headroom.
     x_ << "  <size njmax=\"400\" nconmax=\"64\"/>\n";
     write_defaults();

@@ -90,6 +90,11 @@ enum class PassiveJoint { kBall, kUniversal };
 //           leg<i>_top body.
 enum class RodMount { kChain, kSlides };
 enum class Integrator { kEuler, kImplicit, kRk4 };
+// Coulomb friction cone of the contacts. MuJoCo's pyramid (4 edges for condim 3) is the friction
+// cone's inscribed square: mu along the contact frame's tangent axes, mu / sqrt(2) at 45 deg to
+// them, and for the floor those axes are fixed in the world, so sliding depends on the compass
+// heading of the motion. The ellipse is mu in every direction.
+enum class FrictionCone { kPyramidal, kElliptic };
 
 // An assembled configuration of the mechanism (e.g. from the forward kinematics): servo angles and,
 // per leg, the foot-sphere centre and the unit rod direction (foot -> top), both in B.
@@ -145,6 +150,9 @@ struct MjcfOptions {
   Integrator integrator = Integrator::kEuler;
   int solver_iterations = 100;
   double solver_tolerance = 1e-10;
+  // Elliptic: on the pyramid the spins turned 56-149% of beta per cycle over 10 cycles, changing
+  // as the robot's heading changed; on the ellipse each settles to one figure per cycle. Costs ~20% per step (Newton: 2.5 vs 1.9 iterations per step, crawl_forward).
+  FrictionCone cone = FrictionCone::kElliptic;
   double gravity_m_s2 = 9.81;
 
   bool floor = true;

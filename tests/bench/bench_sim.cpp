@@ -10,8 +10,10 @@
 // a 20 s and a 10 s cycle (and 20 s at a 2e-4 s time step), and every spin gait at its default cycle.
 // --profile: MuJoCo's per-stage timers and the model sizes of both models, then exit.
 // --chain-model: the goal figures on the chains model (the one before the translating rods).
-// Usage: bench_sim [--cycles N] [--spin-cycles N] [--profile] [--chain-model]   (default 3 cycles,
-// spins 10: their turn per cycle scatters widely from cycle to cycle, so the mean is printed too)
+// --cone pyramidal: all of it on MuJoCo's friction pyramid instead of the ellipse (crawl6-sim --cone).
+// Usage: bench_sim [--cycles N] [--spin-cycles N] [--profile] [--chain-model] [--cone elliptic|pyramidal]
+// (default 3 cycles, spins 10: on the pyramid their turn scattered from cycle to cycle, so the worst,
+// best and mean are printed)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -41,8 +43,12 @@ double wall_s() {
 }
 
 // The model the scenarios run on: the simulation's default, or the chains (--chain-model).
+// --cone pyramidal: every model of this run on MuJoCo's friction pyramid (default: the ellipse).
+gait::mjcf::FrictionCone g_cone = gait::mjcf::FrictionCone::kElliptic;
+
 gait::mjcf::MjcfOptions model_options(const gait::RobotDescription& robot, bool chain) {
   gait::mjcf::MjcfOptions o = host_sim::default_simulation_config(robot).mjcf;
+  o.cone = g_cone;
   if (chain) {  // the model before (same as MjcfOptions{} apart from the time step)
     o.rod_mount = gait::mjcf::RodMount::kChain;
     o.explicit_contact_pairs = false;
@@ -129,8 +135,13 @@ int main(int argc, char** argv) {
       profile_only = true;
     } else if (std::strcmp(argv[i], "--chain-model") == 0) {
       chain = true;
+    } else if (std::strcmp(argv[i], "--cone") == 0 && i + 1 < argc && std::strcmp(argv[i + 1], "pyramidal") == 0) {
+      g_cone = gait::mjcf::FrictionCone::kPyramidal;
+      ++i;
+    } else if (std::strcmp(argv[i], "--cone") == 0 && i + 1 < argc && std::strcmp(argv[i + 1], "elliptic") == 0) {
+      ++i;
     } else {
-      std::fprintf(stderr, "usage: bench_sim [--cycles N] [--spin-cycles N] [--profile] [--chain-model]\n");
+      std::fprintf(stderr, "usage: bench_sim [--cycles N] [--spin-cycles N] [--profile] [--chain-model] [--cone elliptic|pyramidal]\n");
       return 2;
     }
   }
