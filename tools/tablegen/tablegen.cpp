@@ -311,7 +311,8 @@ std::vector<GaitRequest> default_requests() {
       {"crab_right", "crab right (-y), gait 1324, 0.06 m per cycle", false, "1324", {0, -4}, 0.0},
       // Spins (thesis 5.1.2): each step turns one foot by 10 deg, so the stance turns 10 deg per
       // cycle; refined off the grid, see select_gaits. Lift-off slides (crawl6-sim, 20 s cycle,
-      // friction 0.3, 0.5 deg deadband): the anticlockwise spin lifts three of its four feet with
+      // friction 0.3, 0.5 deg deadband, on MuJoCo's friction pyramid; on the elliptic cone
+      // anticlockwise 43% without slides, 80-83% with, clockwise 94% without): the anticlockwise spin lifts three of its four feet with
       // the CoM outside or on the edge of their triangle (-3.2, -0.3, -3.2 mm), so each of those
       // stays loaded and the diagonal foot rises instead: 11/12/8% of beta per cycle; with slides
       // (4 mm target, up to 35 mm) every foot lifts in turn: 50/44/39% (10 cycles: mean 48%,
