@@ -45,6 +45,13 @@ Vec2 rotate_about(const Vec2& p, const Vec2& c, double angle_rad) {
   return {c.x + cs * x - sn * y, c.y + sn * x + cs * y};
 }
 
+// Foot-sphere centres of a stance with all four contact points on the floor (gait::feet_on_floor).
+std::array<Eigen::Vector3d, kLegCount> on_floor(const std::array<Vec2, kFeet>& feet, double foot_radius_m) {
+  std::array<Eigen::Vector2d, kLegCount> xy;
+  for (int i = 0; i < kFeet; ++i) xy[i] = {feet[i].x, feet[i].y};
+  return feet_on_floor(xy, foot_radius_m);
+}
+
 Eigen::Vector3d centre_of(const Vec3& contact, double foot_radius_m) {
   return Eigen::Vector3d(contact.x, contact.y, contact.z + foot_radius_m);
 }
@@ -227,8 +234,7 @@ float spin_transition_margin(const Kinematics& kin, std::array<Vec2, kFeet> feet
   for (int k = 0; k < kFeet - 1; ++k) {
     const int leg = gait[k] - 1;
     feet[leg] = motion.land(feet[leg]);
-    std::array<Eigen::Vector3d, kLegCount> target;
-    for (int i = 0; i < kFeet; ++i) target[i] = Eigen::Vector3d(feet[i].x, feet[i].y, d.rod.foot_radius_m);
+    const std::array<Eigen::Vector3d, kLegCount> target = on_floor(feet, d.rod.foot_radius_m);
     const IkResult r = kin.solve_stance(target, nullptr, ik);
     if (!r.feasible() || !self_clearance(d, r.legs).ok) return -std::numeric_limits<float>::infinity();
     const StabilityReport st = stability(d, r);
@@ -300,8 +306,7 @@ TransitionMargins transition_margins(const Kinematics& kin, const std::array<Vec
   bool ok = true;
   for (int k = 0; k < kFeet; ++k) {
     if (k > 0) feet[gait[k - 1] - 1] = motion.land(feet[gait[k - 1] - 1]);
-    std::array<Eigen::Vector3d, kLegCount> target;
-    for (int i = 0; i < kFeet; ++i) target[i] = Eigen::Vector3d(feet[i].x, feet[i].y, d.rod.foot_radius_m);
+    std::array<Eigen::Vector3d, kLegCount> target = on_floor(feet, d.rod.foot_radius_m);
     const IkResult r = kin.solve_stance(target);
     if (!r.report.converged || !r.assembly_ok) {
       out.lift_m = out.touchdown_m = -std::numeric_limits<double>::infinity();
@@ -343,8 +348,7 @@ CycleMotion choose_lift_slides(const Kinematics& kin, const std::array<Vec2, kFe
   for (int k = 0; k < kFeet; ++k) {
     if (k > 0) feet[gait[k - 1] - 1] = motion.land(feet[gait[k - 1] - 1]);
     const int leg = gait[k] - 1;
-    std::array<Eigen::Vector3d, kLegCount> target;
-    for (int i = 0; i < kFeet; ++i) target[i] = Eigen::Vector3d(feet[i].x, feet[i].y, d.rod.foot_radius_m);
+    const std::array<Eigen::Vector3d, kLegCount> target = on_floor(feet, d.rod.foot_radius_m);
     const IkResult tp = kin.solve_stance(target);
     double best = tp.report.converged ? stability(d, tp).sp[leg].margin_m : -std::numeric_limits<double>::infinity();
     Vec2 best_slide{0.0, 0.0};
@@ -435,8 +439,7 @@ SpinRefinement refine_spin(const Kinematics& kin, const std::array<Vec2, kFeet>&
     m->centre_m = {x[6], x[7]};
     m->lift_height_m = lift_height_m;
     if (!ro.centre_on_body) return true;
-    std::array<Eigen::Vector3d, kLegCount> target;
-    for (int i = 0; i < kFeet; ++i) target[i] = Eigen::Vector3d((*feet)[i].x, (*feet)[i].y, d.rod.foot_radius_m);
+    const std::array<Eigen::Vector3d, kLegCount> target = on_floor(*feet, d.rod.foot_radius_m);
     const IkResult r = kin.solve_stance(target);
     if (!r.report.converged || !r.assembly_ok) return false;
     m->centre_m = {r.base.position_m.x(), r.base.position_m.y()};

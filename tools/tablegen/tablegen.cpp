@@ -128,6 +128,15 @@ struct Attempt {
   std::vector<Pose6> samples;
 };
 
+// The states of a breadth-first search from start to goal, in order, from its parent links.
+template <class State>
+std::vector<State> path_from_parents(const std::vector<State>& parent, State start, State goal) {
+  std::vector<State> nodes{goal};
+  while (nodes.back() != start) nodes.push_back(parent[nodes.back()]);
+  std::reverse(nodes.begin(), nodes.end());
+  return nodes;
+}
+
 // Plays the foot moves of `route` from `start`, every IK sample checked: feasible, clear of
 // self-collision, and the CoM inside the support triangle of the lifted foot by min_margin_m.
 Attempt simulate_route(const Kinematics& kin, const IkResult& start, const Route& route, double lift_m, int m,
@@ -691,9 +700,7 @@ Route direct_route(const Kinematics& kin, const std::array<search::Vec2, search:
     }
     if (!seen[goal])
       return fail("no stable sequence of single foot moves" + (last_failure.empty() ? "" : " (last swing failure: " + last_failure + ")"));
-    std::vector<int> nodes{goal};
-    while (nodes.back() != start_state) nodes.push_back(parent[nodes.back()]);
-    std::reverse(nodes.begin(), nodes.end());
+    const std::vector<int> nodes = path_from_parents(parent, start_state, goal);
     Route route;
     for (std::size_t k = 1; k < nodes.size(); ++k)
       for (int f = 0; f < 4; ++f)
@@ -774,9 +781,7 @@ Route grid_route(const Kinematics& kin, const search::ConfigTable& t, uint32_t t
     }
     if (!seen[target])
       return fail("no route of stable foot moves on the grid" + (last_failure.empty() ? "" : " (last swing failure: " + last_failure + ")"));
-    std::vector<uint32_t> nodes{target};
-    while (nodes.back() != home) nodes.push_back(parent[nodes.back()]);
-    std::reverse(nodes.begin(), nodes.end());
+    const std::vector<uint32_t> nodes = path_from_parents(parent, home, target);
     // Grid coordinates are relative to foot 1 at its grid point; after a foot-1 move the world
     // frame is offset by that move.
     Route route;
