@@ -206,6 +206,7 @@ void Simulation::physics(std::int64_t /*from_ns*/, std::int64_t to_ns) {
   const double dt_s = robot_.timestep_s();
   while (steps_ < target_steps) {
     servos_->step(dt_s);
+    if (on_physics_step_) on_physics_step_(*d);
     mj_step(m, d);
     accumulate_sliding(dt_s);
     ++steps_;

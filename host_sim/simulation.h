@@ -137,6 +137,9 @@ class Simulation {
   const std::vector<Sample>& samples() const { return samples_; }
   // Called after each sample is recorded (e.g. to render a frame); must not change the simulation.
   void set_on_sample(std::function<void(const Sample&)> hook) { on_sample_ = std::move(hook); }
+  // Called before every physics step with the state and ctrl about to be stepped (e.g. for
+  // bench_sim to replay the run's physics alone); must not change the simulation.
+  void set_on_physics_step(std::function<void(const mjData&)> hook) { on_physics_step_ = std::move(hook); }
   // Ends the run early (e.g. from the sample hook, the viewer's window closed): run_ticks runs no
   // further tick. The samples so far stay as they are.
   void request_stop() { stop_requested_ = true; }
@@ -195,6 +198,7 @@ class Simulation {
   std::vector<std::string> refused_;
   std::vector<Sample> samples_;
   std::function<void(const Sample&)> on_sample_;
+  std::function<void(const mjData&)> on_physics_step_;
   bool stop_requested_ = false;
   std::chrono::steady_clock::time_point wall0_;
   double wall_s_ = 0.0;

@@ -1,7 +1,11 @@
 // bench_sim: real-time factor of the full host simulation (daemon core + PCA9685 fake + servo
 // model + MuJoCo at 1e-4 s + per-tick recording) on one thread, against bare mj_step of the same
-// model in the same run (the physics floor), and the walking goals of issue 6. Goal: >= 4x real time.
-// The last line is the worst real-time factor of the 1e-4 s runs against that goal.
+// model standing in the same run, and the walking goals of issue 6. Goal: >= 4x real time.
+// Every 1e-4 s run is then replayed: its own mj_steps alone, with the ctrl each step had (final
+// state checked bit for bit), i.e. the physics floor of that walk; walking costs the solver more
+// than standing (sliding contacts on the elliptic cone), so that floor is below the standing figure.
+// The last lines are the worst real-time factor of the 1e-4 s runs against the goal, and the worst
+// physics floor of the same runs.
 //
 // Without a compiled-in crawl gait: the IK step-in-place TEST FIXTURE of tests/host_sim (the
 // stand pose alone would leave the solver idle and flatter the figure).
@@ -17,10 +21,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "firmware/builtin_tables.h"
 #include "host_sim/scenario.h"
@@ -59,20 +66,100 @@ gait::mjcf::MjcfOptions model_options(const gait::RobotDescription& robot, bool 
 
 // Worst real-time factor (CPU) of the 1e-4 s runs, for the closing line.
 double g_worst_rtf = 1e9;
+// Worst real-time factor of the same runs' physics replayed alone (NaN once a replay differed).
+double g_worst_floor_rtf = 1e9;
+
+struct DataFree {
+  void operator()(mjData* d) const { mj_deleteData(d); }
+};
+struct Recording {
+  std::unique_ptr<mjData, DataFree> start;
+  std::vector<mjtNum> ctrl;  // nu per step
+  // The servo model makes a servo limp by setting its actuator's kp (gain and bias) to 0: the
+  // powered kp per actuator and, per step, a bit per limp actuator.
+  std::vector<mjtNum> kp_powered;
+  std::vector<std::uint8_t> limp;
+};
+
+// The physics floor of a real walk: the run's own mj_steps again on a copy of its first state,
+// each step with the ctrl the servo model gave it, and nothing else (no daemon, servo model or
+// recording). The final state must equal the simulation's bit for bit (same mjModel, same
+// inputs), which shows it is the same physics; then full / replay is what the rest costs.
+// Returns the replay's real-time factor (CPU), NaN when it did not reproduce the run.
+double replay_physics(host_sim::Simulation& sim, const Recording& rec, double full_us) {
+  mjModel* m = sim.robot().model();
+  if (!rec.start || m->nu == 0 || m->nu > 8) return std::nan("");
+  std::unique_ptr<mjData, DataFree> d(mj_copyData(nullptr, m, rec.start.get()));
+  const std::size_t steps = rec.ctrl.size() / static_cast<std::size_t>(m->nu);
+  // The simulation runs mj_forward after each tick's steps (its samples), which also refreshes
+  // the solver's warm start: the replay does the same to stay on the same trajectory.
+  const std::size_t steps_per_tick = static_cast<std::size_t>(std::lround(sim.tick_period_s() / m->opt.timestep));
+  std::vector<mjtNum> kp_end(m->nu);
+  for (int a = 0; a < m->nu; ++a) kp_end[a] = m->actuator_gainprm[a * mjNGAIN];
+  const double c0 = thread_cpu_s();
+  for (std::size_t i = 0; i < steps; ++i) {
+    const std::size_t at = i * static_cast<std::size_t>(m->nu);
+    for (int a = 0; a < m->nu; ++a) {
+      d->ctrl[a] = rec.ctrl[at + a];
+      const mjtNum kp = (rec.limp[i] >> a) & 1u ? 0.0 : rec.kp_powered[a];
+      m->actuator_gainprm[a * mjNGAIN] = kp;
+      m->actuator_biasprm[a * mjNBIAS + 1] = -kp;
+    }
+    mj_step(m, d.get());
+    if ((i + 1) % steps_per_tick == 0) mj_forward(m, d.get());
+  }
+  const double cpu = thread_cpu_s() - c0;
+  for (int a = 0; a < m->nu; ++a) {
+    m->actuator_gainprm[a * mjNGAIN] = kp_end[a];
+    m->actuator_biasprm[a * mjNBIAS + 1] = -kp_end[a];
+  }
+  const mjData* end = sim.robot().data();
+  const bool same = std::equal(d->qpos, d->qpos + m->nq, end->qpos) && std::equal(d->qvel, d->qvel + m->nv, end->qvel);
+  const double replay_us = 1e6 * cpu / static_cast<double>(steps);
+  std::printf("physics:  the same %zu steps replayed alone (mj_step with their ctrl, mj_forward per tick; final state %s): %.1f us/step, "
+              "real-time factor %.2fx on one core = the physics floor of this walk; the full simulation costs %.2fx "
+              "that (daemon, PCA9685 fake, servo model, samples, and recording the replay)\n",
+              steps, same ? "identical bit for bit" : "DIFFERENT (not the same physics)", replay_us,
+              static_cast<double>(steps) * m->opt.timestep / cpu, full_us / replay_us);
+  return same ? static_cast<double>(steps) * m->opt.timestep / cpu : std::nan("");
+}
 
 // One scenario on a fresh simulation: its summary, and its speed against the bare physics.
+// replay: also step this run's own physics alone afterwards (see replay_physics).
 host_sim::Summary run(const gait::RobotDescription& robot, const tables::TableSet& set, host_sim::ScenarioConfig sc,
-                      double bare_us, bool chain, double timestep_s = 1e-4) {
+                      double bare_us, bool chain, double timestep_s = 1e-4, bool replay = false) {
   sc.settle_s = 0.5;
   sc.hold_after_s = 0.5;
   host_sim::SimulationConfig config = host_sim::default_simulation_config(robot);
   config.mjcf = model_options(robot, chain);
   config.mjcf.timestep_s = timestep_s;
   host_sim::Simulation sim(config, set);
+  // The state before the first step and every step's ctrl (recording costs time: replayed runs
+  // are timed, but their full figure below includes the recording).
+  Recording rec;
+  if (replay) {
+    sim.set_on_physics_step([&rec, &sim](const mjData& d) {
+      if (!rec.start) rec.start.reset(mj_copyData(nullptr, sim.robot().model(), &d));
+      const mjModel* m = sim.robot().model();
+      rec.ctrl.insert(rec.ctrl.end(), d.ctrl, d.ctrl + m->nu);
+      if (rec.kp_powered.empty()) rec.kp_powered.assign(m->nu, 0.0);
+      std::uint8_t bits = 0;
+      for (int a = 0; a < m->nu && a < 8; ++a) {
+        const mjtNum kp = m->actuator_gainprm[a * mjNGAIN];
+        if (kp == 0.0) bits |= static_cast<std::uint8_t>(1u << a);
+        else rec.kp_powered[a] = kp;
+      }
+      rec.limp.push_back(bits);
+    });
+  }
   const double c0 = thread_cpu_s(), w0 = wall_s();
   const host_sim::Summary s = host_sim::run_scenario(sim, sc);
   const double cpu = thread_cpu_s() - c0, wall = wall_s() - w0;
   const double full_us = 1e6 * cpu / static_cast<double>(sim.physics_steps());
+  if (replay) {
+    const double floor_rtf = replay_physics(sim, rec, full_us);
+    g_worst_floor_rtf = std::isnan(floor_rtf) ? floor_rtf : std::min(g_worst_floor_rtf, floor_rtf);
+  }
   std::printf("\n%s", host_sim::format_summary(s, false).c_str());
   if (timestep_s == 1e-4) g_worst_rtf = std::min(g_worst_rtf, sim.time_s() / cpu);
   std::printf("speed:    %.1f s simulated, %lld steps: %.1f us/step CPU = %.2fx bare physics; real-time factor "
@@ -206,11 +293,12 @@ int main(int argc, char** argv) {
     };
     for (const Case& k : {Case{20.0, 1e-4}, Case{10.0, 1e-4}, Case{20.0, 2e-4}}) {
       const double period_s = k.period_s, timestep_s = k.timestep_s;
+      const bool replay = timestep_s == 1e-4;
       host_sim::ScenarioConfig sc;
       sc.gait = crawl;
       sc.cycles = cycles;
       sc.period_s = period_s;
-      const host_sim::Summary s = run(robot, builtin, sc, bare_us, chain, timestep_s);
+      const host_sim::Summary s = run(robot, builtin, sc, bare_us, chain, timestep_s, replay);
       ok = ok && s.completed;
       const double step_m = std::hypot(s.commanded_step_m[0], s.commanded_step_m[1]);
       double worst = 1e9;
@@ -228,7 +316,7 @@ int main(int argc, char** argv) {
       host_sim::ScenarioConfig sc;
       sc.gait = g.name;
       sc.cycles = spin_cycles;
-      const host_sim::Summary s = run(robot, builtin, sc, bare_us, chain);
+      const host_sim::Summary s = run(robot, builtin, sc, bare_us, chain, 1e-4, true);
       ok = ok && s.completed;
       double worst = 1e9, best = -1e9, sum = 0.0;
       std::string each;
@@ -242,12 +330,15 @@ int main(int argc, char** argv) {
       const double mean = s.cycles.empty() ? 0.0 : sum / s.cycles.size();
       std::printf("  spin %s, %zu cycles, %% of the table's rotation (%+.1f deg) per cycle: %s\n", g.name, s.cycles.size(),
                   g.rotation_rad * 180 / 3.14159265358979323846, each.c_str());
-      std::printf("  goal spin >= 80%% per cycle: worst cycle %.0f%% -> %s (best %.0f%%, mean over the cycles %.0f%%)\n",
+      std::printf("  goal spin >= 80%% per cycle: worst cycle %.1f%% -> %s (best %.1f%%, mean over the cycles %.1f%%)\n",
                   100 * worst, worst >= 0.8 ? "met" : "NOT met", 100 * best, 100 * mean);
     }
     std::printf("\nreal-time factor of the full simulation at 1e-4 s, worst run: %.2fx on one core (CPU time); goal >= "
                 "%.0fx -> %s\n",
                 g_worst_rtf, host_sim::kRealTimeGoal, g_worst_rtf >= host_sim::kRealTimeGoal ? "met" : "NOT met");
+    std::printf("physics floor: the same runs' mj_steps alone, worst run: %.2fx on one core (no code of ours can make the "
+                "full simulation faster than its physics)\n",
+                g_worst_floor_rtf);
     return ok ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_sim: %s\n", e.what());

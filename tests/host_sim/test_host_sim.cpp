@@ -286,6 +286,27 @@ void standing_holds_with_all_feet_down_and_no_drift(void**) {
   assert_true(host_sim::MujocoErrorScope::warnings().empty());
 }
 
+// The per-step hook (bench_sim's replay) sees every physics step once, in order, with the state
+// about to be stepped and the ctrl the servo model gave it, and changes nothing.
+void physics_step_hook_sees_every_step_before_it_runs(void**) {
+  host_sim::MujocoErrorScope errors;
+  host_sim::Simulation sim(hil_config(), fixture().set);
+  std::int64_t calls = 0;
+  bool in_order = true, ctrl_is_setpoint_response = true;
+  sim.set_on_physics_step([&](const mjData& d) {
+    in_order = in_order && std::abs(d.time - static_cast<double>(calls) * 1e-4) < 1e-9;
+    for (int k = 0; k < 6; ++k)
+      ctrl_is_setpoint_response =
+          ctrl_is_setpoint_response && d.ctrl[sim.robot().index().actuator[k]] == sim.servos().response_rad(k);
+    ++calls;
+  });
+  assert_int_equal(sim.run_ticks(10), 10);
+  assert_int_equal(calls, sim.physics_steps());
+  assert_int_equal(calls, 10 * 200);  // 20 ms ticks of 0.1 ms steps
+  assert_true(in_order);
+  assert_true(ctrl_is_setpoint_response);
+}
+
 // Highest foot-sphere centre above its radius during the run (m).
 double max_lift_m(const host_sim::Simulation& sim) {
   double lift = 0;
@@ -493,6 +514,7 @@ int main() {
       cmocka_unit_test(default_gait_is_the_forward_crawl),
       cmocka_unit_test(support_margin_is_the_hull_edge_distance_and_matches_the_statics_triangles),
       cmocka_unit_test(standing_holds_with_all_feet_down_and_no_drift),
+      cmocka_unit_test(physics_step_hook_sees_every_step_before_it_runs),
       cmocka_unit_test(step_fixture_cycle_lifts_each_foot_stays_upright_and_ends_standing_on_four_feet),
       cmocka_unit_test(stop_mid_step_finishes_at_a_transition_point_with_all_feet_down),
       cmocka_unit_test(estop_mid_step_turns_outputs_off_and_servos_go_limp),
