@@ -92,12 +92,13 @@ double ServoModel::gaussian() {
   return r * std::cos(2.0 * kPi * u2);
 }
 
+void set_actuator_kp(mjModel* m, int actuator, double kp_nm_per_rad) {
+  m->actuator_gainprm[actuator * mjNGAIN] = kp_nm_per_rad;
+  m->actuator_biasprm[actuator * mjNBIAS + 1] = -kp_nm_per_rad;
+}
+
 void ServoModel::set_limp(int k, bool limp) {
-  mjModel* m = robot_.model();
-  const int a = robot_.index().actuator[k];
-  // MuJoCo position actuator: force = gain * ctrl + bias1 * qpos, gain = kp, bias1 = -kp.
-  m->actuator_gainprm[a * mjNGAIN] = limp ? 0.0 : kp_[k];
-  m->actuator_biasprm[a * mjNBIAS + 1] = limp ? 0.0 : -kp_[k];
+  set_actuator_kp(robot_.model(), robot_.index().actuator[k], limp ? 0.0 : kp_[k]);
   limp_[k] = limp;
 }
 

@@ -49,6 +49,10 @@ struct ServoModelConfig {
   double max_valid_pulse_us = 2700.0;
 };
 
+// Sets a MuJoCo position actuator's stiffness: force = kp * ctrl - kp * qpos (gain kp, bias1 -kp);
+// kp 0 = limp (no torque). The one place that knows the parameter layout.
+void set_actuator_kp(mjModel* m, int actuator, double kp_nm_per_rad);
+
 // Checks ranges; *why names the field, e.g. "servo 3: scale (0) must be within [0.5, 2]".
 bool validate(const ServoModelConfig& config, std::string* why);
 
@@ -74,6 +78,8 @@ class ServoModel {
   void step(double dt_s);
 
   bool limp(int servo_idx) const { return limp_[servo_idx]; }
+  // The actuator's kp while powered (read from the model at construction).
+  double powered_kp(int servo_idx) const { return kp_[servo_idx]; }
   // Present setpoint (rad, robot joint frame); the present angle while limp.
   double setpoint_rad(int servo_idx) const { return setpoint_rad_[servo_idx]; }
   // Where the servo's response has got to (= the actuator's ctrl).

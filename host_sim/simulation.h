@@ -155,6 +155,7 @@ class Simulation {
   RobotModel& robot() { return robot_; }
   const RobotModel& robot() const { return robot_; }
   ServoModel& servos() { return *servos_; }
+  const ServoModel& servos() const { return *servos_; }
   hal::sim::SimI2cBus& bus() { return bus_; }
   hal::sim::Pca9685Fake& chip() { return chip_; }
   hal::sim::SimGpioInput& estop() { return estop_; }

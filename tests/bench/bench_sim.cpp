@@ -74,12 +74,24 @@ struct DataFree {
 };
 struct Recording {
   std::unique_ptr<mjData, DataFree> start;
-  std::vector<mjtNum> ctrl;  // nu per step
-  // The servo model makes a servo limp by setting its actuator's kp (gain and bias) to 0: the
-  // powered kp per actuator and, per step, a bit per limp actuator.
-  std::vector<mjtNum> kp_powered;
-  std::vector<std::uint8_t> limp;
+  std::vector<mjtNum> ctrl;          // nu per step
+  std::vector<std::uint8_t> limp;    // per step, bit k: servo k limp (the servo model zeroes its kp)
 };
+static_assert(gait::kServoCount <= 8, "one bit per servo in Recording::limp");
+
+// Each servo's actuator kp as the servo model had it at a step with limp bits `limp`.
+void apply_limp(host_sim::Simulation& sim, std::uint8_t limp) {
+  for (int k = 0; k < gait::kServoCount; ++k)
+    host_sim::set_actuator_kp(sim.robot().model(), sim.robot().index().actuator[k],
+                              (limp >> k) & 1u ? 0.0 : sim.servos().powered_kp(k));
+}
+
+std::uint8_t limp_bits(const host_sim::Simulation& sim) {
+  std::uint8_t bits = 0;
+  for (int k = 0; k < gait::kServoCount; ++k)
+    if (sim.servos().limp(k)) bits |= static_cast<std::uint8_t>(1u << k);
+  return bits;
+}
 
 // The physics floor of a real walk: the run's own mj_steps again on a copy of its first state,
 // each step with the ctrl the servo model gave it, and nothing else (no daemon, servo model or
@@ -88,31 +100,22 @@ struct Recording {
 // Returns the replay's real-time factor (CPU), NaN when it did not reproduce the run.
 double replay_physics(host_sim::Simulation& sim, const Recording& rec, double full_us) {
   mjModel* m = sim.robot().model();
-  if (!rec.start || m->nu == 0 || m->nu > 8) return std::nan("");
+  if (!rec.start || m->nu == 0) return std::nan("");
   std::unique_ptr<mjData, DataFree> d(mj_copyData(nullptr, m, rec.start.get()));
   const std::size_t steps = rec.ctrl.size() / static_cast<std::size_t>(m->nu);
   // The simulation runs mj_forward after each tick's steps (its samples), which also refreshes
   // the solver's warm start: the replay does the same to stay on the same trajectory.
   const std::size_t steps_per_tick = static_cast<std::size_t>(std::lround(sim.tick_period_s() / m->opt.timestep));
-  std::vector<mjtNum> kp_end(m->nu);
-  for (int a = 0; a < m->nu; ++a) kp_end[a] = m->actuator_gainprm[a * mjNGAIN];
+  const std::uint8_t limp_end = limp_bits(sim);
   const double c0 = thread_cpu_s();
   for (std::size_t i = 0; i < steps; ++i) {
-    const std::size_t at = i * static_cast<std::size_t>(m->nu);
-    for (int a = 0; a < m->nu; ++a) {
-      d->ctrl[a] = rec.ctrl[at + a];
-      const mjtNum kp = (rec.limp[i] >> a) & 1u ? 0.0 : rec.kp_powered[a];
-      m->actuator_gainprm[a * mjNGAIN] = kp;
-      m->actuator_biasprm[a * mjNBIAS + 1] = -kp;
-    }
+    std::copy(rec.ctrl.begin() + i * m->nu, rec.ctrl.begin() + (i + 1) * m->nu, d->ctrl);
+    if (i == 0 || rec.limp[i] != rec.limp[i - 1]) apply_limp(sim, rec.limp[i]);
     mj_step(m, d.get());
     if ((i + 1) % steps_per_tick == 0) mj_forward(m, d.get());
   }
   const double cpu = thread_cpu_s() - c0;
-  for (int a = 0; a < m->nu; ++a) {
-    m->actuator_gainprm[a * mjNGAIN] = kp_end[a];
-    m->actuator_biasprm[a * mjNBIAS + 1] = -kp_end[a];
-  }
+  apply_limp(sim, limp_end);
   const mjData* end = sim.robot().data();
   const bool same = std::equal(d->qpos, d->qpos + m->nq, end->qpos) && std::equal(d->qvel, d->qvel + m->nv, end->qvel);
   const double replay_us = 1e6 * cpu / static_cast<double>(steps);
@@ -134,22 +137,14 @@ host_sim::Summary run(const gait::RobotDescription& robot, const tables::TableSe
   config.mjcf = model_options(robot, chain);
   config.mjcf.timestep_s = timestep_s;
   host_sim::Simulation sim(config, set);
-  // The state before the first step and every step's ctrl (recording costs time: replayed runs
-  // are timed, but their full figure below includes the recording).
+  // The state before the first step, then every step's ctrl and limp servos, for replay_physics
+  // (recording them is part of the full run's time, a few ns per step).
   Recording rec;
   if (replay) {
     sim.set_on_physics_step([&rec, &sim](const mjData& d) {
       if (!rec.start) rec.start.reset(mj_copyData(nullptr, sim.robot().model(), &d));
-      const mjModel* m = sim.robot().model();
-      rec.ctrl.insert(rec.ctrl.end(), d.ctrl, d.ctrl + m->nu);
-      if (rec.kp_powered.empty()) rec.kp_powered.assign(m->nu, 0.0);
-      std::uint8_t bits = 0;
-      for (int a = 0; a < m->nu && a < 8; ++a) {
-        const mjtNum kp = m->actuator_gainprm[a * mjNGAIN];
-        if (kp == 0.0) bits |= static_cast<std::uint8_t>(1u << a);
-        else rec.kp_powered[a] = kp;
-      }
-      rec.limp.push_back(bits);
+      rec.ctrl.insert(rec.ctrl.end(), d.ctrl, d.ctrl + sim.robot().model()->nu);
+      rec.limp.push_back(limp_bits(sim));
     });
   }
   const double c0 = thread_cpu_s(), w0 = wall_s();
