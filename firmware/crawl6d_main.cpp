@@ -5,10 +5,8 @@
 // parses requests and posts them to the core's lock-free mailbox) and the main thread
 // (signals via signalfd, status snapshots, watchdog pings). Only the main thread reads the
 // core's status buffer; the socket thread sees a copy taken at most one poll period ago.
-#include <fcntl.h>
 #include <poll.h>
 #include <pthread.h>
-#include <sys/file.h>
 #include <sched.h>
 #include <signal.h>
 #include <sys/signalfd.h>
@@ -22,14 +20,15 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "firmware/builtin_tables.h"
 #include "firmware/calibration_store.h"
+#include "firmware/command_handler.h"
 #include "firmware/config.h"
+#include "firmware/core_config.h"
 #include "firmware/control_protocol.h"
 #include "firmware/control_socket.h"
 #include "firmware/loop.h"
@@ -37,6 +36,7 @@
 #include "firmware/rt_core.h"
 #include "firmware/sd_notify.h"
 #include "firmware/servo_map.h"
+#include "hal/linux/bus_lock.h"
 #include "hal/linux/linux_clock.h"
 #include "hal/linux/linux_gpio.h"
 #include "hal/linux/linux_i2c_bus.h"
@@ -51,11 +51,8 @@ namespace hal = crawl6::hal;
 
 namespace {
 
-constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
 constexpr int kExitConfig = 78;  // EX_CONFIG: the unit's RestartPreventExitStatus
-constexpr std::int64_t kReplyTimeoutNs = 1'000'000'000;
 constexpr int kMainPollMs = 20;
-constexpr std::size_t kFaultHistory = 16;
 
 void log_line(const std::string& s) { std::fprintf(stderr, "crawl6d: %s\n", s.c_str()); }
 
@@ -70,39 +67,9 @@ struct StartupConfigError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// ---------------------------------------------------------------------------------------
-// Exclusive flock on the i2c-dev node for the daemon's lifetime: the same lock crawl6ctl
-// --direct takes (tools/ctl/ctl_direct.cpp), so neither drives the PCA9685 under the other.
-// The kernel drops it when the process dies.
-class BusLock {
- public:
-  explicit BusLock(const std::string& device) {
-    fd_ = ::open(device.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd_ < 0) return;  // LinuxI2cBus::open reports the missing/denied device with its fix
-    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-      const int e = errno;
-      ::close(fd_);
-      fd_ = -1;
-      if (e == EWOULDBLOCK) {
-        throw std::runtime_error(device + " is locked by another process (crawl6ctl --direct or another crawl6d); "
-                                 "stop it first");
-      }
-      throw std::runtime_error("cannot lock " + device + ": " + std::strerror(e));
-    }
-  }
-  ~BusLock() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  BusLock(const BusLock&) = delete;
-  BusLock& operator=(const BusLock&) = delete;
-
- private:
-  int fd_ = -1;
-};
-
 // Backends, picked once here. Every object owning a device stays alive until main returns.
 struct Backends {
-  std::unique_ptr<BusLock> bus_lock;
+  std::unique_ptr<hal::BusLock> bus_lock;
   std::unique_ptr<hal::Clock> clock;
   std::unique_ptr<hal::I2cBus> bus;
   std::unique_ptr<hal::sim::Pca9685Fake> fake;  // sim only: the chip behind the bus
@@ -134,7 +101,15 @@ Backends make_backends(const std::string& kind, const fw::DaemonConfig& cfg) {
     return g.active_low ? hal::GpioPolarity::active_low : hal::GpioPolarity::active_high;
   };
   if (kind == "linux") {
-    b.bus_lock = std::make_unique<BusLock>(cfg.i2c.device);
+    b.bus_lock = std::make_unique<hal::BusLock>(hal::BusLock::acquire(cfg.i2c.device));
+    // A device that cannot be opened is reported by LinuxI2cBus::open below, with its fix.
+    if (b.bus_lock->result() == hal::BusLock::Result::busy) {
+      throw std::runtime_error(cfg.i2c.device + " is locked by another process (crawl6ctl --direct or another crawl6d); "
+                               "stop it first");
+    }
+    if (b.bus_lock->result() == hal::BusLock::Result::lock_failed) {
+      throw std::runtime_error("cannot lock " + cfg.i2c.device + ": " + std::strerror(b.bus_lock->error_number()));
+    }
     b.bus = std::make_unique<hal::LinuxI2cBus>(hal::LinuxI2cBus::open(cfg.i2c.device));
     if (cfg.estop.enabled) {
       const std::string& bias = cfg.estop.bias;
@@ -163,250 +138,6 @@ Backends make_backends(const std::string& kind, const fw::DaemonConfig& cfg) {
   }
   return b;
 }
-
-// ---------------------------------------------------------------------------------------
-// Latest core snapshot, shared between the main thread (writer) and the socket thread.
-class StatusCache {
- public:
-  void update(const fw::StatusSnapshot& s) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    latest_ = s;
-    if (s.fault_reason[0] != '\0' && last_reason_ != s.fault_reason) {
-      last_reason_ = s.fault_reason;
-      if (faults_.size() == kFaultHistory) faults_.erase(faults_.begin());
-      faults_.push_back(last_reason_);
-    } else if (s.fault_reason[0] == '\0') {
-      last_reason_.clear();
-    }
-  }
-  fw::StatusSnapshot latest() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return latest_;
-  }
-  std::vector<std::string> faults() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return faults_;
-  }
-
- private:
-  std::mutex mutex_;
-  fw::StatusSnapshot latest_;
-  std::string last_reason_;
-  std::vector<std::string> faults_;
-};
-
-// ---------------------------------------------------------------------------------------
-// control::CommandHandler over the real-time core. Runs on the socket thread; it never
-// touches the loop's data except through RtCore::post/take_reply (lock-free rings).
-class CoreCommandHandler final : public ctl::CommandHandler {
- public:
-  CoreCommandHandler(fw::RtCore& core, const crawl6::tables::TableSet& tables, const fw::CalibrationSet& active,
-                     std::string calibration_path, double loop_rate_hz, StatusCache& cache)
-      : core_(core),
-        tables_(tables),
-        active_(active),
-        calibration_path_(std::move(calibration_path)),
-        loop_rate_hz_(loop_rate_hz),
-        cache_(cache) {}
-
-  ctl::ProtocolLimits limits() override {
-    ctl::ProtocolLimits l;
-    for (std::size_t i = 0; i < tables_.gait_count; ++i) {
-      const crawl6::tables::GaitTable& g = *tables_.gaits[i];
-      l.gaits.push_back({g.name, g.description, g.default_period_s, g.min_period_s, g.max_period_s});
-    }
-    for (int i = 0; i < ctl::kProtocolServos; ++i) {
-      l.min_angle_deg[i] = active_.servos[i].min_angle_rad * kDegPerRad;
-      l.max_angle_deg[i] = active_.servos[i].max_angle_rad * kDegPerRad;
-    }
-    return l;
-  }
-
-  ctl::Reply execute(const ctl::Command& c) override {
-    using K = ctl::CommandKind;
-    switch (c.kind) {
-      case K::status: return {true, status_json()};
-      case K::off: return run(fw::Command::simple(fw::CommandKind::off), "outputs off");
-      case K::reset: return run(fw::Command::simple(fw::CommandKind::reset), "fault cleared, outputs off");
-      case K::stand: return run(fw::Command::simple(fw::CommandKind::stand), "standing");
-      case K::stop:
-        return run(fw::Command::simple(fw::CommandKind::stop), "stopping at the next transition point with an exit");
-      case K::period:
-        return run(fw::Command::set_period(*c.period_s),
-                   "period " + ctl::format_value(*c.period_s) + " s (eased in over ~0.5 s, phase kept)");
-      case K::relax:
-        return run(fw::Command::relax(c.servo),
-                   "servo " + std::to_string(c.servo) + " relaxed (channel full off; hold " + std::to_string(c.servo) +
-                       " drives it again)");
-      case K::hold: {
-        const double deg = cache_.latest().commanded_angle_rad[c.servo - 1] * kDegPerRad;
-        return run(fw::Command::hold(c.servo),
-                   "servo " + std::to_string(c.servo) + " holds " + ctl::format_value(deg) + " deg");
-      }
-      case K::walk: {
-        const fw::Command w = fw::Command::walk(c.gait.c_str(), c.period_s.value_or(0.0), c.cycles.value_or(0));
-        std::string what = "walking " + c.gait;
-        if (c.period_s) what += " period " + ctl::format_value(*c.period_s) + " s";
-        what += c.cycles ? " for " + std::to_string(*c.cycles) + " cycles" : " until stop";
-        return run(w, what);
-      }
-      case K::jog:
-      case K::set: {
-        const double now_rad = cache_.latest().commanded_angle_rad[c.servo - 1];
-        const double target_rad = c.kind == K::jog ? now_rad + c.angle_deg / kDegPerRad : c.angle_deg / kDegPerRad;
-        const fw::ServoCalibration& cal = active_.servos[c.servo - 1];
-        if (target_rad < cal.min_angle_rad - 1e-12 || target_rad > cal.max_angle_rad + 1e-12) {
-          return {false, "servo " + std::to_string(c.servo) + " would reach " + ctl::format_value(target_rad * kDegPerRad) +
-                             " deg, outside its joint limits [" + ctl::format_value(cal.min_angle_rad * kDegPerRad) +
-                             ", " + ctl::format_value(cal.max_angle_rad * kDegPerRad) + "] deg"};
-        }
-        return run(fw::Command::jog(c.servo, target_rad),
-                   "servo " + std::to_string(c.servo) + " to " + ctl::format_value(target_rad * kDegPerRad) + " deg");
-      }
-      case K::calib_zero: return calib_zero(c.servo);
-      case K::calib_show: return {true, fw::calibration_json(active_)};
-      case K::calib_save: {
-        std::string why;
-        if (!fw::save_calibration(calibration_path_, active_, &why)) return {false, why};
-        return {true, "saved " + calibration_path_};
-      }
-      case K::calib_load: {
-        fw::CalibrationSet loaded;
-        try {
-          loaded = fw::load_calibration(calibration_path_);
-        } catch (const fw::ConfigError& e) {
-          return {false, std::string(e.what()) + " (the calibration in use is unchanged)"};
-        }
-        const ctl::Reply r = apply_calibration(loaded, "loaded " + calibration_path_ + ", in use now");
-        if (!r.ok) return {false, calibration_path_ + ": " + r.text + " (the calibration in use is unchanged)"};
-        return r;
-      }
-      case K::gaits:
-      case K::help: break;  // answered by the protocol layer
-    }
-    return {false, "not handled"};
-  }
-
- private:
-  // Calibration edits go to the running core (RtCore::post_calibration decides whether they
-  // can apply without moving a servo at once); active_ follows only what the core took.
-  ctl::Reply calib_zero(int servo) {
-    const fw::StatusSnapshot s = cache_.latest();
-    if (!s.outputs_live) return {false, "outputs are off: stand, then jog the servo to its mechanical zero first"};
-    if (s.relaxed[servo - 1]) {
-      return {false, "servo " + std::to_string(servo) + " is relaxed, its pulse is off: hold " + std::to_string(servo) +
-                         ", then jog it to its mechanical zero"};
-    }
-    fw::CalibrationSet next = active_;
-    next.servos[servo - 1].zero_pulse_us =
-        fw::angle_to_pulse_us(active_.servos[servo - 1], s.commanded_angle_rad[servo - 1]);
-    std::string why;
-    if (!fw::validate(next.servos[servo - 1], &why)) return {false, why};
-    return apply_calibration(next, "servo " + std::to_string(servo) + " zero_pulse_us " +
-                                       ctl::format_value(next.servos[servo - 1].zero_pulse_us) +
-                                       " (in use now; calib save writes it to the file)");
-  }
-
-  ctl::Reply apply_calibration(const fw::CalibrationSet& next, const std::string& ok_text) {
-    const ctl::Reply r = run(
-        [&](std::uint32_t* seq, char* err, std::size_t n) { return core_.post_calibration(next.servos.data(), seq, err, n); },
-        ok_text);
-    if (r.ok) active_ = next;
-    return r;
-  }
-
-  ctl::Reply run(const fw::Command& c, const std::string& ok_text) {
-    return run([&](std::uint32_t* seq, char* err, std::size_t n) { return core_.post(c, seq, err, n); }, ok_text);
-  }
-
-  // Posts to the core's mailbox and waits for its reply; the loop answers within a tick.
-  template <typename Post>
-  ctl::Reply run(const Post& post, const std::string& ok_text) {
-    char err[fw::kErrorChars] = {};
-    std::uint32_t seq = 0;
-    const std::int64_t tick_before = cache_.latest().tick;
-    if (!post(&seq, err, sizeof err)) return {false, strip_kind(err)};
-    const std::int64_t deadline = monotonic_ns() + kReplyTimeoutNs;
-    fw::Reply r;
-    while (monotonic_ns() < deadline) {
-      while (core_.take_reply(&r)) {
-        if (r.seq != seq) continue;  // a reply to an earlier request that timed out
-        if (!r.ok) return {false, strip_kind(r.message)};
-        wait_for_snapshot_after(tick_before);
-        return {true, ok_text};
-      }
-      ::usleep(1000);
-    }
-    return {false, "no reply from the control loop within 1 s (loop stalled?)"};
-  }
-
-  // Read-your-writes: the next request (status, jog, calib zero) must see this command's
-  // effect, so wait until the cache holds a snapshot from a tick after the one that applied it.
-  void wait_for_snapshot_after(std::int64_t tick_before) {
-    const std::int64_t deadline = monotonic_ns() + kReplyTimeoutNs / 10;
-    while (cache_.latest().tick <= tick_before + 1 && monotonic_ns() < deadline) ::usleep(1000);
-  }
-
-  // The core prefixes its messages with its own command name ("jog: ..."); the protocol
-  // layer adds the request's name, so drop the core's.
-  static std::string strip_kind(const char* msg) {
-    std::string s(msg);
-    const std::size_t colon = s.find(": ");
-    if (colon != std::string::npos && colon < 12 && s.find(' ') > colon) return s.substr(colon + 2);
-    return s;
-  }
-
-  std::string status_json() {
-    const fw::StatusSnapshot s = cache_.latest();
-    ctl::StatusSnapshot o;
-    o.state = fw::to_string(s.state);
-    o.stage = fw::to_string(s.stage);
-    if (s.state == fw::State::walking || s.state == fw::State::stopping) o.gait = s.gait;
-    o.next_gait = s.next_gait;
-    o.period_s = s.period_s;
-    o.period_target_s = s.period_target_s;
-    o.phase = s.phase;
-    o.cycle = static_cast<std::uint64_t>(s.cycle < 0 ? 0 : s.cycle);
-    if (s.cycles_requested > 0) o.cycles_target = static_cast<std::uint32_t>(s.cycles_requested);
-    for (int i = 0; i < ctl::kProtocolServos; ++i) {
-      o.commanded_deg[i] = s.commanded_angle_rad[i] * kDegPerRad;
-      o.relaxed[i] = s.relaxed[i];
-    }
-    o.outputs_on = s.outputs_live;
-    o.estop_active = s.estop_active;
-    o.bus_failures = s.bus_failures;
-    o.loop.rate_hz = loop_rate_hz_;
-    o.loop.period_error_p50_us = static_cast<double>(s.period_error.p50_ns) / 1e3;
-    o.loop.period_error_p99_us = static_cast<double>(s.period_error.p99_ns) / 1e3;
-    o.loop.period_error_max_us = static_cast<double>(s.period_error.max_ns) / 1e3;
-    o.loop.compute_measured = s.compute.samples > 0;
-    o.loop.compute_p50_us = static_cast<double>(s.compute.p50_ns) / 1e3;
-    o.loop.compute_p99_us = static_cast<double>(s.compute.p99_ns) / 1e3;
-    o.loop.compute_max_us = static_cast<double>(s.compute.max_ns) / 1e3;
-    o.loop.ticks = static_cast<std::uint64_t>(s.tick);
-    o.loop.overruns = static_cast<std::uint64_t>(s.overruns);
-    o.faults = cache_.faults();
-    o.shutdown_reason = s.fault_reason;
-    return ctl::format_status_json(o);
-  }
-
-  fw::RtCore& core_;
-  const crawl6::tables::TableSet& tables_;
-  fw::CalibrationSet active_;  // what the core uses (socket thread only)
-  std::string calibration_path_;
-  double loop_rate_hz_;
-  StatusCache& cache_;
-};
-
-class ProtocolLines final : public ctl::LineHandler {
- public:
-  explicit ProtocolLines(ctl::CommandHandler& handler) : handler_(handler) {}
-  std::string handle_line(std::string_view line) override { return ctl::handle_request(line, handler_); }
-  std::string too_long_reply(std::size_t n) override { return ctl::line_too_long_reply(n); }
-
- private:
-  ctl::CommandHandler& handler_;
-};
 
 // ---------------------------------------------------------------------------------------
 struct Inputs {
@@ -443,12 +174,7 @@ Inputs load_inputs(const std::string& config_path, const std::string& calibratio
     throw StartupConfigError(calibration_path + ": " + why);
   }
   const fw::DaemonConfig& c = in.config;
-  in.core.controller.max_slew_rad_per_s = c.motion.slew_limit_deg_per_tick / kDegPerRad * c.loop.rate_hz;
-  in.core.deadband.deadband_rad = c.motion.deadband_deg / kDegPerRad;
-  in.core.deadband.steps = c.motion.deadband_steps;
-  in.core.safety.i2c_retry_budget = static_cast<int>(c.i2c.retry_budget);
-  in.core.safety.missed_deadline_limit = static_cast<int>(c.loop.overrun_streak_limit);
-  in.core.safety.terminate_timeout_s = c.motion.stop_timeout_s;
+  in.core = fw::core_config(c);
   if (!fw::validate(in.core.deadband, &why) || !fw::validate(in.core.safety, &why)) {
     throw StartupConfigError(config_path + ": " + why);
   }
@@ -511,9 +237,9 @@ int run_daemon(const Inputs& in, const std::string& hal_kind, const std::string&
   fw::RtCore core(tables, in.calibration.servos.data(), driver, in.core, lines);
   fw::Loop loop(*hw.clock, fw::LoopConfig{cfg.loop.rate_hz});
 
-  StatusCache cache;
-  CoreCommandHandler handler(core, tables, in.calibration, calibration_path, cfg.loop.rate_hz, cache);
-  ProtocolLines protocol(handler);
+  fw::StatusCache cache;
+  fw::CoreCommandHandler handler(core, tables, in.calibration, calibration_path, cfg.loop.rate_hz, cache);
+  fw::ProtocolLines protocol(handler);
   ctl::ControlSocketOptions so;
   so.path = cfg.control.socket_path;
   so.group = cfg.control.socket_group;

@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "firmware/calibration_store.h"
+#include "firmware/core_config.h"
 #include "firmware/config.h"
 
 namespace crawl6::host_sim {
@@ -90,12 +91,7 @@ SimulationConfig default_simulation_config(const gait::RobotDescription& robot) 
   const firmware::DaemonConfig daemon;  // crawl6d's defaults
   c.loop_rate_hz = daemon.loop.rate_hz;
   c.pwm_freq_hz = daemon.pwm.freq_hz;
-  c.core.deadband.deadband_rad = daemon.motion.deadband_deg * kPi / 180.0;
-  c.core.deadband.steps = daemon.motion.deadband_steps;
-  c.core.controller.max_slew_rad_per_s = daemon.motion.slew_limit_deg_per_tick * kPi / 180.0 * daemon.loop.rate_hz;
-  c.core.safety.i2c_retry_budget = static_cast<int>(daemon.i2c.retry_budget);
-  c.core.safety.missed_deadline_limit = static_cast<int>(daemon.loop.overrun_streak_limit);
-  c.core.safety.terminate_timeout_s = daemon.motion.stop_timeout_s;
+  c.core = firmware::core_config(daemon);
   c.servos.deadband_rad = 0.5 * kPi / 180.0;  // the servo's own dead zone (thesis 4.2)
   // The exact translating-rod model, foot-floor pairs, no visual geoms: ~1.4x faster per step
   // than the chains (host_sim/README.md, "Speed", for the figures of both).

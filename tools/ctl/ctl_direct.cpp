@@ -2,7 +2,6 @@
 #include "tools/ctl/ctl_direct.h"
 
 #include <fcntl.h>
-#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -219,13 +218,12 @@ namespace {
 // Owns what direct mode opened on Linux; members are destroyed in reverse, lock last.
 class LinuxDirect final : public Transport {
  public:
-  LinuxDirect(int lock_fd, hal::LinuxI2cBus bus, DirectSetup setup)
-      : lock_fd_(lock_fd), bus_(std::move(bus)), executor_(bus_, clock_, std::move(setup)) {}
-  ~LinuxDirect() override { ::close(lock_fd_); }
+  LinuxDirect(hal::BusLock lock, hal::LinuxI2cBus bus, DirectSetup setup)
+      : lock_(std::move(lock)), bus_(std::move(bus)), executor_(bus_, clock_, std::move(setup)) {}
   Reply request(const std::string& line) override { return executor_.request(line); }
 
  private:
-  int lock_fd_;
+  hal::BusLock lock_;
   hal::LinuxI2cBus bus_;
   hal::LinuxClock clock_;
   DirectExecutor executor_;
@@ -233,31 +231,26 @@ class LinuxDirect final : public Transport {
 
 }  // namespace
 
-// The bus lock is flock(LOCK_EX) on the i2c-dev node itself: no extra lock file to get wrong,
-// released by the kernel when the holder dies.
-int lock_i2c_device(const std::string& device) {
-  const int fd = ::open(device.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) {
-    const int e = errno;
-    if (e == ENOENT) {
-      throw HardwareError("no I2C device " + device + " (is the bus enabled in the device tree? see docs/calibration.md)");
-    }
-    if (e == EACCES) {
-      throw HardwareError("permission denied on " + device +
-                          ": join group i2c (sudo usermod -aG i2c $USER, then log in again)");
-    }
-    throw HardwareError("cannot open " + device + ": " + std::strerror(e));
-  }
-  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
-    const int e = errno;
-    ::close(fd);
-    if (e == EWOULDBLOCK) {
+hal::BusLock lock_i2c_device(const std::string& device) {
+  hal::BusLock lock = hal::BusLock::acquire(device);
+  const int e = lock.error_number();
+  switch (lock.result()) {
+    case hal::BusLock::Result::held: return lock;
+    case hal::BusLock::Result::open_failed:
+      if (e == ENOENT) {
+        throw HardwareError("no I2C device " + device + " (is the bus enabled in the device tree? see docs/calibration.md)");
+      }
+      if (e == EACCES) {
+        throw HardwareError("permission denied on " + device +
+                            ": join group i2c (sudo usermod -aG i2c $USER, then log in again)");
+      }
+      throw HardwareError("cannot open " + device + ": " + std::strerror(e));
+    case hal::BusLock::Result::busy:
       throw HardwareError(device + " is locked by another process (crawl6d or another crawl6ctl --direct); "
                           "stop it first: systemctl stop crawl6");
-    }
-    throw HardwareError("cannot lock " + device + ": " + std::strerror(e));
+    case hal::BusLock::Result::lock_failed: break;
   }
-  return fd;
+  throw HardwareError("cannot lock " + device + ": " + std::strerror(e));
 }
 
 void refuse_if_daemon_answers(const std::string& socket_path) {
@@ -298,7 +291,7 @@ DirectSetup load_direct_setup(const DirectOptions& o) {
 std::unique_ptr<Transport> open_linux_direct(const DirectOptions& o) {
   // A daemon that answers on its socket owns the servos even if it has not locked the bus.
   refuse_if_daemon_answers(o.socket_path);
-  const int lock_fd = lock_i2c_device(o.i2c_device);
+  hal::BusLock lock = lock_i2c_device(o.i2c_device);
   try {
     DirectSetup setup = load_direct_setup(o);
     hal::LinuxI2cBus bus = hal::LinuxI2cBus::open(o.i2c_device);
@@ -306,13 +299,9 @@ std::unique_ptr<Transport> open_linux_direct(const DirectOptions& o) {
       throw HardwareError("a kernel driver owns address " + hex_address(o.address) + " on " + o.i2c_device +
                           " (pwm-pca9685 overlay?); remove it so crawl6 can drive the chip");
     }
-    return std::make_unique<LinuxDirect>(lock_fd, std::move(bus), std::move(setup));
+    return std::make_unique<LinuxDirect>(std::move(lock), std::move(bus), std::move(setup));
   } catch (const hal::LinuxHalError& e) {
-    ::close(lock_fd);
     throw HardwareError(e.what());
-  } catch (...) {
-    ::close(lock_fd);
-    throw;
   }
 }
 

@@ -8,6 +8,7 @@
 #include "firmware/control_protocol.h"
 #include "hal/clock.h"
 #include "hal/i2c_bus.h"
+#include "hal/linux/bus_lock.h"
 #include "hal/pca9685.h"
 #include "tools/ctl/ctl_app.h"
 
@@ -52,8 +53,8 @@ class DirectExecutor final : public Transport {
 // Each throws HardwareError with the fix in the message.
 // 1. A daemon answering on `socket_path` owns the servos: refuse.
 void refuse_if_daemon_answers(const std::string& socket_path);
-// 2. flock(LOCK_EX | LOCK_NB) on the i2c-dev node; returns the fd that holds the lock.
-int lock_i2c_device(const std::string& device);
+// 2. flock(LOCK_EX | LOCK_NB) on the i2c-dev node (hal::BusLock); returns the held lock.
+hal::BusLock lock_i2c_device(const std::string& device);
 // 3. PWM settings from the daemon config (when present or given) and the calibration file
 // (defaults before the first save).
 DirectSetup load_direct_setup(const DirectOptions& options);
