@@ -1,4 +1,4 @@
-// crawl6d.toml loader: every key checked against ConfigBounds, unknown keys rejected.
+// crawl6d.toml loader: every key read through its schema entry (config_schema.h), unknown keys rejected.
 #include "firmware/config.h"
 
 #include <cctype>
@@ -12,15 +12,24 @@ namespace {
 
 using config_fields::Section;
 
-GpioLineConfig read_gpio(Section s, bool output) {
+// The schema entries of one line; bias is null for outputs.
+struct GpioParams {
+  const schema::Param& enabled;
+  const schema::Param& chip;
+  const schema::Param& line;
+  const schema::Param& active_level;
+  const schema::Param* bias;
+};
+
+GpioLineConfig read_gpio(Section s, const GpioParams& p) {
   GpioLineConfig g;
-  g.enabled = s.boolean("enabled", false);
-  g.chip = s.string("chip", "");
-  g.line = s.string("line", "");
+  g.enabled = s.boolean(p.enabled);
+  g.chip = s.string(p.chip);
+  g.line = s.string(p.line);
   // Outputs default to active-high (MOSFET gate, LED to ground); the e-stop input to
   // active-low (normally-closed switch to ground with a pull-up opens on press).
-  g.active_low = s.choice("active_level", {"low", "high"}, output ? "high" : "low") == "low";
-  if (!output) g.bias = s.choice("bias", {"as-is", "pull-up", "pull-down", "disabled"}, "as-is");
+  g.active_low = s.choice(p.active_level) == "low";
+  if (p.bias) g.bias = s.choice(*p.bias);
   if (g.enabled) {
     if (g.chip.empty()) s.fail("chip", "missing (required when enabled, e.g. \"gpiochip0\")");
     if (g.line.empty()) s.fail("line", "missing (required when enabled: line name or offset)");
@@ -41,7 +50,6 @@ bool is_lower_hex(const std::string& s) {
 }  // namespace
 
 DaemonConfig parse_daemon_config(const std::string& text, const std::string& file) {
-  using B = ConfigBounds;
   const toml::table doc = config_fields::parse_document(text, file);
   Section root(&doc, file, "");
   DaemonConfig c;
@@ -49,50 +57,46 @@ DaemonConfig parse_daemon_config(const std::string& text, const std::string& fil
 
   {
     Section s = root.table("i2c");
-    c.i2c.device = s.string("device", c.i2c.device);
+    c.i2c.device = s.string(schema::kI2cDevice);
     if (c.i2c.device.rfind("/dev/", 0) != 0) s.fail("device", "\"" + c.i2c.device + "\" must be a /dev/ path");
-    // 7-bit addresses outside 0x08..0x77 are reserved (I2C spec 3.1.12).
-    c.i2c.address = static_cast<std::uint8_t>(s.integer("address", 0x08, 0x77, c.i2c.address));
-    c.i2c.retry_budget = static_cast<unsigned>(s.integer("retry_budget", 0, B::kMaxRetryBudget, c.i2c.retry_budget));
+    c.i2c.address = static_cast<std::uint8_t>(s.integer(schema::kI2cAddress));
+    c.i2c.retry_budget = static_cast<unsigned>(s.integer(schema::kI2cRetryBudget));
     s.finish();
   }
   {
     Section s = root.table("pwm");
-    c.pwm.oscillator_hz = s.number("oscillator_hz", B::kMinOscillatorHz, B::kMaxOscillatorHz, c.pwm.oscillator_hz);
-    c.pwm.freq_hz = s.number("freq_hz", B::kMinPwmFreqHz, B::kMaxPwmFreqHz, c.pwm.freq_hz);
+    c.pwm.oscillator_hz = s.number(schema::kPwmOscillatorHz);
+    c.pwm.freq_hz = s.number(schema::kPwmFreqHz);
     s.finish();
   }
   {
     Section s = root.table("loop");
-    c.loop.rate_hz = s.number("rate_hz", B::kMinRateHz, B::kMaxRateHz, c.loop.rate_hz);
-    c.loop.overrun_streak_limit = static_cast<unsigned>(
-        s.integer("overrun_streak_limit", 1, B::kMaxOverrunStreak, c.loop.overrun_streak_limit));
-    c.loop.rt_priority = static_cast<int>(s.integer("rt_priority", B::kMinRtPriority, B::kMaxRtPriority, c.loop.rt_priority));
+    c.loop.rate_hz = s.number(schema::kLoopRateHz);
+    c.loop.overrun_streak_limit = static_cast<unsigned>(s.integer(schema::kLoopOverrunLimit));
+    c.loop.rt_priority = static_cast<int>(s.integer(schema::kLoopRtPriority));
     s.finish();
   }
   {
     Section s = root.table("motion");
-    c.motion.deadband_deg = s.number("deadband_deg", 0, B::kMaxDeadbandDeg, c.motion.deadband_deg);
-    c.motion.deadband_steps = s.choice("deadband_steps", {"synchronous", "independent"},
-                                       to_string(c.motion.deadband_steps)) == std::string("synchronous")
-                                  ? DeadbandSteps::synchronous
-                                  : DeadbandSteps::independent;
-    c.motion.slew_limit_deg_per_tick = s.number("slew_limit_deg_per_tick", B::kMinSlewDegPerTick,
-                                                B::kMaxSlewDegPerTick, c.motion.slew_limit_deg_per_tick);
-    c.motion.stop_timeout_s = s.number("stop_timeout_s", B::kMinStopTimeoutS, B::kMaxStopTimeoutS,
-                                       c.motion.stop_timeout_s);
+    c.motion.deadband_deg = s.number(schema::kMotionDeadbandDeg);
+    c.motion.deadband_steps = s.choice(schema::kMotionDeadbandSteps) == "synchronous" ? DeadbandSteps::synchronous
+                                                                                     : DeadbandSteps::independent;
+    c.motion.slew_limit_deg_per_tick = s.number(schema::kMotionSlewDegPerTick);
+    c.motion.stop_timeout_s = s.number(schema::kMotionStopTimeoutS);
     s.finish();
   }
   {
     Section s = root.table("gpio");
-    c.estop = read_gpio(s.table("estop"), false);
-    c.power_enable = read_gpio(s.table("power_enable"), true);
-    c.status_led = read_gpio(s.table("status_led"), true);
+    using namespace schema;
+    c.estop = read_gpio(s.table("estop"), {kEstopEnabled, kEstopChip, kEstopLine, kEstopActiveLevel, &kEstopBias});
+    c.power_enable =
+        read_gpio(s.table("power_enable"), {kPowerEnabled, kPowerChip, kPowerLine, kPowerActiveLevel, nullptr});
+    c.status_led = read_gpio(s.table("status_led"), {kLedEnabled, kLedChip, kLedLine, kLedActiveLevel, nullptr});
     s.finish();
   }
   {
     Section s = root.table("robot");
-    c.robot.description_hash = s.required_string("description_hash");
+    c.robot.description_hash = s.required_string(schema::leaf(schema::kRobotDescriptionHash));
     if (c.robot.description_hash.size() != 16 || !is_lower_hex(c.robot.description_hash)) {
       s.fail("description_hash", "\"" + c.robot.description_hash +
                                      "\" must be 16 lower-case hex digits (content_hash of the robot description)");
@@ -101,7 +105,7 @@ DaemonConfig parse_daemon_config(const std::string& text, const std::string& fil
   }
   {
     Section s = root.table("control");
-    c.control.socket_path = s.string("socket_path", c.control.socket_path);
+    c.control.socket_path = s.string(schema::kControlSocketPath);
     if (c.control.socket_path.empty() || c.control.socket_path[0] != '/') {
       s.fail("socket_path", "\"" + c.control.socket_path + "\" must be an absolute path");
     }
@@ -110,10 +114,9 @@ DaemonConfig parse_daemon_config(const std::string& text, const std::string& fil
       s.fail("socket_path", "is " + std::to_string(c.control.socket_path.size()) +
                                 " bytes long, the limit for the control socket path is 106");
     }
-    c.control.socket_group = s.string("socket_group", c.control.socket_group);
-    c.control.max_line_bytes = static_cast<unsigned>(
-        s.integer("max_line_bytes", B::kMinLineBytes, B::kMaxLineBytes, c.control.max_line_bytes));
-    c.control.max_clients = static_cast<unsigned>(s.integer("max_clients", 1, B::kMaxClients, c.control.max_clients));
+    c.control.socket_group = s.string(schema::kControlSocketGroup);
+    c.control.max_line_bytes = static_cast<unsigned>(s.integer(schema::kControlMaxLineBytes));
+    c.control.max_clients = static_cast<unsigned>(s.integer(schema::kControlMaxClients));
     s.finish();
   }
   root.finish();

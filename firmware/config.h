@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "firmware/config_schema.h"
 #include "firmware/deadband.h"
 
 namespace crawl6::firmware {
@@ -18,7 +19,7 @@ class ConfigError : public std::runtime_error {
 
 constexpr const char* kDefaultConfigPath = "/etc/crawl6/crawl6d.toml";
 constexpr const char* kDefaultCalibrationPath = "/var/lib/crawl6/calibration.toml";
-constexpr const char* kDefaultSocketPath = "/run/crawl6/control.sock";
+constexpr const char* kDefaultSocketPath = schema::kControlSocketPath.text_def;
 
 // One optional libgpiod line. `active_low` is applied by the backend at request time so the
 // daemon only ever speaks of "active" (hal/gpio.h).
@@ -35,36 +36,33 @@ struct DaemonConfig {
   std::string source;  // file the values came from ("" for built-in defaults)
 
   struct I2c {
-    std::string device = "/dev/i2c-2";  // BeagleBone Black P9_19/P9_20 (SparkFun Servo pHAT)
-    std::uint8_t address = 0x40;
-    // Consecutive failed bursts tolerated (each retried next tick) before the shutdown path.
-    unsigned retry_budget = 3;
+    std::string device = schema::kI2cDevice.text_def;
+    std::uint8_t address = static_cast<std::uint8_t>(schema::kI2cAddress.def);
+    unsigned retry_budget = schema::kI2cRetryBudget.as_unsigned();
   } i2c;
 
   struct Pwm {
-    double oscillator_hz = 25e6;  // PCA9685 internal RC, 23..27 MHz on real parts: trim per board
+    double oscillator_hz = schema::kPwmOscillatorHz.def;
     // 50 Hz: 20 ms period, 4.88 us per count, what every analogue servo accepts. Digital servos
     // often take 200..333 Hz: 5.0..3.0 ms periods give 1.22..0.73 us per count (4-6x finer than
     // the 0.5 deg deadband needs) but an analogue servo fed that overheats or jitters.
-    double freq_hz = 50.0;
+    double freq_hz = schema::kPwmFreqHz.def;
   } pwm;
 
   struct Loop {
-    double rate_hz = 50.0;
-    // Consecutive ticks that miss their deadline before the shutdown path.
-    unsigned overrun_streak_limit = 5;
-    // SCHED_FIFO priority of the loop thread (the unit's LimitRTPRIO must allow it); the
-    // socket and main threads run SCHED_OTHER.
-    int rt_priority = 40;
+    double rate_hz = schema::kLoopRateHz.def;
+    unsigned overrun_streak_limit = schema::kLoopOverrunLimit.as_unsigned();
+    // The socket and main threads run SCHED_OTHER; only the loop thread gets this.
+    int rt_priority = schema::kLoopRtPriority.as_int();
   } loop;
 
   struct Motion {
-    double deadband_deg = 0.5;             // servo ignores a change smaller than this
+    double deadband_deg = schema::kMotionDeadbandDeg.def;
     // independent (default): each servo's staircase on its own, the tighter tracking;
     // synchronous: servos due a step take it in the same tick (less sliding, more overshoot).
     DeadbandSteps deadband_steps = DeadbandSteps::independent;
-    double slew_limit_deg_per_tick = 2.0;  // largest commanded step between ticks (ramps)
-    double stop_timeout_s = 30.0;          // SIGTERM: reach a transition point within this
+    double slew_limit_deg_per_tick = schema::kMotionSlewDegPerTick.def;
+    double stop_timeout_s = schema::kMotionStopTimeoutS.def;
   } motion;
 
   GpioLineConfig estop;         // input: active = stop now
@@ -78,26 +76,11 @@ struct DaemonConfig {
   } robot;
 
   struct Control {
-    std::string socket_path = kDefaultSocketPath;
-    std::string socket_group = "crawl6";  // "" leaves the group as created
-    unsigned max_line_bytes = 256;
-    unsigned max_clients = 8;
+    std::string socket_path = schema::kControlSocketPath.text_def;
+    std::string socket_group = schema::kControlSocketGroup.text_def;
+    unsigned max_line_bytes = schema::kControlMaxLineBytes.as_unsigned();
+    unsigned max_clients = schema::kControlMaxClients.as_unsigned();
   } control;
-};
-
-// Bounds used by the loader and printed in its errors, one place for both.
-struct ConfigBounds {
-  static constexpr double kMinOscillatorHz = 20e6, kMaxOscillatorHz = 30e6;
-  static constexpr double kMinPwmFreqHz = 24, kMaxPwmFreqHz = 333;
-  static constexpr double kMinRateHz = 10, kMaxRateHz = 200;
-  static constexpr double kMaxDeadbandDeg = 5;
-  static constexpr double kMinSlewDegPerTick = 0.01, kMaxSlewDegPerTick = 30;
-  static constexpr double kMinStopTimeoutS = 1, kMaxStopTimeoutS = 120;
-  static constexpr unsigned kMaxRetryBudget = 10;
-  static constexpr unsigned kMaxOverrunStreak = 1000;
-  static constexpr int kMinRtPriority = 1, kMaxRtPriority = 98;
-  static constexpr unsigned kMinLineBytes = 64, kMaxLineBytes = 4096;
-  static constexpr unsigned kMaxClients = 64;
 };
 
 // Parses and validates TOML text; `file` names the source in errors. Unknown keys are errors.

@@ -168,6 +168,21 @@ std::string Section::choice(const char* key, std::initializer_list<const char*> 
   fail(key, quoted(v) + " is not one of " + list);
 }
 
+std::string Section::choice(const schema::Param& p) {
+  const char* key = schema::leaf(p);
+  const std::string v = string(key, p.text_def);
+  std::string list;
+  std::string_view rest(p.choices);
+  while (!rest.empty()) {
+    const std::size_t bar = rest.find('|');
+    const std::string_view one = rest.substr(0, bar);
+    if (v == one) return v;
+    list += (list.empty() ? "" : ", ") + quoted(std::string(one));
+    rest = bar == std::string_view::npos ? std::string_view() : rest.substr(bar + 1);
+  }
+  fail(key, quoted(v) + " is not one of " + list);
+}
+
 Section Section::table(const char* key) {
   const toml::node* n = find(key);
   if (n && !n->is_table()) fail(key, std::string("expected a table, got ") + type_name(*n));

@@ -11,6 +11,7 @@
 #include <string_view>
 
 #include "firmware/config.h"
+#include "firmware/config_schema.h"
 
 namespace crawl6::firmware::config_fields {
 
@@ -43,6 +44,15 @@ class Section {
   std::string required_string(const char* key);
   // A string from a fixed set, e.g. active_level = "low" | "high".
   std::string choice(const char* key, std::initializer_list<const char*> allowed, const char* def);
+  // The same reads driven by the schema: key leaf, range and default from `p`.
+  double number(const schema::Param& p) { return number(schema::leaf(p), p.lo, p.hi, p.def); }
+  std::int64_t integer(const schema::Param& p) {
+    return integer(schema::leaf(p), static_cast<std::int64_t>(p.lo), static_cast<std::int64_t>(p.hi),
+                   static_cast<std::int64_t>(p.def));
+  }
+  bool boolean(const schema::Param& p) { return boolean(schema::leaf(p), p.def != 0); }
+  std::string string(const schema::Param& p) { return string(schema::leaf(p), p.text_def); }
+  std::string choice(const schema::Param& p);
   // Sub-table (null-backed Section when absent); a non-table value is an error.
   Section table(const char* key);
   // The node itself, marked known (for arrays of tables); null when absent.

@@ -18,14 +18,16 @@ bool in_range(T v, T lo, T hi) {
 
 bool validate(const SafetyConfig& c, std::string* why) {
   std::ostringstream os;
-  if (!in_range(c.i2c_retry_budget, 0, 10)) {
-    os << "safety i2c_retry_budget (" << c.i2c_retry_budget << ") must be within [0, 10]";
-  } else if (!in_range(c.missed_deadline_limit, 1, 1000)) {
-    os << "safety missed_deadline_limit (" << c.missed_deadline_limit << ") must be within [1, 1000]";
+  auto outside = [&](const schema::Param& p, double v) {
+    if (v >= p.lo && v <= p.hi) return false;
+    os << p.key << " (" << v << ") must be within [" << p.lo << ", " << p.hi << "]";
+    return true;
+  };
+  if (outside(schema::kI2cRetryBudget, c.i2c_retry_budget) ||
+      outside(schema::kLoopOverrunLimit, c.missed_deadline_limit) ||
+      outside(schema::kMotionStopTimeoutS, c.terminate_timeout_s)) {
   } else if (!in_range(c.estop_read_retry_budget, 0, 10)) {
     os << "safety estop_read_retry_budget (" << c.estop_read_retry_budget << ") must be within [0, 10]";
-  } else if (!in_range(c.terminate_timeout_s, 0.0, 120.0)) {
-    os << "safety terminate_timeout_s (" << c.terminate_timeout_s << ") must be within [0, 120]";
   } else {
     return true;
   }

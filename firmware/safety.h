@@ -4,17 +4,19 @@
 #include <cstdint>
 #include <string>
 
+#include "firmware/config_schema.h"
 #include "hal/gpio.h"
 #include "hal/pca9685.h"
 #include "hal/status.h"
 
 namespace crawl6::firmware {
 
+// Defaults and ranges of the first three are crawl6d.toml's (config_schema.h).
 struct SafetyConfig {
-  int i2c_retry_budget = 2;          // consecutive failed bursts tolerated; one more shuts down (0..10)
-  int missed_deadline_limit = 3;     // consecutive overruns tolerated; one more shuts down (1..1000)
+  int i2c_retry_budget = schema::kI2cRetryBudget.as_int();
+  int missed_deadline_limit = schema::kLoopOverrunLimit.as_int();
+  double terminate_timeout_s = schema::kMotionStopTimeoutS.def;
   int estop_read_retry_budget = 2;   // consecutive unreadable e-stop samples tolerated (0..10)
-  double terminate_timeout_s = 10.0; // SIGTERM: time allowed to reach a transition point (0..120)
 };
 bool validate(const SafetyConfig& config, std::string* why);
 

@@ -7,10 +7,6 @@
 namespace crawl6::hal::pca9685 {
 
 namespace {
-// Oscillator sanity range: the internal RC runs 23..27 MHz; an external clock (EXTCLK)
-// may go up to 50 MHz (datasheet 7.3.1.1). Anything else is a config typo.
-constexpr double kMinOscillatorHz = 20e6;
-constexpr double kMaxOscillatorHz = 50e6;
 constexpr double kRangeSlack = 0.005;
 
 std::string fmt(const char* f, double a, double b, double c) {

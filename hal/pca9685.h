@@ -46,6 +46,11 @@ constexpr std::uint8_t kDefaultAddress = 0x40;  // SparkFun Servo pHAT hard-wire
 constexpr std::uint8_t kMinPrescale = 3;  // hardware forces PRE_SCALE >= 3 (section 7.3.5)
 constexpr std::uint8_t kMaxPrescale = 255;
 constexpr double kNominalOscillatorHz = 25e6;
+// Oscillator sanity range: the internal RC runs 23..27 MHz on real parts. init() runs the chip
+// on it (EXTCLK stays clear and is checked on read-back), so the external-clock range up to
+// 50 MHz (datasheet 7.3.1.1) does not apply; anything outside is a config typo.
+constexpr double kMinOscillatorHz = 20e6;
+constexpr double kMaxOscillatorHz = 30e6;
 // Datasheet 7.3.1.1: SLEEP must be 0 for at least 500 us before RESTART is written.
 constexpr std::int64_t kWakeDelayNs = 500'000;
 

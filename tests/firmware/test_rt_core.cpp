@@ -1,5 +1,6 @@
 // Tests of firmware/rt_core + safety: mailbox and replies, status, the one shutdown path on
 // injected NACK / e-stop / overrun streak / SIGTERM, GPIO power and LED.
+#include <cstdio>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -68,21 +69,25 @@ static void status_snapshot_reports_state_gait_phase_and_counts(void**) {
 static void transient_nacks_within_the_budget_do_not_shut_down(void**) {
   CoreBench b;
   b.walk_a_while(20);
-  b.rig.bus.fail_next(2, hal::Status::nack);  // budget is 2
+  const int budget = firmware::SafetyConfig{}.i2c_retry_budget;  // crawl6d.toml's default
+  b.rig.bus.fail_next(budget, hal::Status::nack);
   b.run(5);
   assert_true(b.core.controller().state() == State::walking);
-  assert_int_equal(b.status().bus_failures, 2);
+  assert_int_equal(b.status().bus_failures, budget);
 }
 
 static void nacks_past_the_retry_budget_take_the_shutdown_path(void**) {
   CoreBench b;
   b.walk_a_while(20);
   assert_true(b.power.active());
-  b.rig.bus.fail_next(3, hal::Status::nack);
-  b.run(3);
+  const int budget = firmware::SafetyConfig{}.i2c_retry_budget;
+  b.rig.bus.fail_next(budget + 1, hal::Status::nack);
+  b.run(budget + 1);
   assert_true(b.core.controller().state() == State::fault);
   assert_true(b.core.safety().tripped());
-  assert_string_equal(b.core.safety().reason(), "PCA9685 burst failed 3 ticks in a row (nack (device did not acknowledge))");
+  char want[128];
+  std::snprintf(want, sizeof want, "PCA9685 burst failed %d ticks in a row (nack (device did not acknowledge))", budget + 1);
+  assert_string_equal(b.core.safety().reason(), want);
   assert_true(b.all_dark());  // the all-off write went through once the bus recovered
   assert_false(b.power.active());
   b.run(30);
@@ -141,12 +146,15 @@ static void an_unreadable_estop_counts_as_pressed_past_its_budget(void**) {
 static void a_streak_of_missed_deadlines_takes_the_shutdown_path(void**) {
   CoreBench b;
   b.walk_a_while(10);
+  const int limit = firmware::SafetyConfig{}.missed_deadline_limit;  // crawl6d.toml's default
   b.extra_compute_ns = 25'000'000;  // every tick longer than the 20 ms period
-  b.run(6);
+  b.run(limit + 3);
   assert_true(b.core.controller().state() == State::fault);
-  assert_string_equal(b.core.safety().reason(), "missed 4 loop deadlines in a row (limit 3)");
+  char want[128];
+  std::snprintf(want, sizeof want, "missed %d loop deadlines in a row (limit %d)", limit + 1, limit);
+  assert_string_equal(b.core.safety().reason(), want);
   assert_true(b.all_dark());
-  assert_true(b.status().overruns >= 4);
+  assert_true(b.status().overruns >= limit + 1);
 }
 
 static void sigterm_parks_at_a_transition_point_then_shuts_down(void**) {
