@@ -27,8 +27,9 @@
 // become eligible tau before their centred instant, so waiting as long after it keeps their
 // staircase centred and lets most of their steps fall on step ticks. Resting servos keep rule
 // (a); the rounding is to the nearest reachable count in either direction, so (c) holds.
-// Trade-off (bench_daemon, wave fixture at 50 Hz): mean |error| 0.25 vs 0.22 deg independent,
-// max 0.75 vs 0.53 deg (naive 0.28 / 0.75).
+// Trade-off: synchronous steps track a little less tightly than independent ones (mean and max
+// error; bench_daemon --deadband-only prints both against the naive baseline, figures in
+// docs/measurements.md), which is why independent is the default.
 #pragma once
 
 #include <cstddef>

@@ -3,10 +3,10 @@
 // PWM frequency trade-off (pwm.freq_hz, default 50 Hz): one count is period/4096, 4.88 us at
 // 50 Hz = 0.44 deg at ~637 us/rad, nearly the servo's 0.5 deg dead zone, so the smallest step
 // a servo takes is 2 counts (0.88 deg). At 300 Hz a count is 0.81 us (0.07 deg) and the step
-// is the dead zone itself; bench_daemon measures mean tracking error 0.22 deg (50 Hz) vs
-// 0.15 deg (300 Hz) with each servo shaped on its own, 0.25 vs 0.16 deg with synchronous steps
-// (the default, firmware/deadband.h). Only digital servos accept 200-333 Hz frames; an analogue
-// servo driven that fast overheats or jitters, so raise it only for servos rated for it.
+// is the dead zone itself, so tracking is tighter (bench_daemon prints both, with independent
+// deadband steps, the default, and synchronous ones; figures in docs/measurements.md). Only
+// digital servos accept 200-333 Hz frames; an analogue servo driven that fast overheats or
+// jitters, so raise it only for servos rated for it.
 #pragma once
 
 #include <cstdint>

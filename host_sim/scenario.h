@@ -78,7 +78,7 @@ struct Summary {
   double timestep_s = 0.0;  // physics time step (the speed goal, >= 4x on one core, is at 1e-4 s)
 };
 
-// Issue 6 speed goal: the full simulation at a 1e-4 s time step at least this many times real time
+// Speed goal: the full simulation at a 1e-4 s time step at least this many times real time
 // on one core (thread CPU time).
 inline constexpr double kRealTimeGoal = 4.0;
 

@@ -38,11 +38,10 @@ struct ServoModelConfig {
   // a first-order lag, updated every physics step (step()). Why: the 50 Hz PWM frame and the
   // 0.5 deg deadband hand the servo a staircase; with kp 5000 and +-4 N m every stair (0.44..0.9
   // deg) is a bang-bang jump finished in ~4 ms, whose kick lifts the 1.5 kg robot off its feet
-  // (all contact forces 0 for ~10 ms) and slides them: measured 115-139% of the step per cycle
-  // and feet sliding 1.4 m each over 3 cycles. A hobby servo's position loop has a closed-loop
-  // bandwidth of roughly 5-15 Hz, not hundreds; 20 ms (8 Hz) is an assumption in that range, not
-  // a measurement of the BLS-H50B. kp, the force limit and the deadband are untouched; 0 = the
-  // setpoint is the ctrl (every stair a full-torque jump).
+  // and slides them (figures: docs/measurements.md). A hobby servo's position loop has a
+  // closed-loop bandwidth of roughly 5-15 Hz, not hundreds; 20 ms (8 Hz) is an assumption in that
+  // range, not a measurement of the BLS-H50B. kp, the force limit and the deadband are
+  // untouched; 0 = the setpoint is the ctrl (every stair a full-torque jump).
   double response_time_s = 0.02;
   // Pulses outside [min, max] are not servo pulses (e.g. full on): treated like no pulses.
   double min_valid_pulse_us = 400.0;

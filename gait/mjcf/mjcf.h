@@ -65,12 +65,13 @@ enum class BaseMount { kFree, kFixed };
 //  kTendons: each bar is a fixed-length spatial tendon with `equality tendon`; its mass is lumped
 //            half at each pin. nv = 28 with a free base and universal joints, 16 equality rows.
 //  kBodies:  each bar is a body closed by `equality connect` (bar inertia kept; nv = 60, 48
-//            equality rows, ~2.5x slower per step). Feet agree with kTendons to ~50 um.
+//            equality rows, several times slower per step). Feet agree with kTendons to well
+//            under 0.1 mm (docs/measurements.md).
 enum class BarModel { kTendons, kBodies };
 // Joints of the passive bodies (bars, rods). The spin of a bar or rod about its own axis moves no
 // pin and no foot:
 //  kUniversal: two hinges perpendicular to the body axis, spin removed (default): 2 DoF less per
-//              body (nv 28 instead of 36 with tendon bars), ~25% less time per step measured; the
+//              body (nv 28 instead of 36 with tendon bars), less time per step; the
 //              thesis (3.4.1) names those free spins as a source of simulation instability.
 //  kBall:      ball joints, spin kept as a free (nearly inertia-less, lightly damped) motion.
 enum class PassiveJoint { kBall, kUniversal };
@@ -146,12 +147,13 @@ struct MjcfOptions {
 
   double timestep_s = 1e-4;
   // Euler already integrates joint damping implicitly; MuJoCo 2.2's "implicit" adds the full RNE
-  // derivative and costs ~2.5x per step for no gain in this model.
+  // derivative and costs more than twice as much per step for no gain in this model.
   Integrator integrator = Integrator::kEuler;
   int solver_iterations = 100;
   double solver_tolerance = 1e-10;
-  // Elliptic: on the pyramid the spins turned 56-149% of beta per cycle over 10 cycles, changing
-  // as the robot's heading changed; on the ellipse each settles to one figure per cycle. Costs ~20% per step (Newton: 2.5 vs 1.9 iterations per step, crawl_forward).
+  // Elliptic: on the pyramid friction depends on the heading, so the spins' turn per cycle changed
+  // as the robot's heading changed; on the ellipse each settles to one figure per cycle. Costs
+  // ~20% per step (more Newton iterations); figures in docs/measurements.md.
   FrictionCone cone = FrictionCone::kElliptic;
   double gravity_m_s2 = 9.81;
 
@@ -173,10 +175,9 @@ struct MjcfOptions {
   double min_inertia_kg_m2 = 1e-8;      // added to every principal inertia (thin bars have ~0 axial)
 
   // Closed chains (equality tendon / connect). The steady-state bar-length error under gravity grows
-  // with timeconst^2, and the chains amplify it ~40x at the feet. Measured (tendon bars, base fixed,
-  // four held angle sets): timeconst 0.02 s (MuJoCo default) -> bars 0.3-0.6 mm long, feet up to
-  // 30 mm off; 0.002 s (thesis Table 3.5) -> 4-6 um, feet 0.14 mm; 0.0005 s -> 0.2-0.35 um, feet
-  // ~10 um. So it is as stiff as the step allows: timeconst >= 2 * timestep is MuJoCo's stability
+  // with timeconst^2, and the chains amplify it ~40x at the feet: MuJoCo's default 0.02 s leaves
+  // the feet centimetres off, the thesis's 0.002 s a tenth of a millimetre (docs/measurements.md).
+  // So it is as stiff as the step allows: timeconst >= 2 * timestep is MuJoCo's stability
   // floor (it would clamp silently; we reject), and the auto value 5 * timestep keeps margin.
   // Impedance close to 1 for the same reason.
   SolverParams chain{std::numeric_limits<double>::quiet_NaN(), 1.0, {0.99, 0.999, 0.001, 0.5, 2.0}};

@@ -37,7 +37,7 @@ struct CycleMotion {
   // on the floor in the first half of the lift part, then rises straight up; the traverse blends
   // the offset out. A foot whose support triangle holds the CoM only by a hair (or not at all) at
   // its transition point would stay loaded when it lifts: the robot tips onto it across the long
-  // diagonal and the diagonal foot rises instead (crawl6-sim, both spins before the slides). With
+  // diagonal and the diagonal foot rises instead (seen in crawl6-sim on both spins). With
   // four feet down the body moves while the foot slides (the workspace is zero-dimensional), so
   // the CoM can be carried into the triangle first. Zero: the thesis's vertical lift.
   std::array<Vec2, kFeet> lift_slide_m{};

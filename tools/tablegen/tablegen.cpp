@@ -319,15 +319,13 @@ std::vector<GaitRequest> default_requests() {
       {"crab_left", "crab left (+y), gait 1423, 0.06 m per cycle", false, "1423", {0, 4}, 0.0},
       {"crab_right", "crab right (-y), gait 1324, 0.06 m per cycle", false, "1324", {0, -4}, 0.0},
       // Spins (thesis 5.1.2): each step turns one foot by 10 deg, so the stance turns 10 deg per
-      // cycle; refined off the grid, see select_gaits. Lift-off slides (crawl6-sim, 20 s cycle,
-      // friction 0.3, 0.5 deg deadband, on MuJoCo's friction pyramid; on the elliptic cone
-      // anticlockwise 43% without slides, 80-83% with, clockwise 94% without): the anticlockwise spin lifts three of its four feet with
-      // the CoM outside or on the edge of their triangle (-3.2, -0.3, -3.2 mm), so each of those
-      // stays loaded and the diagonal foot rises instead: 11/12/8% of beta per cycle; with slides
-      // (4 mm target, up to 35 mm) every foot lifts in turn: 50/44/39% (10 cycles: mean 48%,
-      // 29-89%). The clockwise spin lifts two feet at -1.4 / -3.3 mm and still turns 81/60/56%
-      // without slides (10 cycles: mean 89%, 56-149%) but 55/43/36% with them (the stance feet,
-      // not the sliding foot, gave way: at its transition points the robot rests on one diagonal).
+      // cycle; refined off the grid, see select_gaits. Lift-off slides only for the anticlockwise
+      // spin: it lifts three of its four feet with the CoM outside or on the edge of their
+      // triangle, so in crawl6-sim each of those stays loaded and the diagonal foot rises instead;
+      // with the slides every foot lifts in turn and the spin turns several times more. The
+      // clockwise spin lifts two feet slightly outside and turns more without slides than with
+      // them (the stance feet, not the sliding foot, gave way: at its transition points the robot
+      // rests on one diagonal). Figures: docs/measurements.md.
       {"spin_anticlockwise", "spin anticlockwise on the spot seen from above, gait 1234, 10 deg per cycle", true, "1234", {}, 10.0, true},
       {"spin_clockwise", "spin clockwise on the spot seen from above, gait 1432, 10 deg per cycle", true, "1432", {}, -10.0, false},
   };
@@ -357,7 +355,7 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
       // centre under the base: turning on the spot) and minimises the worst tipping, at lift-off
       // and touch-down alike (objective `cycle`), so both directions get a cycle whose CoM leaves
       // the support triangle only by millimetres. In crawl6-sim that turned more than maximising
-      // the thesis's lift-off margin did (clockwise 64-78% vs 39-50% of beta per cycle).
+      // the thesis's lift-off margin did (docs/measurements.md).
       if ((seq[1] == 2) != (r.beta_deg > 0))
         throw std::invalid_argument(r.name + ": [1,2,3,4] turns anticlockwise (beta > 0), [1,4,3,2] clockwise");
       search::SpinRefineOptions ro;
