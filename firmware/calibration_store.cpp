@@ -62,7 +62,7 @@ bool write_all(int fd, const std::string& data) {
 }  // namespace
 
 CalibrationSet default_calibration() {
-  // Joint limits of gait/robots/reference.json (servos 5, 6 are the lower pair, biased down);
+  // Joint limits of gait/robots/reference.json (servos 5, 6 are the upper pair, biased down);
   // a 900..2100 us window keeps an uncalibrated horn well clear of its end stops.
   constexpr double kLimitsRad[kCalibratedServos][2] = {{-0.523599, 0.523599}, {-0.523599, 0.523599},
                                                        {-0.523599, 0.523599}, {-0.523599, 0.523599},
