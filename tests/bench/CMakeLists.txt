@@ -48,7 +48,7 @@ if(TARGET crawl6_host_sim AND TARGET crawl6d_stand_only_tables)
   target_compile_definitions(bench_sim PRIVATE CRAWL6_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
 endif()
 
-# --- lead: our IK vs MuJoCo weld-to-mocap settling as in the thesis (issue 4), same 1,000 configurations
+# --- lead: our IK vs MuJoCo weld-to-mocap settling as in the thesis, same 1,000 configurations
 # sampled across the grid (50 fixed-seed snake-order runs), MuJoCo on 2 threads ---
 if(TARGET crawl6_host_sim AND TARGET crawl6_mjcf)
   add_executable(bench_ik_vs_mujoco bench_ik_vs_mujoco.cpp)

@@ -1,4 +1,4 @@
-// bench_search: the gait search's speed targets (issue 4) on the reference robot, with baselines
+// bench_search: the gait search's speed targets on the reference robot, with baselines
 // measured in the same run: full 9^6 configuration evaluation on 2 threads (goal <= 30 s; thesis
 // ~3 h), foot error of every stored configuration (goal <= 1e-6 m), sample evaluation over all
 // step vectors and gait types (goal <= 10 s), path evaluation of the 50 best candidates.

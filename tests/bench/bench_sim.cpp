@@ -1,6 +1,6 @@
 // bench_sim: real-time factor of the full host simulation (daemon core + PCA9685 fake + servo
 // model + MuJoCo at 1e-4 s + per-tick recording) on one thread, against bare mj_step of the same
-// model standing in the same run, and the walking goals of issue 6. Goal: >= 4x real time.
+// model standing in the same run, and the simulation's walking goals. Goal: >= 4x real time.
 // Every 1e-4 s run is then replayed: its own mj_steps alone, with the ctrl each step had (final
 // state checked bit for bit), i.e. the physics floor of that walk; walking costs the solver more
 // than standing (sliding contacts on the elliptic cone), so that floor is below the standing figure.
@@ -10,7 +10,7 @@
 // Without a compiled-in crawl gait: the IK step-in-place TEST FIXTURE of tests/host_sim (the
 // stand pose alone would leave the solver idle and flatter the figure).
 // Wall time on a shared machine includes other processes; the thread CPU time is the one-core figure.
-// Then the issue 6 walking goals, each from its own run (3 cycles, spins 10): the default crawl at
+// Then the walking goals, each from its own run (3 cycles, spins 10): the default crawl at
 // a 20 s and a 10 s cycle (and 20 s at a 2e-4 s time step), and every spin gait at its default cycle.
 // --profile: MuJoCo's per-stage timers and the model sizes of both models, then exit.
 // --chain-model: the goal figures on the chains model (the one before the translating rods).
@@ -280,7 +280,7 @@ int main(int argc, char** argv) {
       return run(robot, fixture.set, sc, bare_us, chain).completed ? 0 : 1;
     }
     bool ok = true;
-    // Issue 6 goals: crawl >= 95% of the step per cycle at 20 s (and still stable at 10 s), spin
+    // Walking goals: crawl >= 95% of the step per cycle at 20 s (and still stable at 10 s), spin
     // >= 80% of the rotation per cycle, foot-space error <= 5 mm, no fall, >= 4x real time.
     // The third run: 20 s again at twice the time step (speed vs the same figures).
     struct Case {
