@@ -49,8 +49,7 @@ struct SimulationConfig {
   double contact_force_n = 0.1;  // a foot with more floor normal force than this touches
   // A foot is DOWN (support polygon, feet_down) when it touches or its sphere is within this of the
   // floor. The servos' 0.5 deg deadband and the 0.44 deg PWM count at 50 Hz leave a resting stance
-  // up to a few mm off planar (measured: one foot 1.8 mm up after a generated crawl cycle and its
-  // exit), so a standing robot rests on two or three feet with the others just above the floor,
+  // up to a few mm off planar (docs/measurements.md), so a standing robot rests on two or three feet with the others just above the floor,
   // where they catch it after a tilt of about a degree; a stepping foot lifts 10..30 mm.
   double foot_down_gap_m = 3e-3;
 };

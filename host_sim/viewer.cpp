@@ -147,8 +147,7 @@ Viewer::Viewer(const RobotModel& robot, ViewerOptions options) : impl_(std::make
   if (!glfwInit()) throw std::runtime_error("--view: glfwInit failed: " + g_glfw_error);
   v.glfw_up = true;
   // 4x multisampling as MuJoCo's simulate, except on Mesa's software rasterisers (llvmpipe under
-  // Xvfb or without a GPU), where it costs ~2x per frame (1280x800: 138 vs 63 ms measured on the
-  // shared build host).
+  // Xvfb or without a GPU), where it about doubles the frame time (docs/measurements.md).
   for (const int samples : {4, 0}) {
     glfwWindowHint(GLFW_SAMPLES, samples);
     v.window = glfwCreateWindow(v.options.width_px, v.options.height_px, v.options.title.c_str(), nullptr, nullptr);

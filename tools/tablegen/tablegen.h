@@ -89,9 +89,8 @@ struct GenerateOptions {
   double min_sequence_margin_m = 0.0; // entry/exit: CoM never outside the support triangle
   double route_edge_margin_m = 0.0005; // entry/exit routes: margin at each lift-off and touch-down
   // Spins: a foot whose lift-off margin is below the target slides up to max_lift_slide_m first
-  // (search::choose_lift_slides). crawl6-sim, anticlockwise spin, 20 s cycle: on the elliptic
-  // friction cone 3 mm / 30 mm turn 66% of beta per cycle, 4 mm / 35 mm 80-83% (on the pyramid,
-  // 6 cycles: 35/29/24/19/24/14%, 50/44/39/35/32/29%, and 3 mm / 40 mm 36/32/21/26/21/12%).
+  // (search::choose_lift_slides). 4 mm / 35 mm turned the anticlockwise spin most in crawl6-sim
+  // of the targets and limits tried (docs/measurements.md).
   double lift_slide_target_m = 0.004;
   double max_lift_slide_m = 0.035;
 };
