@@ -89,6 +89,10 @@ DaemonConfig parse_daemon_config(const std::string& text, const std::string& fil
 // Reads and parses a file (ConfigError when it cannot be read).
 DaemonConfig load_daemon_config(const std::string& path);
 
+// Markdown table of every key of the schema (key, type, default, range, unit, meaning):
+// `crawl6d --config-reference` prints it; docs/config-keys.md is this text, checked by a test.
+std::string config_reference_markdown();
+
 // One line for logs and --check-config, e.g. "i2c /dev/i2c-2 @0x40, pwm 50 Hz, loop 50 Hz, ...".
 std::string summarize(const DaemonConfig& config);
 

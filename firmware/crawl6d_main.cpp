@@ -333,8 +333,15 @@ int main(int argc, char** argv) {
                  "sim HAL only: after N more I2C transfers every transfer NACKs (fault injection)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--check-config", check_only, "validate config, calibration and tables, print a summary, exit");
+  bool config_reference = false;
+  app.add_flag("--config-reference", config_reference,
+               "print every config key with its type, default, range and unit (Markdown), exit");
   CLI11_PARSE(app, argc, argv);
 
+  if (config_reference) {
+    std::fputs(fw::config_reference_markdown().c_str(), stdout);
+    return 0;
+  }
   const crawl6::tables::TableSet& tables = crawl6::tables::builtin_table_set();
   Inputs in;
   try {

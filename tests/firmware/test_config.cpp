@@ -3,6 +3,7 @@
 #include <string>
 
 #include "firmware/config.h"
+#include "firmware/core_config.h"
 #include "gait/robot_description.h"
 #include "tests/firmware/io_test_support.h"
 
@@ -151,6 +152,42 @@ void shipped_config_is_the_defaults_and_names_the_reference_robot(void**) {
   assert_string_equal(c.robot.description_hash.c_str(), robot.content_hash.c_str());
 }
 
+// docs/config-keys.md is what `crawl6d --config-reference` prints: regenerate it after a
+// schema change (build/host/firmware/crawl6d --config-reference > docs/config-keys.md).
+void config_reference_doc_is_the_schema(void**) {
+  const std::string doc = io_test::slurp(source_dir() + "/docs/config-keys.md");
+  const std::string want = crawl6::firmware::config_reference_markdown();
+  if (doc != want) fail_msg("docs/config-keys.md differs from crawl6d --config-reference; regenerate it");
+  for (const crawl6::firmware::schema::Param* p : crawl6::firmware::schema::kAll) {
+    if (want.find(std::string("`") + p->key + "`") == std::string::npos) fail_msg("%s missing from the reference", p->key);
+  }
+}
+
+// The shipped file names every key of the schema in its section (it documents them all).
+void shipped_config_names_every_schema_key(void**) {
+  const std::string text = io_test::slurp(source_dir() + "/firmware/etc/crawl6d.toml");
+  for (const crawl6::firmware::schema::Param* p : crawl6::firmware::schema::kAll) {
+    const std::string key = p->key;
+    const std::string section = "[" + key.substr(0, key.rfind('.')) + "]";
+    const std::size_t at = text.find("\n" + section + "\n");
+    if (at == std::string::npos) fail_msg("crawl6d.toml has no section %s for %s", section.c_str(), p->key);
+    const std::size_t end = text.find("\n[", at + 1);
+    const std::string body = text.substr(at, end == std::string::npos ? std::string::npos : end - at);
+    if (body.find(std::string("\n") + crawl6::firmware::schema::leaf(*p) + " = ") == std::string::npos) {
+      fail_msg("crawl6d.toml section %s does not set %s", section.c_str(), p->key);
+    }
+  }
+}
+
+// The core's own defaults are the daemon's: a SafetyConfig{} behaves as crawl6d.toml's defaults.
+void core_defaults_are_the_config_defaults(void**) {
+  const crawl6::firmware::CoreConfig core = crawl6::firmware::core_config(DaemonConfig{});
+  const crawl6::firmware::SafetyConfig safety;
+  assert_int_equal(core.safety.i2c_retry_budget, safety.i2c_retry_budget);
+  assert_int_equal(core.safety.missed_deadline_limit, safety.missed_deadline_limit);
+  assert_true(core.safety.terminate_timeout_s == safety.terminate_timeout_s);
+}
+
 }  // namespace
 
 int main() {
@@ -164,6 +201,9 @@ int main() {
       cmocka_unit_test(syntax_errors_give_line_and_column),
       cmocka_unit_test(unreadable_file_is_named),
       cmocka_unit_test(shipped_config_is_the_defaults_and_names_the_reference_robot),
+      cmocka_unit_test(config_reference_doc_is_the_schema),
+      cmocka_unit_test(shipped_config_names_every_schema_key),
+      cmocka_unit_test(core_defaults_are_the_config_defaults),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -98,10 +98,15 @@ void priorities_and_timeouts_fit_the_daemon(void**) {
   assert_int_equal(std::stoi(value_of("CPUSchedulingPriority")), defaults.loop.rt_priority);
   // The loop thread re-requests FIFO after the others drop it: RLIMIT_RTPRIO must allow it.
   assert_true(std::stoi(value_of("LimitRTPRIO")) >= defaults.loop.rt_priority);
-  // SIGTERM parks the robot first: systemd must wait longer than the daemon's own timeout.
+  // SIGTERM parks the robot first: systemd must wait longer than the largest stop timeout the
+  // config accepts, plus the shutdown after it, or it would SIGKILL a park still allowed to run.
   const std::string stop = value_of("TimeoutStopSec");
   assert_true(std::regex_match(stop, std::regex("[0-9]+s")));
-  assert_true(std::stod(stop) > defaults.motion.stop_timeout_s);
+  namespace schema = crawl6::firmware::schema;
+  if (std::stod(stop) < schema::kMotionStopTimeoutS.hi + schema::kStopMarginS) {
+    fail_msg("TimeoutStopSec=%s is shorter than motion.stop_timeout_s's maximum %g s + %g s", stop.c_str(),
+             schema::kMotionStopTimeoutS.hi, schema::kStopMarginS);
+  }
   const std::string exec = value_of("ExecStart");
   assert_string_equal(exec.c_str(), (std::string("/usr/sbin/crawl6d --config ") + crawl6::firmware::kDefaultConfigPath +
                                      " --calibration " + crawl6::firmware::kDefaultCalibrationPath)
