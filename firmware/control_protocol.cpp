@@ -63,33 +63,44 @@ std::vector<std::string_view> split(std::string_view line) {
   return out;
 }
 
-std::string show(std::string_view token) {
-  // Tokens are printable ASCII by the time they are shown (checked first).
-  return "'" + std::string(token.substr(0, 40)) + (token.size() > 40 ? "...'" : "'");
+// A token as typed, cut to what a one-line message can carry.
+std::string typed(std::string_view token) {
+  return std::string(token.substr(0, 40)) + (token.size() > 40 ? "..." : "");
 }
+
+// Tokens are printable ASCII by the time they are shown (checked first).
+std::string show(std::string_view token) { return "'" + typed(token) + "'"; }
+
+enum class NumberParse { ok, not_a_number, out_of_range };
 
 // Plain decimal only: digits, one optional sign, one optional point, optional exponent.
 // Rejects what strtod would also take (inf, nan, hex floats) so "set 1 nan" is an error.
-bool parse_decimal(std::string_view t, double* out) {
-  if (t.empty() || t.size() > 32) return false;
+// Any length: the line limit bounds it, and 40 zeros are still a number. A value beyond a
+// double's range is out of range; one that underflows is the (tiny or zero) value it rounds to.
+NumberParse parse_decimal(std::string_view t, double* out) {
+  if (t.empty()) return NumberParse::not_a_number;
   for (char c : t) {
     if (!((c >= '0' && c <= '9') || c == '.' || c == '-' || c == '+' || c == 'e' || c == 'E')) {
-      return false;
+      return NumberParse::not_a_number;
     }
   }
   const std::string s(t);
   char* end = nullptr;
   const double v = std::strtod(s.c_str(), &end);
-  if (end != s.c_str() + s.size() || !std::isfinite(v)) return false;
+  if (end != s.c_str() + s.size()) return NumberParse::not_a_number;
+  if (!std::isfinite(v)) return NumberParse::out_of_range;
   *out = v;
-  return true;
+  return NumberParse::ok;
 }
 
+// Digits only; a value past 64 bits saturates, so the caller's range check names it as typed.
 bool parse_unsigned(std::string_view t, std::uint64_t* out) {
-  if (t.empty() || t.size() > 12) return false;
+  if (t.empty()) return false;
   std::uint64_t v = 0;
   auto res = std::from_chars(t.data(), t.data() + t.size(), v);
-  if (res.ec != std::errc() || res.ptr != t.data() + t.size()) return false;
+  if (res.ptr != t.data() + t.size()) return false;
+  if (res.ec == std::errc::result_out_of_range) v = UINT64_MAX;
+  else if (res.ec != std::errc()) return false;
   *out = v;
   return true;
 }
@@ -121,16 +132,26 @@ class Parser {
     std::uint64_t v = 0;
     if (!parse_unsigned(t, &v)) fail("servo " + show(t) + " is not an integer in [1, 6]");
     if (v < 1 || v > kProtocolServos) {
-      fail("servo " + std::to_string(v) + " is outside [1, " + std::to_string(kProtocolServos) + "]");
+      fail("servo " + typed(t) + " is outside [1, " + std::to_string(kProtocolServos) + "]");
     }
     return static_cast<int>(v);
   }
 
-  double number(const char* what) {
+  // The value and its token as typed: range messages show the token, since a value just past
+  // a bound (60.0000001) printed with a few digits would read as the bound itself.
+  struct Number {
+    double value;
+    std::string text;
+  };
+  Number number(const char* what) {
     const std::string_view t = take(what);
     double v = 0;
-    if (!parse_decimal(t, &v)) fail(std::string(what) + " " + show(t) + " is not a number");
-    return v;
+    switch (parse_decimal(t, &v)) {
+      case NumberParse::ok: break;
+      case NumberParse::not_a_number: fail(std::string(what) + " " + show(t) + " is not a number");
+      case NumberParse::out_of_range: fail(std::string(what) + " " + typed(t) + " is out of range (too large for a number)");
+    }
+    return {v, typed(t)};
   }
 
   Command& cmd() { return cmd_; }
@@ -159,9 +180,9 @@ void parse_walk(Parser& p) {
     const std::string_view opt = p.take("option");
     if (opt == "period") {
       if (c.period_s) p.fail("period given twice");
-      const double v = p.number("period");
+      const auto [v, text] = p.number("period");
       if (!(v >= gait->min_period_s && v <= gait->max_period_s)) {
-        p.fail("period " + format_value(v) + " is outside [" + format_value(gait->min_period_s) + ", " +
+        p.fail("period " + text + " is outside [" + format_value(gait->min_period_s) + ", " +
                format_value(gait->max_period_s) + "] s for gait " + gait->name);
       }
       c.period_s = v;
@@ -171,7 +192,7 @@ void parse_walk(Parser& p) {
       std::uint64_t v = 0;
       if (!parse_unsigned(t, &v)) p.fail("cycles " + show(t) + " is not a positive integer");
       if (v < 1 || v > p.limits().max_cycles) {
-        p.fail("cycles " + std::to_string(v) + " is outside [1, " + std::to_string(p.limits().max_cycles) + "]");
+        p.fail("cycles " + typed(t) + " is outside [1, " + std::to_string(p.limits().max_cycles) + "]");
       }
       c.cycles = static_cast<std::uint32_t>(v);
     } else {
@@ -183,10 +204,11 @@ void parse_walk(Parser& p) {
 void parse_jog(Parser& p) {
   Command& c = p.cmd();
   c.servo = p.servo();
-  c.angle_deg = p.number("DELTA_DEG");
+  const auto [delta_deg, text] = p.number("DELTA_DEG");
+  c.angle_deg = delta_deg;
   const double m = p.limits().max_jog_deg;
   if (std::fabs(c.angle_deg) > m) {
-    p.fail("delta " + format_value(c.angle_deg) + " is outside [" + format_value(-m) + ", " + format_value(m) +
+    p.fail("delta " + text + " is outside [" + format_value(-m) + ", " + format_value(m) +
            "] deg");
   }
   p.end();
@@ -195,11 +217,12 @@ void parse_jog(Parser& p) {
 void parse_set(Parser& p) {
   Command& c = p.cmd();
   c.servo = p.servo();
-  c.angle_deg = p.number("DEG");
+  const auto [angle_deg, text] = p.number("DEG");
+  c.angle_deg = angle_deg;
   const double lo = p.limits().min_angle_deg[c.servo - 1];
   const double hi = p.limits().max_angle_deg[c.servo - 1];
   if (!(c.angle_deg >= lo && c.angle_deg <= hi)) {
-    p.fail("angle " + format_value(c.angle_deg) + " is outside [" + format_value(lo) + ", " + format_value(hi) +
+    p.fail("angle " + text + " is outside [" + format_value(lo) + ", " + format_value(hi) +
            "] deg for servo " + std::to_string(c.servo));
   }
   p.end();
@@ -208,8 +231,8 @@ void parse_set(Parser& p) {
 // The range depends on the gait being walked, which only the daemon knows.
 void parse_period(Parser& p) {
   Command& c = p.cmd();
-  const double v = p.number("period");
-  if (!(v > 0)) p.fail("period " + format_value(v) + " must be > 0 s");
+  const auto [v, text] = p.number("period");
+  if (!(v > 0)) p.fail("period " + text + " must be > 0 s");
   c.period_s = v;
   p.end();
 }

@@ -80,13 +80,13 @@ void walk_errors_are_one_clear_line(void**) {
   err("walk crawl_fwd period nan", "walk: period 'nan' is not a number");
   err("walk crawl_fwd period inf", "walk: period 'inf' is not a number");
   err("walk crawl_fwd period 0x14", "walk: period '0x14' is not a number");
-  err("walk crawl_fwd period 1e999", "walk: period '1e999' is not a number");
+  err("walk crawl_fwd period 1e999", "walk: period 1e999 is out of range (too large for a number)");
   err("walk crawl_fwd period 20 period 30", "walk: period given twice");
   err("walk crawl_fwd cycles 0", "walk: cycles 0 is outside [1, 1000]");
   err("walk crawl_fwd cycles 1001", "walk: cycles 1001 is outside [1, 1000]");
   err("walk crawl_fwd cycles -1", "walk: cycles '-1' is not a positive integer");
   err("walk crawl_fwd cycles 2.5", "walk: cycles '2.5' is not a positive integer");
-  err("walk crawl_fwd cycles 99999999999999999999", "walk: cycles '99999999999999999999' is not a positive integer");
+  err("walk crawl_fwd cycles 99999999999999999999", "walk: cycles 99999999999999999999 is outside [1, 1000]");
   err("walk crawl_fwd cycles 2 cycles 3", "walk: cycles given twice");
   err("walk crawl_fwd speed 3", "walk: unknown option 'speed' (usage: walk GAIT [period S] [cycles N])");
 }
@@ -143,6 +143,27 @@ void period_relax_and_hold_parse_and_reject_one_line_each(void**) {
   err("relax 1 2", "relax: unexpected argument '2' (usage: relax SERVO)");
   err("hold 0", "hold: servo 0 is outside [1, 6]");
   err("hold", "hold: missing SERVO (usage: hold SERVO)");
+}
+
+// A value just past a bound, or with more digits than a double shows, is reported as typed:
+// "period 40.0000001 is outside [10, 40]", never "period 40 is outside [10, 40]" or "not a number".
+void long_and_near_bound_numbers_are_reported_as_typed(void**) {
+  err("walk crawl_fwd period 40.0000001", "walk: period 40.0000001 is outside [10, 40] s for gait crawl_fwd");
+  err("walk crawl_fwd period 9.99999999999", "walk: period 9.99999999999 is outside [10, 40] s for gait crawl_fwd");
+  err("walk crawl_fwd period 123456789012345678901234567890123",
+      "walk: period 123456789012345678901234567890123 is outside [10, 40] s for gait crawl_fwd");
+  err("jog 1 10.0000000001", "jog: delta 10.0000000001 is outside [-10, 10] deg");
+  err("set 1 30.00000001", "set: angle 30.00000001 is outside [-30, 30] deg for servo 1");
+  err("period -0.0000000000000000000000000000001",
+      "period: period -0.0000000000000000000000000000001 must be > 0 s");
+  err("set 1 -1e400", "set: DEG -1e400 is out of range (too large for a number)");
+  err("jog 99999999999999999999 1", "jog: servo 99999999999999999999 is outside [1, 6]");
+  // Long spellings of valid values are values.
+  assert_true(ok("jog 1 0.0000000000000000000000000000000001").angle_deg > 0);
+  assert_int_equal(ok("jog 00000000000000000001 1").servo, 1);
+  // A token past the 40 characters a message shows is cut, not mistaken for junk.
+  err("walk crawl_fwd period 1" + std::string(60, '0'),
+      "walk: period 1" + std::string(39, '0') + "... is outside [10, 40] s for gait crawl_fwd");
 }
 
 void junk_lines_are_rejected(void**) {
@@ -245,6 +266,7 @@ int main() {
       cmocka_unit_test(walk_errors_are_one_clear_line),
       cmocka_unit_test(jog_and_set_check_servo_and_angle),
       cmocka_unit_test(period_relax_and_hold_parse_and_reject_one_line_each),
+      cmocka_unit_test(long_and_near_bound_numbers_are_reported_as_typed),
       cmocka_unit_test(junk_lines_are_rejected),
       cmocka_unit_test(handle_request_formats_ok_and_err),
       cmocka_unit_test(status_is_one_json_line_with_every_field),
