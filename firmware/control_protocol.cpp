@@ -317,6 +317,13 @@ std::string help_text() {
   return s;
 }
 
+bool is_urgent_request(std::string_view line) {
+  const auto blank = [](char c) { return c == ' ' || c == '\t' || c == '\r'; };
+  while (!line.empty() && blank(line.front())) line.remove_prefix(1);
+  while (!line.empty() && blank(line.back())) line.remove_suffix(1);
+  return line == "stop" || line == "off";
+}
+
 std::string line_too_long_reply(std::size_t max_line_bytes) {
   return "ERR request longer than " + std::to_string(max_line_bytes) + " bytes (discarded)";
 }

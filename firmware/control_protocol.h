@@ -125,6 +125,10 @@ class CommandHandler {
 // Parse, execute, format: the reply line without '\n'.
 std::string handle_request(std::string_view line, CommandHandler& handler);
 
+// True for the requests that make the robot safe (stop, off), which the socket serves ahead
+// of others and on its reserved slots. Allocation-free scan of the raw line.
+bool is_urgent_request(std::string_view line);
+
 // The one reply for a line longer than the limit (the rest of it is discarded).
 std::string line_too_long_reply(std::size_t max_line_bytes);
 

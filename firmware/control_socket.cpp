@@ -1,6 +1,8 @@
 // Control socket server: non-blocking fds, one poll loop, bounded buffers per client.
 #include "firmware/control_socket.h"
 
+#include "firmware/control_protocol.h"
+
 #include <grp.h>
 #include <poll.h>
 #include <sys/eventfd.h>
@@ -9,8 +11,13 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cmath>
 #include <cstring>
+#include <deque>
 #include <stdexcept>
 #include <vector>
 
@@ -71,20 +78,64 @@ void clear_stale_socket(const std::string& path, const sockaddr_un& addr) {
   if (::unlink(path.c_str()) != 0) throw std::runtime_error(sys_error("control socket " + path + ": removing stale socket"));
 }
 
+using Clock = std::chrono::steady_clock;
+
+// Bytes read ahead of the line being served; past this the server stops reading the client,
+// whose writes then block: a burst waits in its own socket, not in the server.
+constexpr std::size_t kReadAheadBytes = 4096;
+
+// A request as read: its text, or a stand-in for a line over the limit (answered in its place).
+struct Request {
+  std::string text;
+  bool too_long = false;
+};
+
 struct Client {
   int fd = -1;
-  std::string in;    // bytes of the current request line
-  std::string out;   // replies not yet sent
-  bool discarding = false;   // inside an over-long line: drop until '\n'
-  bool read_closed = false;  // peer sent EOF; close once `out` is flushed
+  std::string who;                // "client 3 (pid 123, uid 1000)" for the log
+  std::deque<Request> requests;   // whole lines read, not yet served
+  std::size_t request_bytes = 0;
+  std::string partial;            // the line being received
+  std::string out;                // replies not yet sent
+  bool reserved = false;          // on a reserved slot: urgent lines only
+  bool discarding = false;        // inside an over-long line: drop until '\n'
+  bool read_closed = false;       // peer sent EOF; close once served and flushed
+  bool close_after_flush = false;
   bool dead = false;
+  Clock::time_point last_request;  // connect, or the last line served
+  Clock::time_point line_started;  // when the server began waiting for the rest of a line
+  bool waiting_for_line = false;
+  Clock::time_point last_drain;    // the socket last took reply bytes, or out became non-empty
+
+  // Nothing asked and nothing owed: what idle means.
+  bool idle() const {
+    return requests.empty() && partial.empty() && !discarding && out.empty() && !read_closed;
+  }
 };
+
+std::string seconds_text(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g s", s);
+  return buf;
+}
+
+double seconds_between(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+Clock::duration to_duration(double s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
 
 }  // namespace
 
 struct ControlServer::Impl {
   std::vector<Client> clients;
+  std::size_t next_turn = 0;  // round robin: the client scanned first for the next line
+  std::uint64_t accepted = 0;
 };
+
+bool LineHandler::is_urgent(std::string_view line) { return is_urgent_request(line); }
 
 ControlServer::ControlServer(const ControlSocketOptions& options, LineHandler& handler)
     : options_(options), handler_(handler), impl_(std::make_unique<Impl>()) {
@@ -164,7 +215,8 @@ void ControlServer::stop() {
 
 namespace {
 
-void flush(Client& c) {
+// Sends what the socket takes now; never blocks.
+void flush(Client& c, Clock::time_point now) {
   while (!c.out.empty()) {
     const ssize_t n = ::send(c.fd, c.out.data(), c.out.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
     if (n < 0) {
@@ -173,7 +225,18 @@ void flush(Client& c) {
       return;
     }
     c.out.erase(0, static_cast<std::size_t>(n));
+    c.last_drain = now;
   }
+}
+
+std::string peer_text(int fd, std::uint64_t n) {
+  std::string who = "client " + std::to_string(n);
+  ucred cred{};
+  socklen_t len = sizeof cred;
+  if (::getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &len) == 0) {
+    who += " (pid " + std::to_string(cred.pid) + ", uid " + std::to_string(cred.uid) + ")";
+  }
+  return who;
 }
 
 }  // namespace
@@ -181,108 +244,252 @@ void flush(Client& c) {
 void ControlServer::run() {
   std::vector<pollfd> fds;
   std::vector<Client>& clients = impl_->clients;
+  const auto log = [&](const std::string& text) {
+    if (options_.log) {
+      options_.log("control socket: " + text);
+    } else {
+      std::fprintf(stderr, "crawl6d: control socket: %s\n", text.c_str());
+    }
+  };
   // A handler exception must not end the thread (and with it the daemon): one ERR line.
-  auto answer = [&](const std::string& line) {
+  const auto answer = [&](const std::string& line) {
     try {
       return handler_.handle_line(line);
     } catch (const std::exception& e) {
       return std::string("ERR internal error: ") + e.what();
     }
   };
-  auto queue = [&](Client& c, const std::string& reply) {
+  const auto urgent = [&](const std::string& line) {
+    try {
+      return handler_.is_urgent(line);
+    } catch (const std::exception&) {
+      return false;
+    }
+  };
+  const auto queue = [&](Client& c, const std::string& reply, Clock::time_point now) {
+    if (c.out.empty()) c.last_drain = now;  // the stall clock starts with the first unsent byte
     c.out += reply;
     c.out += '\n';
-    if (c.out.size() > options_.max_pending_reply_bytes) c.dead = true;
   };
-  auto consume = [&](Client& c, const char* data, std::size_t n) {
-    for (std::size_t i = 0; i < n && !c.dead; ++i) {
-      const char ch = data[i];
-      if (c.discarding) {
-        if (ch == '\n') c.discarding = false;
-        continue;
-      }
-      if (ch == '\n') {
-        queue(c, answer(c.in));
-        c.in.clear();
-        continue;
-      }
-      if (c.in.size() >= options_.max_line_bytes) {
-        queue(c, handler_.too_long_reply(options_.max_line_bytes));
-        c.in.clear();
-        c.discarding = true;
-        continue;
-      }
-      c.in += ch;
+  const std::string too_many = "ERR too many clients (limit " + std::to_string(options_.max_clients) + ")";
+
+  // Serves the first request of `c`.
+  const auto serve_one = [&](Client& c, Clock::time_point now) {
+    const Request r = std::move(c.requests.front());
+    c.requests.pop_front();
+    c.request_bytes -= r.text.size();
+    c.last_request = now;
+    if (r.too_long) {
+      queue(c, handler_.too_long_reply(options_.max_line_bytes), now);
+    } else if (c.reserved && !urgent(r.text)) {
+      queue(c, too_many + "; a reserved connection takes only stop and off", now);
+      c.close_after_flush = true;
+      log(c.who + " on a reserved slot sent a request other than stop/off: told too many clients, closing");
+    } else {
+      queue(c, answer(r.text), now);
     }
+    flush(c, Clock::now());
+  };
+  const auto push_request = [](Client& c, Request r) {
+    c.request_bytes += r.text.size();
+    c.requests.push_back(std::move(r));
+  };
+  // Moves bytes from the socket into whole requests while there is room (read-ahead bound).
+  const auto read_some = [&](Client& c) {
+    char buf[4096];
+    while (!c.dead && !c.read_closed && c.request_bytes + c.partial.size() < kReadAheadBytes) {
+      const std::size_t room = std::min(sizeof buf, kReadAheadBytes - c.request_bytes - c.partial.size());
+      const ssize_t n = ::recv(c.fd, buf, room, MSG_DONTWAIT);
+      if (n > 0) {
+        for (ssize_t i = 0; i < n; ++i) {
+          const char ch = buf[i];
+          if (c.discarding) {
+            if (ch == '\n') c.discarding = false;
+          } else if (ch == '\n') {
+            push_request(c, Request{std::move(c.partial), false});
+            c.partial.clear();
+          } else if (c.partial.size() >= options_.max_line_bytes) {
+            c.partial.clear();
+            push_request(c, Request{"", true});
+            c.discarding = true;
+          } else {
+            c.partial += ch;
+          }
+        }
+        continue;
+      }
+      if (n == 0) {
+        // A last request without '\n' still gets its reply (e.g. printf 'status' | nc -U).
+        if (!c.partial.empty()) push_request(c, Request{std::move(c.partial), false});
+        c.partial.clear();
+        c.discarding = false;
+        c.read_closed = true;
+      } else if (errno == EINTR) {
+        continue;
+      } else if (errno != EAGAIN && errno != EWOULDBLOCK) {
+        c.dead = true;
+      }
+      break;
+    }
+  };
+  // Ends the connection of `c` for `why` (logged).
+  const auto drop = [&](Client& c, const std::string& why) {
+    log(c.who + ": " + why);
+    c.dead = true;
+  };
+  // Whether `c` has a request the server may serve now (its reader keeps up).
+  const auto servable = [&](const Client& c) {
+    return !c.dead && !c.close_after_flush && !c.requests.empty() && c.out.size() < options_.max_pending_reply_bytes;
+  };
+  const auto seconds_to = [](Clock::time_point deadline, Clock::time_point now) {
+    return std::max(0.0, seconds_between(now, deadline));
   };
 
   for (;;) {
-    fds.clear();
-    fds.push_back({wake_fd_, POLLIN, 0});
-    fds.push_back({listen_fd_, POLLIN, 0});
-    for (const Client& c : clients) {
-      short ev = c.read_closed ? 0 : POLLIN;
-      if (!c.out.empty()) ev |= POLLOUT;
-      fds.push_back({c.fd, ev, 0});
-    }
-    if (::poll(fds.data(), fds.size(), -1) < 0) {
-      if (errno == EINTR) continue;
-      break;  // EFAULT/EINVAL/ENOMEM: nothing sensible left to do in this thread
-    }
-    if (fds[0].revents) break;
-
-    // Clients first: indexes into fds stay valid until new clients are appended.
-    for (std::size_t k = 0; k < clients.size(); ++k) {
-      Client& c = clients[k];
-      const short rev = fds[k + 2].revents;
-      if ((rev & (POLLIN | POLLHUP | POLLERR)) && !c.read_closed) {
-        char buf[4096];
-        for (;;) {
-          const ssize_t n = ::recv(c.fd, buf, sizeof buf, MSG_DONTWAIT);
-          if (n > 0) {
-            consume(c, buf, static_cast<std::size_t>(n));
-            if (c.dead) break;
-            continue;
-          }
-          if (n == 0) {
-            // A last request without '\n' still gets its reply (e.g. printf 'status' | nc -U).
-            if (!c.in.empty() && !c.discarding) queue(c, answer(c.in));
-            c.in.clear();
-            c.read_closed = true;
-          } else if (errno == EINTR) {
-            continue;
-          } else if (errno != EAGAIN && errno != EWOULDBLOCK) {
-            c.dead = true;
-          }
-          break;
-        }
+    Clock::time_point now = Clock::now();
+    // Timers, and the earliest one still running (the poll timeout).
+    double wait_s = -1;
+    const auto until = [&](Clock::time_point deadline) {
+      const double left = seconds_to(deadline, now);
+      if (wait_s < 0 || left < wait_s) wait_s = left;
+      return left <= 0;
+    };
+    bool work = false;
+    for (Client& c : clients) {
+      if (c.dead) continue;
+      const bool waiting = !c.read_closed && c.requests.empty() && (!c.partial.empty() || c.discarding);
+      if (waiting && !c.waiting_for_line) c.line_started = now;
+      c.waiting_for_line = waiting;
+      if (waiting && until(c.line_started + to_duration(options_.half_line_timeout_s))) {
+        queue(c, "ERR request line not finished within " + seconds_text(options_.half_line_timeout_s) +
+                     " (no newline): closing", now);
+        flush(c, now);
+        drop(c, "request line not finished within " + seconds_text(options_.half_line_timeout_s) + ", closed");
+        continue;
       }
-      if (!c.dead) flush(c);
-      if (c.read_closed && c.out.empty()) c.dead = true;
+      if (!c.out.empty() && until(c.last_drain + to_duration(options_.stalled_reader_timeout_s))) {
+        drop(c, "not reading its replies (" + std::to_string(c.out.size()) + " bytes unsent for " +
+                    seconds_text(options_.stalled_reader_timeout_s) + "), dropped");
+        continue;
+      }
+      const double idle_limit_s = c.reserved ? options_.half_line_timeout_s : options_.idle_timeout_s;
+      if (c.idle() && until(c.last_request + to_duration(idle_limit_s))) {
+        drop(c, std::string("idle for ") + seconds_text(idle_limit_s) + (c.reserved ? " on a reserved slot" : "") +
+                    ", closed");
+        continue;
+      }
+      if (servable(c)) work = true;
     }
+    // Gone clients leave before newcomers are counted.
     for (std::size_t k = 0; k < clients.size();) {
       if (clients[k].dead) {
         ::close(clients[k].fd);
         clients.erase(clients.begin() + static_cast<std::ptrdiff_t>(k));
+        if (impl_->next_turn > k) --impl_->next_turn;
       } else {
         ++k;
       }
+    }
+
+    fds.clear();
+    fds.push_back({wake_fd_, POLLIN, 0});
+    fds.push_back({listen_fd_, POLLIN, 0});
+    for (const Client& c : clients) {
+      const bool room = c.request_bytes + c.partial.size() < kReadAheadBytes;
+      short ev = c.read_closed || !room || c.close_after_flush ? 0 : POLLIN;
+      if (!c.out.empty()) ev |= POLLOUT;
+      fds.push_back({c.fd, ev, 0});
+    }
+    int timeout_ms = -1;
+    if (work) {
+      timeout_ms = 0;
+    } else if (wait_s >= 0) {
+      timeout_ms = static_cast<int>(std::ceil(wait_s * 1000));
+    }
+    if (::poll(fds.data(), fds.size(), timeout_ms) < 0) {
+      if (errno == EINTR) continue;
+      break;  // EFAULT/EINVAL/ENOMEM: nothing sensible left to do in this thread
+    }
+    if (fds[0].revents) break;
+    now = Clock::now();
+
+    for (std::size_t k = 0; k < clients.size(); ++k) {
+      Client& c = clients[k];
+      const short rev = fds[k + 2].revents;
+      if (rev & (POLLIN | POLLHUP | POLLERR)) read_some(c);
+      if (!c.dead && (rev & (POLLOUT | POLLERR | POLLHUP))) flush(c, now);
     }
 
     if (fds[1].revents & POLLIN) {
       for (;;) {
         const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
         if (fd < 0) break;  // EAGAIN, or a client that vanished before accept
-        if (clients.size() >= options_.max_clients) {
-          const std::string msg = "ERR too many clients (limit " + std::to_string(options_.max_clients) + ")\n";
-          // Best effort: the socket buffer of a fresh connection always holds one line.
-          (void)!::send(fd, msg.data(), msg.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
-          ::close(fd);
-          continue;
-        }
         Client c;
         c.fd = fd;
+        c.who = peer_text(fd, ++impl_->accepted);
+        c.last_request = c.last_drain = now;
+        // Bytes a client sent before this turn count: a stop already on its way is not idle.
+        for (Client& o : clients) {
+          if (!o.dead) read_some(o);
+        }
+        std::size_t regular = 0, reserved = 0;
+        Client* idlest = nullptr;        // regular, idle longest
+        Client* spare_reserved = nullptr;  // reserved, with nothing asked or owed
+        for (Client& o : clients) {
+          if (o.dead) continue;
+          (o.reserved ? reserved : regular) += 1;
+          if (!o.reserved && o.idle() && (!idlest || o.last_request < idlest->last_request)) idlest = &o;
+          if (o.reserved && o.requests.empty() && o.out.empty()) spare_reserved = &o;
+        }
+        if (regular >= options_.max_clients && idlest &&
+            seconds_between(idlest->last_request, now) >= options_.evict_idle_s) {
+          drop(*idlest, "idle for " + seconds_text(std::floor(seconds_between(idlest->last_request, now))) +
+                            " with every slot taken: closed to make room for " + c.who);
+          --regular;
+        }
+        if (regular >= options_.max_clients) {
+          // A reserved slot is for one urgent request: one that has been answered, or has
+          // none complete yet, gives way, so holding a reserved slot cannot lock stop out.
+          if (reserved >= options_.reserved_clients && spare_reserved && options_.reserved_clients > 0) {
+            drop(*spare_reserved, "on a reserved slot with no request pending: closed to make room for " + c.who);
+            --reserved;
+          }
+          if (reserved >= options_.reserved_clients) {
+            const std::string msg = too_many + "\n";
+            // Best effort: the socket buffer of a fresh connection always holds one line.
+            (void)!::send(fd, msg.data(), msg.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+            ::close(fd);
+            log(c.who + ": refused, every slot taken (" + std::to_string(options_.max_clients) + " + " +
+                std::to_string(options_.reserved_clients) + " reserved)");
+            continue;
+          }
+          c.reserved = true;
+        }
         clients.push_back(std::move(c));
+      }
+    }
+
+    // One request of one client per turn, round robin, stop/off first; then poll again so a
+    // newcomer is heard after at most one request of anybody else.
+    const std::size_t n = clients.size();
+    std::size_t pick = n;
+    for (std::size_t i = 0; i < n && pick == n; ++i) {
+      const std::size_t k = (impl_->next_turn + i) % n;
+      if (servable(clients[k]) && !clients[k].requests.front().too_long && urgent(clients[k].requests.front().text)) {
+        pick = k;
+      }
+    }
+    for (std::size_t i = 0; i < n && pick == n; ++i) {
+      const std::size_t k = (impl_->next_turn + i) % n;
+      if (servable(clients[k])) pick = k;
+    }
+    if (pick < n) {
+      serve_one(clients[pick], now);
+      impl_->next_turn = pick + 1;
+    }
+    for (Client& c : clients) {
+      if ((c.read_closed && c.requests.empty() && c.out.empty()) || (c.close_after_flush && c.out.empty())) {
+        c.dead = true;
       }
     }
   }

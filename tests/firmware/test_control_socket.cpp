@@ -6,10 +6,15 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <cstring>
+#include <thread>
+#include <vector>
 #include <fstream>
 #include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 
@@ -34,6 +39,62 @@ struct EchoHandler : LineHandler {
   }
   std::string too_long_reply(std::size_t n) override { return "ERR too long " + std::to_string(n); }
 };
+
+// Costs `stand_ms` per "stand" line, like the daemon's wait for the real-time core's reply;
+// counts the stand lines handled before the first "stop".
+struct SlowHandler : LineHandler {
+  int stand_ms = 5;
+  std::atomic<int> stands{0};
+  std::atomic<int> stands_before_stop{-1};
+  std::string handle_line(std::string_view line) override {
+    if (line == "stand") {
+      std::this_thread::sleep_for(std::chrono::milliseconds(stand_ms));
+      ++stands;
+    }
+    if (line == "stop" && stands_before_stop < 0) stands_before_stop = stands.load();
+    if (line == "status") return "OK " + std::string(500, 's');  // about a status JSON line
+    return "OK " + std::string(line);
+  }
+  std::string too_long_reply(std::size_t n) override { return "ERR too long " + std::to_string(n); }
+};
+
+// What the server logged, readable from the test thread.
+struct LogLines {
+  std::mutex mutex;
+  std::vector<std::string> lines;
+  void attach(ControlSocketOptions& o) {
+    o.log = [this](const std::string& l) {
+      std::lock_guard<std::mutex> lock(mutex);
+      lines.push_back(l);
+    };
+  }
+  // The first line containing `part`, or "" (waits up to 3 s for it).
+  std::string find(const std::string& part) {
+    for (int i = 0; i < 300; ++i) {
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        for (const std::string& l : lines) {
+          if (l.find(part) != std::string::npos) return l;
+        }
+      }
+      ::usleep(10000);
+    }
+    return "";
+  }
+};
+
+void expect_logged(LogLines& log, const std::string& part) {
+  if (log.find(part).empty()) {
+    std::lock_guard<std::mutex> lock(log.mutex);
+    std::string all;
+    for (const std::string& l : log.lines) all += "\n  " + l;
+    fail_msg("nothing logged containing \"%s\"; log:%s", part.c_str(), all.c_str());
+  }
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
 ControlSocketOptions options(const TempDir& d) {
   ControlSocketOptions o;
@@ -116,6 +177,7 @@ void too_many_clients_are_told_and_closed(void**) {
   EchoHandler h;
   ControlSocketOptions o = options(d);
   o.max_clients = 2;
+  o.reserved_clients = 0;
   ControlServer s(o, h);
   s.start();
   auto a = std::make_unique<Client>(s.path());
@@ -160,23 +222,29 @@ void half_closed_client_gets_its_last_reply_and_others_are_unaffected(void**) {
   assert_string_equal(b.line().c_str(), "OK stop");
 }
 
+// Dropped once the socket has taken none of its replies for the stall timeout, and logged;
+// another client is served all the while.
 void client_that_never_reads_is_dropped(void**) {
   TempDir d;
   EchoHandler h;
   h.reply_bytes = 4000;
   ControlSocketOptions o = options(d);
   o.max_pending_reply_bytes = 16 * 1024;
+  o.stalled_reader_timeout_s = 0.3;
+  LogLines log;
+  log.attach(o);
   ControlServer s(o, h);
   s.start();
   Client slow(s.path());
   const std::string burst(4000, '\n');  // 4000 requests, 16 MB of replies if all were kept
-  ssize_t sent = 0;
   for (int i = 0; i < 1000; ++i) {
-    const ssize_t n = ::send(slow.fd(), burst.data(), burst.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
-    if (n < 0) break;
-    sent += n;
+    if (::send(slow.fd(), burst.data(), burst.size(), MSG_NOSIGNAL | MSG_DONTWAIT) < 0) break;
     ::usleep(1000);
   }
+  Client ok(s.path());
+  ok.send("?\n");
+  assert_true(ok.line().size() == 4000);
+  expect_logged(log, "not reading its replies");
   // The server closed us: reading drains what was queued, then EOF or a reset (not a timeout).
   timeval tv{3, 0};
   ::setsockopt(slow.fd(), SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
@@ -186,10 +254,6 @@ void client_that_never_reads_is_dropped(void**) {
   while ((n = ::recv(slow.fd(), b, sizeof b, 0)) > 0) got += static_cast<std::size_t>(n);
   assert_true(n == 0 || errno == ECONNRESET);
   assert_true(got < 4000u * 4001u);
-  Client ok(s.path());
-  ok.send("?\n");
-  assert_true(ok.line().size() == 4000);
-  (void)sent;
 }
 
 void handler_exception_becomes_one_err_line(void**) {
@@ -278,6 +342,172 @@ void group_is_applied_or_missing_group_is_a_clear_warning(void**) {
   assert_string_equal(c.line().c_str(), "OK x");
 }
 
+// Every regular slot held by a client that sends nothing or half a line: stop still gets in.
+void stop_gets_through_while_every_slot_is_held_by_idle_or_half_line_clients(void**) {
+  TempDir d;
+  EchoHandler h;
+  ControlSocketOptions o = options(d);
+  ControlServer s(o, h);
+  s.start();
+  std::vector<std::unique_ptr<Client>> hogs;
+  for (std::size_t i = 0; i < o.max_clients; ++i) {
+    hogs.push_back(std::make_unique<Client>(s.path()));
+    if (i % 2) continue;  // connects and sends nothing
+    hogs.back()->send("x\n");
+    assert_string_equal(hogs.back()->line().c_str(), "OK x");
+    if (i % 4) hogs.back()->send("sta");  // half a line, never finished
+  }
+  ::usleep(100000);  // the silent ones are accepted too
+  const auto t0 = std::chrono::steady_clock::now();
+  Client stopper(s.path());
+  stopper.send("stop\n");
+  assert_string_equal(stopper.line().c_str(), "OK stop");
+  assert_true(seconds_since(t0) < 1.0);
+  Client off(s.path());
+  off.send("off\n");
+  assert_string_equal(off.line().c_str(), "OK off");
+}
+
+// One client pipelines 500 slow lines; another's stop is served within a few lines, not after
+// the burst (round robin, one line per client per turn).
+void a_pipelined_burst_does_not_delay_another_clients_stop(void**) {
+  TempDir d;
+  SlowHandler h;
+  ControlServer s(options(d), h);
+  s.start();
+  Client burst(s.path());
+  std::string lines;
+  for (int i = 0; i < 500; ++i) lines += "stand\n";
+  burst.send(lines);
+  assert_string_equal(burst.line().c_str(), "OK stand");  // the burst is being served
+  const auto t0 = std::chrono::steady_clock::now();
+  Client stopper(s.path());
+  stopper.send("stop\n");
+  assert_string_equal(stopper.line().c_str(), "OK stop");
+  const double latency_s = seconds_since(t0);
+  // Before: after all 500 stands (2.5 s). Now within a few; generous bound for a loaded machine.
+  if (h.stands_before_stop >= 250 || latency_s >= 1.0) {
+    fail_msg("stop served after %d of 500 stands, %.3f s", h.stands_before_stop.load(), latency_s);
+  }
+  for (int i = 1; i < 500; ++i) assert_string_equal(burst.line().c_str(), "OK stand");
+}
+
+// Replies go out as they are made: a client that pipelines 1000 status lines (500 kB of
+// replies, far past the pending-reply bound) and reads them all gets every reply.
+void a_pipelining_client_that_reads_gets_every_reply(void**) {
+  TempDir d;
+  SlowHandler h;
+  ControlServer s(options(d), h);
+  s.start();
+  Client c(s.path());
+  std::string lines;
+  for (int i = 0; i < 1000; ++i) lines += "status\n";
+  c.send(lines);
+  for (int i = 0; i < 1000; ++i) {
+    const std::string l = c.line();
+    if (l.size() != 503) fail_msg("reply %d: '%.20s' (%zu bytes)", i, l.c_str(), l.size());
+  }
+}
+
+// Half a line left hanging gets one ERR and the connection closes; a line sent in pieces
+// that ends in time is served.
+void half_line_is_closed_after_the_half_line_timeout(void**) {
+  TempDir d;
+  EchoHandler h;
+  ControlSocketOptions o = options(d);
+  o.half_line_timeout_s = 0.3;
+  LogLines log;
+  log.attach(o);
+  ControlServer s(o, h);
+  s.start();
+  Client slow_typist(s.path());
+  Client hanging(s.path());
+  hanging.send("sta");
+  slow_typist.send("sta");
+  ::usleep(100000);
+  slow_typist.send("tus\n");
+  assert_string_equal(slow_typist.line().c_str(), "OK status");
+  assert_string_equal(hanging.line().c_str(), "ERR request line not finished within 0.3 s (no newline): closing");
+  assert_string_equal(hanging.line().c_str(), "<eof>");
+  expect_logged(log, "request line not finished within 0.3 s, closed");
+  slow_typist.send("x\n");
+  assert_string_equal(slow_typist.line().c_str(), "OK x");
+}
+
+// Idleness is measured from the last request, not from the connect: a session that keeps
+// sending outlives the idle timeout many times over.
+void idle_client_is_closed_and_an_active_one_is_kept(void**) {
+  TempDir d;
+  EchoHandler h;
+  ControlSocketOptions o = options(d);
+  o.idle_timeout_s = 0.3;
+  LogLines log;
+  log.attach(o);
+  ControlServer s(o, h);
+  s.start();
+  Client idle(s.path());
+  Client active(s.path());
+  for (int i = 0; i < 12; ++i) {
+    active.send("jog\n");
+    assert_string_equal(active.line().c_str(), "OK jog");
+    ::usleep(100000);
+  }
+  assert_string_equal(idle.line().c_str(), "<eof>");  // closed without a reply line
+  expect_logged(log, "idle for 0.3 s, closed");
+}
+
+// Regular slots full: a newcomer takes the slot of the longest-idle client.
+void full_server_evicts_its_longest_idle_client_for_a_newcomer(void**) {
+  TempDir d;
+  EchoHandler h;
+  ControlSocketOptions o = options(d);
+  o.max_clients = 2;
+  o.evict_idle_s = 0.2;
+  LogLines log;
+  log.attach(o);
+  ControlServer s(o, h);
+  s.start();
+  Client a(s.path()), b(s.path());
+  a.send("a\n");
+  assert_string_equal(a.line().c_str(), "OK a");
+  ::usleep(300000);
+  b.send("b\n");  // b is busy again, a has been idle 0.3 s
+  assert_string_equal(b.line().c_str(), "OK b");
+  Client c(s.path());
+  c.send("status\n");
+  assert_string_equal(c.line().c_str(), "OK status");
+  assert_string_equal(a.line().c_str(), "<eof>");
+  b.send("b\n");
+  assert_string_equal(b.line().c_str(), "OK b");
+  expect_logged(log, "with every slot taken: closed to make room for client 3");
+}
+
+// Past the regular slots, only stop and off are served; anything else is told why.
+void reserved_slot_serves_only_stop_and_off(void**) {
+  TempDir d;
+  EchoHandler h;
+  ControlSocketOptions o = options(d);
+  o.max_clients = 1;
+  o.evict_idle_s = 100;
+  ControlServer s(o, h);
+  s.start();
+  Client a(s.path());
+  a.send("a\n");
+  assert_string_equal(a.line().c_str(), "OK a");
+  Client b(s.path());
+  b.send("status\n");
+  assert_string_equal(b.line().c_str(), "ERR too many clients (limit 1); a reserved connection takes only stop and off");
+  assert_string_equal(b.line().c_str(), "<eof>");
+  Client c(s.path());
+  c.send(" stop\r\n");
+  assert_string_equal(c.line().c_str(), "OK  stop\r");
+  Client e(s.path());  // c was answered: its reserved slot gives way
+  e.send("off\n");
+  assert_string_equal(e.line().c_str(), "OK off");
+  a.send("a\n");
+  assert_string_equal(a.line().c_str(), "OK a");
+}
+
 }  // namespace
 
 int main() {
@@ -293,6 +523,13 @@ int main() {
       cmocka_unit_test(second_server_on_a_live_socket_is_refused),
       cmocka_unit_test(bad_paths_are_named),
       cmocka_unit_test(group_is_applied_or_missing_group_is_a_clear_warning),
+      cmocka_unit_test(stop_gets_through_while_every_slot_is_held_by_idle_or_half_line_clients),
+      cmocka_unit_test(a_pipelined_burst_does_not_delay_another_clients_stop),
+      cmocka_unit_test(a_pipelining_client_that_reads_gets_every_reply),
+      cmocka_unit_test(half_line_is_closed_after_the_half_line_timeout),
+      cmocka_unit_test(idle_client_is_closed_and_an_active_one_is_kept),
+      cmocka_unit_test(full_server_evicts_its_longest_idle_client_for_a_newcomer),
+      cmocka_unit_test(reserved_slot_serves_only_stop_and_off),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
