@@ -229,6 +229,12 @@ void flush(Client& c, Clock::time_point now) {
   }
 }
 
+// The peer closed its socket (not only its writing side): nothing sent can be read.
+bool peer_gone(int fd) {
+  pollfd p{fd, 0, 0};
+  return ::poll(&p, 1, 0) == 1 && (p.revents & (POLLHUP | POLLERR));
+}
+
 std::string peer_text(int fd, std::uint64_t n) {
   std::string who = "client " + std::to_string(n);
   ucred cred{};
@@ -373,6 +379,8 @@ void ControlServer::run() {
         continue;
       }
       const double idle_limit_s = c.reserved ? options_.half_line_timeout_s : options_.idle_timeout_s;
+      // A request already in the socket is activity: look before closing.
+      if (c.idle() && seconds_to(c.last_request + to_duration(idle_limit_s), now) <= 0) read_some(c);
       if (c.idle() && until(c.last_request + to_duration(idle_limit_s))) {
         drop(c, std::string("idle for ") + seconds_text(idle_limit_s) + (c.reserved ? " on a reserved slot" : "") +
                     ", closed");
@@ -429,8 +437,11 @@ void ControlServer::run() {
         c.who = peer_text(fd, ++impl_->accepted);
         c.last_request = c.last_drain = now;
         // Bytes a client sent before this turn count: a stop already on its way is not idle.
+        // Likewise a client that has hung up with nothing left to answer, or closed for good
+        // (its pending replies could not be read), is gone already.
         for (Client& o : clients) {
           if (!o.dead) read_some(o);
+          if (o.read_closed && ((o.requests.empty() && o.out.empty()) || peer_gone(o.fd))) o.dead = true;
         }
         std::size_t regular = 0, reserved = 0;
         Client* idlest = nullptr;        // regular, idle longest
@@ -466,6 +477,7 @@ void ControlServer::run() {
           c.reserved = true;
         }
         clients.push_back(std::move(c));
+        read_some(clients.back());  // a request sent with the connect is served this turn
       }
     }
 

@@ -28,6 +28,10 @@ target_compile_definitions(bench_daemon PRIVATE
   CRAWL6_QEMU_ARM="$<$<BOOL:${CRAWL6_BENCH_QEMU_ARM}>:${CRAWL6_BENCH_QEMU_ARM}>"
   CRAWL6_QEMU_INSN_PLUGIN="${insn_plugin}")
 
+# --- socket: a new client's stop latency while 8 clients idle and/or one pipelines 500 lines ---
+add_executable(bench_control_socket bench_control_socket.cpp)
+target_link_libraries(bench_control_socket PRIVATE crawl6_firmware_control)
+
 # --- kin: closed-chain FK and transition-point IK (warm vs home start, nested FD-Jacobian baseline) ---
 add_executable(bench_kinematics bench_kinematics.cpp)
 target_link_libraries(bench_kinematics PRIVATE crawl6_gait)
