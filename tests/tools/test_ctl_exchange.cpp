@@ -34,6 +34,17 @@ ClientError exchange_failure(Connection& c, const std::string& line) {
   return ClientError(ReachError::io, "");
 }
 
+// A listening socket at `path` for a hand-written peer process.
+int listen_at(const std::string& path) {
+  const int lfd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
+  assert_int_equal(::bind(lfd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  assert_int_equal(::listen(lfd, 1), 0);
+  return lfd;
+}
+
 }  // namespace
 
 // EACCES needs a user the socket does not admit: as root, a child drops to nobody (root
@@ -86,12 +97,7 @@ static void permission_denied_names_the_sockets_group_to_join(void**) {
 static void too_many_clients_is_reported_as_such_not_as_a_closed_connection(void**) {
   TempDir dir;
   const std::string path = dir.file("s");
-  const int lfd = ::socket(AF_UNIX, SOCK_STREAM, 0);
-  sockaddr_un addr{};
-  addr.sun_family = AF_UNIX;
-  std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
-  assert_int_equal(::bind(lfd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
-  assert_int_equal(::listen(lfd, 1), 0);
+  const int lfd = listen_at(path);
   int done[2];
   assert_int_equal(::pipe(done), 0);
   std::fflush(nullptr);
@@ -169,12 +175,7 @@ static void hang_up_before_reply_is_reported_as_closed(void**) {
 static void reassembles_split_replies_and_keeps_bytes_past_the_first_line(void**) {
   TempDir dir;
   const std::string path = dir.file("s");
-  const int lfd = ::socket(AF_UNIX, SOCK_STREAM, 0);
-  sockaddr_un addr{};
-  addr.sun_family = AF_UNIX;
-  std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
-  assert_int_equal(::bind(lfd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
-  assert_int_equal(::listen(lfd, 1), 0);
+  const int lfd = listen_at(path);
   std::fflush(nullptr);
   const pid_t server = ::fork();  // a process, not a thread: see fake_daemon.h
   if (server == 0) {
