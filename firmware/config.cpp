@@ -118,6 +118,10 @@ DaemonConfig parse_daemon_config(const std::string& text, const std::string& fil
     c.control.socket_group = s.string(schema::kControlSocketGroup);
     c.control.max_line_bytes = static_cast<unsigned>(s.integer(schema::kControlMaxLineBytes));
     c.control.max_clients = static_cast<unsigned>(s.integer(schema::kControlMaxClients));
+    c.control.reserved_clients = static_cast<unsigned>(s.integer(schema::kControlReservedClients));
+    c.control.half_line_timeout_s = s.number(schema::kControlHalfLineTimeoutS);
+    c.control.idle_timeout_s = s.number(schema::kControlIdleTimeoutS);
+    c.control.evict_idle_s = s.number(schema::kControlEvictIdleS);
     s.finish();
   }
   root.finish();

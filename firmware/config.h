@@ -80,6 +80,10 @@ struct DaemonConfig {
     std::string socket_group = schema::kControlSocketGroup.text_def;
     unsigned max_line_bytes = schema::kControlMaxLineBytes.as_unsigned();
     unsigned max_clients = schema::kControlMaxClients.as_unsigned();
+    unsigned reserved_clients = schema::kControlReservedClients.as_unsigned();
+    double half_line_timeout_s = schema::kControlHalfLineTimeoutS.def;
+    double idle_timeout_s = schema::kControlIdleTimeoutS.def;
+    double evict_idle_s = schema::kControlEvictIdleS.def;
   } control;
 };
 

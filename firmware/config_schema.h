@@ -104,6 +104,14 @@ inline constexpr Param kControlSocketGroup =
 inline constexpr Param kControlMaxLineBytes =
     integer("control.max_line_bytes", 256, 64, 4096, "bytes", "longest request line; a longer one gets one ERR");
 inline constexpr Param kControlMaxClients = integer("control.max_clients", 8, 1, 64, "", "clients connected at once");
+inline constexpr Param kControlReservedClients = integer("control.reserved_clients", 1, 0, 8, "",
+                                                         "extra connections past max_clients that take only stop and off");
+inline constexpr Param kControlHalfLineTimeoutS =
+    number("control.half_line_timeout_s", 5, 0.5, 600, "s", "a request line begun and not finished within this is dropped");
+inline constexpr Param kControlIdleTimeoutS =
+    number("control.idle_timeout_s", 600, 10, 86400, "s", "no request for this long closes the connection");
+inline constexpr Param kControlEvictIdleS = number("control.evict_idle_s", 10, 1, 3600, "s",
+                                                   "a full server gives a newcomer the slot of a client idle this long");
 
 // Every key, in file order.
 inline constexpr const Param* kAll[] = {
@@ -113,6 +121,7 @@ inline constexpr const Param* kAll[] = {
     &kEstopActiveLevel,  &kEstopBias,           &kPowerEnabled,     &kPowerChip,           &kPowerLine,
     &kPowerActiveLevel,  &kLedEnabled,          &kLedChip,          &kLedLine,             &kLedActiveLevel,
     &kRobotDescriptionHash, &kControlSocketPath, &kControlSocketGroup, &kControlMaxLineBytes, &kControlMaxClients,
+    &kControlReservedClients, &kControlHalfLineTimeoutS, &kControlIdleTimeoutS, &kControlEvictIdleS,
 };
 inline constexpr std::size_t kCount = sizeof kAll / sizeof kAll[0];
 

@@ -245,6 +245,11 @@ int run_daemon(const Inputs& in, const std::string& hal_kind, const std::string&
   so.group = cfg.control.socket_group;
   so.max_line_bytes = cfg.control.max_line_bytes;
   so.max_clients = cfg.control.max_clients;
+  so.reserved_clients = cfg.control.reserved_clients;
+  so.half_line_timeout_s = cfg.control.half_line_timeout_s;
+  so.idle_timeout_s = cfg.control.idle_timeout_s;
+  so.evict_idle_s = cfg.control.evict_idle_s;
+  so.log = log_line;
   ctl::ControlServer server(so, protocol);
   if (!server.warning().empty()) log_line(server.warning());
 

@@ -17,7 +17,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_rt_core_threads.cpp)
 endif()
 
 # --- io: config, calibration store, control protocol/socket, systemd notify, service unit ---
-crawl6_add_test(test_config SOURCES test_config.cpp LIBS crawl6_firmware_config crawl6_gait)
+crawl6_add_test(test_config SOURCES test_config.cpp LIBS crawl6_firmware_config crawl6_firmware_control crawl6_gait)
 crawl6_add_test(test_calibration_store SOURCES test_calibration_store.cpp
                 LIBS crawl6_firmware_config crawl6_gait WRAP write fsync rename)
 crawl6_add_test(test_control_protocol SOURCES test_control_protocol.cpp LIBS crawl6_firmware_control)

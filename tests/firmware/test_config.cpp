@@ -3,6 +3,7 @@
 #include <string>
 
 #include "firmware/config.h"
+#include "firmware/control_socket.h"
 #include "firmware/core_config.h"
 #include "gait/robot_description.h"
 #include "tests/firmware/io_test_support.h"
@@ -186,6 +187,14 @@ void core_defaults_are_the_config_defaults(void**) {
   assert_int_equal(core.safety.i2c_retry_budget, safety.i2c_retry_budget);
   assert_int_equal(core.safety.missed_deadline_limit, safety.missed_deadline_limit);
   assert_true(core.safety.terminate_timeout_s == safety.terminate_timeout_s);
+  const crawl6::firmware::control::ControlSocketOptions so;
+  const DaemonConfig d;
+  assert_int_equal(so.max_clients, d.control.max_clients);
+  assert_int_equal(so.max_line_bytes, d.control.max_line_bytes);
+  assert_int_equal(so.reserved_clients, d.control.reserved_clients);
+  assert_true(so.half_line_timeout_s == d.control.half_line_timeout_s);
+  assert_true(so.idle_timeout_s == d.control.idle_timeout_s);
+  assert_true(so.evict_idle_s == d.control.evict_idle_s);
 }
 
 }  // namespace
