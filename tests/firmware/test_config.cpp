@@ -151,6 +151,42 @@ void shipped_config_is_the_defaults_and_names_the_reference_robot(void**) {
   assert_string_equal(c.robot.description_hash.c_str(), robot.content_hash.c_str());
 }
 
+// toml++ 3.3.0 asserts on "[#" (parse_key after a table header's '[') and reaches a
+// TOML_UNREACHABLE on U+FE7F (EF B9 BF) between tokens; both found by fuzzing. The loader's
+// guard turns them, and their relatives, into an error with file, line and column.
+void toml_parser_faults_give_a_clean_error_with_file_and_position(void**) {
+  const std::string f(kFile);
+  expect_error("[#", f + ":1:2: expected a key after '[' of a table header, saw '#'");
+  expect_error("\xEF\xB9\xBF", f + ":1:1: character U+FE7F outside a string or comment (TOML allows only ASCII there)");
+  expect_error(kRobot + "[[\n", f + ":3:3: expected a key after '[' of a table header, saw U+000A");
+  expect_error(kRobot + "[loop]\nrate_hz = 50\xC3\xA9\n",
+               f + ":4:13: character U+00E9 outside a string or comment (TOML allows only ASCII there)");
+  // Valid TOML, but toml++ classifies the character after a line-ending backslash with the
+  // same faulty table: refused, with the way round it.
+  expect_error(kRobot + "[control]\nsocket_group = \"\"\"a\\\n  \xC3\xA9\"\"\"\n",
+               f + ":5:3: character U+00E9 after a line-ending backslash is not supported by the TOML parser "
+                   "(write it as \\u00E9)");
+  expect_error("a = \"\"\"\\\xEF\xB9\xBF\"\"\"\n",
+               f + ":1:9: character U+FE7F after a backslash is not supported by the TOML parser (write it as "
+                   "\\uFE7F)");
+}
+
+// What the guard must not refuse: non-ASCII text in comments and strings, a byte order mark,
+// brackets and '#' inside strings, quotes ending a multi-line string.
+void non_ascii_text_in_strings_and_comments_still_loads(void**) {
+  const DaemonConfig c = parse_daemon_config(
+      "\xEF\xBB\xBF# r\xC3\xA9glage \xE2\x9A\xA0\xEF\xB8\x8F \xEF\xB9\xBF \xE3\x80\x81\n" + kRobot +
+          "[control]  # \xC2\xB0" "C\n"
+          "socket_group = \"gr\xC3\xBCppe [# \\\" \xEF\xB9\xBF\"\n"
+          "socket_path = '''/tmp/\xD0\xB6[#'''\n"
+          "[gpio.estop]\nchip = \"\"\"\n\xC3\xA9\\\n   chip\"\"\"\nline = \"\"\"x\"\"\"\"\n",
+      kFile);
+  assert_string_equal(c.control.socket_group.c_str(), "gr\xC3\xBCppe [# \" \xEF\xB9\xBF");
+  assert_string_equal(c.control.socket_path.c_str(), "/tmp/\xD0\xB6[#");
+  assert_string_equal(c.estop.chip.c_str(), "\xC3\xA9" "chip");
+  assert_string_equal(c.estop.line.c_str(), "x\"");
+}
+
 }  // namespace
 
 int main() {
@@ -162,6 +198,8 @@ int main() {
       cmocka_unit_test(wrong_types_are_errors),
       cmocka_unit_test(bad_strings_are_errors),
       cmocka_unit_test(syntax_errors_give_line_and_column),
+      cmocka_unit_test(toml_parser_faults_give_a_clean_error_with_file_and_position),
+      cmocka_unit_test(non_ascii_text_in_strings_and_comments_still_loads),
       cmocka_unit_test(unreadable_file_is_named),
       cmocka_unit_test(shipped_config_is_the_defaults_and_names_the_reference_robot),
   };
