@@ -18,6 +18,18 @@ if(CRAWL6_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# libFuzzer harnesses of tests/fuzz (make fuzz, build/fuzz): clang only, and every target
+# instrumented so the harnesses see coverage inside the loaders. No NDEBUG (Debug): toml++'s
+# own assertions stay live; -O1 for speed.
+option(CRAWL6_FUZZ "Build the libFuzzer harnesses in tests/fuzz (clang only)" OFF)
+if(CRAWL6_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "CRAWL6_FUZZ needs clang (-fsanitize=fuzzer): configure with CC=clang CXX=clang++")
+  endif()
+  add_compile_options(-O1 -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Third-party pieces, all from Debian (see README "Dependencies").
 find_path(EIGEN3_INCLUDE_DIR Eigen/Core PATH_SUFFIXES eigen3 REQUIRED)
 find_path(CMOCKA_INCLUDE_DIR cmocka.h REQUIRED)
@@ -82,3 +94,6 @@ add_subdirectory(tables)
 add_subdirectory(host_sim)
 add_subdirectory(tools)
 add_subdirectory(tests)
+if(CRAWL6_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()

@@ -1,12 +1,13 @@
 # crawl6 front door: drives CMake out of tree (build/host, build/asan, build/armhf).
 # `make V=1 ...` shows the compiler commands.
 .DELETE_ON_ERROR:
-.PHONY: all deps build test test-host test-asan test-armhf cross bench sim tables deb deploy clean help
+.PHONY: all deps build test test-host test-asan test-armhf fuzz cross bench sim tables deb deploy clean help
 
 BUILD   ?= build
 HOSTDIR := $(BUILD)/host
 ASAN    := $(BUILD)/asan
 ARMHF   := $(BUILD)/armhf
+FUZZ    := $(BUILD)/fuzz
 JOBS    ?= $(shell nproc)
 CMAKE_GEN := -G Ninja
 ifeq ($(V),1)
@@ -20,6 +21,7 @@ all: build
 help:
 	@echo "make          host build ($(HOSTDIR))"
 	@echo "make test     all tests: host, host under ASan+UBSan, armhf under qemu-arm"
+	@echo "make fuzz     libFuzzer harnesses, FUZZ_S seconds each (default 30; clang, $(FUZZ))"
 	@echo "make cross    armhf build for the BeagleBone ($(ARMHF))"
 	@echo "make bench    benchmarks, figures printed"
 	@echo "make sim      host simulation walking the default gait"
@@ -57,8 +59,19 @@ test-asan: $(ASAN)/build.ninja
 test-armhf: cross
 	cd $(ARMHF) && $(CTEST)
 
-test: test-host test-asan test-armhf
-	@echo "make test: host, asan and armhf suites passed"
+# libFuzzer harnesses of tests/fuzz (clang, ASan+UBSan): each runs FUZZ_S seconds on a copy of
+# its seed corpus; `make fuzz FUZZ_S=3600` for a long run.
+FUZZ_S  ?= 30
+FUZZERS := fuzz_control_protocol fuzz_config fuzz_calibration fuzz_gait_table
+$(FUZZ)/build.ninja: CMakeLists.txt | deps
+	CC=clang CXX=clang++ cmake -S . -B $(FUZZ) $(CMAKE_GEN) -DCMAKE_BUILD_TYPE=Debug -DCRAWL6_FUZZ=ON
+
+fuzz: $(FUZZ)/build.ninja
+	cmake --build $(FUZZ) -j $(JOBS) $(VERBOSE_FLAG) --target fuzzers
+	@sh tests/fuzz/run_fuzzers.sh $(FUZZ) $(FUZZ_S) $(FUZZERS)
+
+test: test-host test-asan test-armhf fuzz
+	@echo "make test: host, asan and armhf suites and the fuzz runs passed"
 
 # bench_daemon also counts the armhf build's instructions per tick under qemu-arm: needs `cross`.
 bench: build cross
