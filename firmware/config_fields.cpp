@@ -148,11 +148,31 @@ class TomlGuard {
   void top(const CodePoint& c) {
     const char32_t v = c.value;
     if (v >= 0x80) fail(col_, "character " + shown(v) + " outside a string or comment (TOML allows only ASCII there)");
-    if (v == '[' && line_start_ && depth_ == 0) check_table_header();
+    const bool blank = v == ' ' || v == '\t' || v == '\r' || v == '\n';
+    if (bare_value_ && (blank || v == ']' || v == '}' || v == ',' || v == '#')) {
+      // A date may go on after one space ("1979-05-27 07:32:00"): toml++ scans on then.
+      bare_value_ = v == ' ' && at(i_ + 1) >= '0' && at(i_ + 1) <= '9';
+    }
+    if (bare_value_) return step(c);  // inside a number, date, boolean or bad token
+    if (v == '[' && line_start_ && stack_.empty()) check_table_header();
+    const bool value_start = value_start_;
+    // An array element that starts with '}': toml++ calls parse_value() on it, whose
+    // TOML_ASSERT_ASSUME(not a value terminator) aborts (parser.inl:2549).
+    if (v == '}' && value_start && !stack_.empty() && stack_.back() == 'a') {
+      fail(col_, "expected a value or ']' in an array, saw '}'");
+    }
+    if (!blank && v != '#') value_start_ = false;
     if (v == '\n') line_start_ = true;
-    else if (v != ' ' && v != '\t' && v != '\r') line_start_ = false;
-    if (v == '[' || v == '{') ++depth_;
-    if ((v == ']' || v == '}') && depth_ > 0) --depth_;
+    else if (!blank) line_start_ = false;
+    if (v == '\n' && stack_.empty()) value_start_ = false;
+    if (v == '=') value_start_ = true;
+    if (v == '[') {
+      stack_ += value_start ? 'a' : 'h';  // an array's '[' is followed by its first value
+      value_start_ = value_start;
+    }
+    if (v == '{') stack_ += 't';
+    if ((v == ']' || v == '}') && !stack_.empty()) stack_.pop_back();
+    if (v == ',') value_start_ = !stack_.empty() && stack_.back() == 'a';
     if (v == '#') ctx_ = Ctx::comment;
     if (v == '"' || v == '\'') {
       const bool ml = at(i_ + 1) == static_cast<char>(v) && at(i_ + 2) == static_cast<char>(v);
@@ -162,6 +182,8 @@ class TomlGuard {
         col_ += 2;
         skipping_ = false;
       }
+    } else if (value_start && !blank && v != '#' && v != '[' && v != '{' && v != ']' && v != ',') {
+      bare_value_ = true;
     }
     step(c);
   }
@@ -250,7 +272,12 @@ class TomlGuard {
   unsigned line_ = 1, col_ = 1;
   Ctx ctx_ = Ctx::top;
   bool line_start_ = true;  // only blanks since the last line break (top level)
-  unsigned depth_ = 0;      // open '[' / '{' of values and headers
+  // Open brackets: 'h' table header, 'a' array, 't' inline table.
+  std::string stack_;
+  bool value_start_ = false;  // a value may start here (after '=', or '[' / ',' of an array)
+  // Inside a value that is not a string, array or table: toml++ scans it up to a blank, ']',
+  // '}', ',' or '#' (testing each character for whitespace), and a quote there opens nothing.
+  bool bare_value_ = false;
   bool skipping_ = false;   // after a line-ending backslash, before the next text
 };
 

@@ -19,9 +19,13 @@ bool is_hash(const char* s) {
   return true;
 }
 
+// Finite and within one turn either way: larger finite angles overflow the interpolation.
+constexpr double kMaxAbsAngleRad = 2 * 3.14159265358979323846;
+constexpr const char* kBadAngle = " has a non-finite angle or one beyond +-2 pi rad";
+
 bool finite_pose(const Pose& p) {
   for (double a : p.angle_rad) {
-    if (!std::isfinite(a)) return false;
+    if (!std::isfinite(a) || std::fabs(a) > kMaxAbsAngleRad) return false;
   }
   return true;
 }
@@ -50,9 +54,13 @@ bool check_sequence(const std::string& where, const PoseSequence* seq, const Pos
     os << where << ": segment_s (" << seq->segment_s << ") must be > 0";
     return fail(why, os.str());
   }
+  // Players compute t = duration * fraction: an infinite duration makes that NaN.
+  if (!std::isfinite(seq->segment_s * static_cast<double>(seq->pose_count - 1))) {
+    return fail(why, where + ": duration (segment_s x " + std::to_string(seq->pose_count - 1) + ") overflows");
+  }
   for (std::size_t i = 0; i < seq->pose_count; ++i) {
     if (!finite_pose(seq->poses[i])) {
-      return fail(why, where + ": pose " + std::to_string(i) + " has a non-finite angle");
+      return fail(why, where + ": pose " + std::to_string(i) + kBadAngle);
     }
   }
   if (!same_pose(seq->poses[0], from)) return fail(why, where + ": first pose does not match the pose it starts from");
@@ -84,7 +92,7 @@ bool check_gait(const TableSet& set, const GaitTable& g, std::string* why) {
   }
   for (std::size_t k = 0; k < g.keyframe_count; ++k) {
     if (!finite_pose(g.keyframes[k])) {
-      return fail(why, where + ": keyframe " + std::to_string(k) + " has a non-finite angle");
+      return fail(why, where + ": keyframe " + std::to_string(k) + kBadAngle);
     }
   }
   for (std::size_t t = 0; t < kTransitionPoints; ++t) {
@@ -119,7 +127,7 @@ bool check_gait(const TableSet& set, const GaitTable& g, std::string* why) {
 
 bool validate(const TableSet& set, std::string* why) {
   if (!is_hash(set.robot_hash)) return fail(why, "table set: robot_hash must be 16 lowercase hex digits");
-  if (!finite_pose(set.stand)) return fail(why, "table set: stand pose has a non-finite angle");
+  if (!finite_pose(set.stand)) return fail(why, std::string("table set: stand pose") + kBadAngle);
   if (set.gait_count > 0 && set.gaits == nullptr) return fail(why, "table set: gaits is null");
   for (std::size_t i = 0; i < set.gait_count; ++i) {
     if (set.gaits[i] == nullptr) return fail(why, "table set: gait " + std::to_string(i) + " is null");

@@ -161,6 +161,13 @@ void toml_parser_faults_give_a_clean_error_with_file_and_position(void**) {
   expect_error(kRobot + "[[\n", f + ":3:3: expected a key after '[' of a table header, saw U+000A");
   expect_error(kRobot + "[loop]\nrate_hz = 50\xC3\xA9\n",
                f + ":4:13: character U+00E9 outside a string or comment (TOML allows only ASCII there)");
+  // toml++ asserts (parser.inl:2549) on an array element starting with '}'.
+  expect_error("a = [1,}\n", f + ":1:8: expected a value or ']' in an array, saw '}'");
+  expect_error("a = [\n# c\n }\n", f + ":3:2: expected a value or ']' in an array, saw '}'");
+  // A quote inside a number, date or bad token opens no string: toml++ scans on through it.
+  expect_error("a = b\"\xC3\xA9\"\n", f + ":1:7: character U+00E9 outside a string or comment (TOML allows only ASCII there)");
+  expect_error("a = 1979-05-27 07:32:00\"\xC3\xA9\"\n",
+               f + ":1:25: character U+00E9 outside a string or comment (TOML allows only ASCII there)");
   // Valid TOML, but toml++ classifies the character after a line-ending backslash with the
   // same faulty table: refused, with the way round it.
   expect_error(kRobot + "[control]\nsocket_group = \"\"\"a\\\n  \xC3\xA9\"\"\"\n",

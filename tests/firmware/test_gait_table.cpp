@@ -68,6 +68,11 @@ static void sequences_must_join_the_poses_they_connect(void**) {
   f.exit0.segment_s = 0;
   expect_refused(f.set, "gait 'wave' exit[0]: segment_s (0) must be > 0");
   f.exit0.segment_s = 0.5;
+  // Found by fuzzing: a finite segment_s whose duration overflows made the Controller sample
+  // at inf * 0 = NaN (a NaN -> size_t conversion in sample_sequence).
+  f.entry.segment_s = 1e308;
+  expect_refused(f.set, "gait 'wave' entry: duration (segment_s x 2) overflows");
+  f.entry.segment_s = 0.5;
   f.wave_slow.exit[0] = nullptr;
   expect_refused(f.set, "gait 'wave_slow': needs an exit sequence from at least one transition point");
 }
@@ -76,6 +81,9 @@ static void non_finite_angles_and_duplicate_names_are_refused(void**) {
   test::WaveFixture f;
   f.keyframes[5].angle_rad[2] = NAN;
   expect_refused(f.set, "gait 'wave': keyframe 5 has a non-finite angle");
+  // Found by fuzzing: finite but huge keyframes interpolated to inf.
+  f.keyframes[5].angle_rad[2] = 1e308;
+  expect_refused(f.set, "gait 'wave': keyframe 5 has a non-finite angle or one beyond +-2 pi rad");
   f.keyframes[5].angle_rad[2] = test::wave_angle_rad(2, 5.0 / 24);
   f.wave_slow.name = "wave";
   expect_refused(f.set, "table set: gait name 'wave' appears twice");
