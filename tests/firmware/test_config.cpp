@@ -195,6 +195,8 @@ void core_defaults_are_the_config_defaults(void**) {
   assert_true(so.half_line_timeout_s == d.control.half_line_timeout_s);
   assert_true(so.idle_timeout_s == d.control.idle_timeout_s);
   assert_true(so.evict_idle_s == d.control.evict_idle_s);
+}
+
 // toml++ 3.3.0 asserts on "[#" (parse_key after a table header's '[') and reaches a
 // TOML_UNREACHABLE on U+FE7F (EF B9 BF) between tokens; both found by fuzzing. The loader's
 // guard turns them, and their relatives, into an error with file, line and column.
