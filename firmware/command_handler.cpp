@@ -102,8 +102,8 @@ control::Reply CoreCommandHandler::execute(const control::Command& c) {
   using K = control::CommandKind;
   switch (c.kind) {
     case K::status: return {true, status_json()};
-    case K::off: return run(Command::simple(CommandKind::off), "outputs off");
-    case K::reset: return run(Command::simple(CommandKind::reset), "fault cleared, outputs off");
+    case K::off: return confirmed_off(run(Command::simple(CommandKind::off), "outputs off"));
+    case K::reset: return confirmed_off(run(Command::simple(CommandKind::reset), "fault cleared, outputs off"));
     case K::stand: return run(Command::simple(CommandKind::stand), "standing");
     case K::stop:
       return run(Command::simple(CommandKind::stop), "stopping at the next transition point with an exit");
@@ -126,18 +126,26 @@ control::Reply CoreCommandHandler::execute(const control::Command& c) {
       what += c.cycles ? " for " + std::to_string(*c.cycles) + " cycles" : " until stop";
       return run(w, what);
     }
-    case K::jog:
+    case K::jog: {
+      // Resolved by the controller against its jog target, so quick repeats add up; the
+      // reply names the target it took.
+      control::Reply r = run(Command::jog_by(c.servo, c.angle_deg / kDegPerRad), "");
+      if (r.ok) {
+        const double to_deg = cache_.latest().target_angle_rad[c.servo - 1] * kDegPerRad;
+        r.text = "servo " + std::to_string(c.servo) + " to " + control::format_value(to_deg) + " deg";
+      }
+      return r;
+    }
     case K::set: {
-      const double now_rad = cache_.latest().commanded_angle_rad[c.servo - 1];
-      const double target_rad = c.kind == K::jog ? now_rad + c.angle_deg / kDegPerRad : c.angle_deg / kDegPerRad;
+      const double target_rad = c.angle_deg / kDegPerRad;
       const ServoCalibration& cal = active_.servos[c.servo - 1];
       if (target_rad < cal.min_angle_rad - 1e-12 || target_rad > cal.max_angle_rad + 1e-12) {
-        return {false, "servo " + std::to_string(c.servo) + " would reach " + control::format_value(target_rad * kDegPerRad) +
+        return {false, "servo " + std::to_string(c.servo) + " would reach " + control::format_value(c.angle_deg) +
                            " deg, outside its joint limits [" + control::format_value(cal.min_angle_rad * kDegPerRad) +
                            ", " + control::format_value(cal.max_angle_rad * kDegPerRad) + "] deg"};
       }
       return run(Command::jog(c.servo, target_rad),
-                 "servo " + std::to_string(c.servo) + " to " + control::format_value(target_rad * kDegPerRad) + " deg");
+                 "servo " + std::to_string(c.servo) + " to " + control::format_value(c.angle_deg) + " deg");
     }
     case K::calib_zero: return calib_zero(c.servo);
     case K::calib_show: return {true, calibration_json(active_)};
@@ -161,6 +169,15 @@ control::Reply CoreCommandHandler::execute(const control::Command& c) {
     case K::help: break;  // answered by the protocol layer
   }
   return {false, "not handled"};
+}
+
+// "outputs off" only once the chip has been read back dark (RtCore retries every tick).
+control::Reply CoreCommandHandler::confirmed_off(control::Reply r) {
+  if (!r.ok) return r;
+  const StatusSnapshot s = cache_.latest();
+  if (!s.outputs_live) return r;
+  return {false, "asked, but the PCA9685 has not confirmed every channel off (" + std::to_string(s.bus_failures) +
+                     " failed bus transfers so far); retrying every tick: cut servo power if status keeps outputs_on"};
 }
 
 // Calibration edits go to the running core (RtCore::post_calibration decides whether they

@@ -46,6 +46,7 @@ class CoreCommandHandler final : public control::CommandHandler {
   control::Reply execute(const control::Command& c) override;
 
  private:
+  control::Reply confirmed_off(control::Reply r);
   control::Reply calib_zero(int servo);
   control::Reply apply_calibration(const CalibrationSet& next, const std::string& ok_text);
   control::Reply run(const Command& c, const std::string& ok_text);

@@ -74,6 +74,8 @@ DaemonConfig parse_daemon_config(const std::string& text, const std::string& fil
     Section s = root.table("loop");
     c.loop.rate_hz = s.number(schema::kLoopRateHz);
     c.loop.overrun_streak_limit = static_cast<unsigned>(s.integer(schema::kLoopOverrunLimit));
+    c.loop.overrun_window_limit = static_cast<unsigned>(s.integer(schema::kLoopOverrunWindowLimit));
+    c.loop.overrun_window_s = s.number(schema::kLoopOverrunWindowS);
     c.loop.rt_priority = static_cast<int>(s.integer(schema::kLoopRtPriority));
     s.finish();
   }
@@ -192,7 +194,8 @@ std::string summarize(const DaemonConfig& c) {
   std::snprintf(addr, sizeof addr, "0x%02x", c.i2c.address);
   o << "i2c " << c.i2c.device << " @" << addr << " (retry budget " << c.i2c.retry_budget << ")"
     << ", pwm " << c.pwm.freq_hz << " Hz (osc " << c.pwm.oscillator_hz / 1e6 << " MHz)"
-    << ", loop " << c.loop.rate_hz << " Hz (overrun streak " << c.loop.overrun_streak_limit << ", fifo "
+    << ", loop " << c.loop.rate_hz << " Hz (overrun streak " << c.loop.overrun_streak_limit << ", "
+    << c.loop.overrun_window_limit << " in " << c.loop.overrun_window_s << " s, fifo "
     << c.loop.rt_priority << ")"
     << ", deadband " << c.motion.deadband_deg << " deg (" << to_string(c.motion.deadband_steps) << " steps), slew " << c.motion.slew_limit_deg_per_tick
     << " deg/tick, stop timeout " << c.motion.stop_timeout_s << " s";

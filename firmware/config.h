@@ -52,6 +52,8 @@ struct DaemonConfig {
   struct Loop {
     double rate_hz = schema::kLoopRateHz.def;
     unsigned overrun_streak_limit = schema::kLoopOverrunLimit.as_unsigned();
+    unsigned overrun_window_limit = schema::kLoopOverrunWindowLimit.as_unsigned();
+    double overrun_window_s = schema::kLoopOverrunWindowS.def;
     // The socket and main threads run SCHED_OTHER; only the loop thread gets this.
     int rt_priority = schema::kLoopRtPriority.as_int();
   } loop;

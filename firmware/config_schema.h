@@ -61,6 +61,12 @@ inline constexpr Param kPwmFreqHz =
 inline constexpr Param kLoopRateHz = number("loop.rate_hz", 50, 10, 200, "Hz", "control loop rate");
 inline constexpr Param kLoopOverrunLimit =
     integer("loop.overrun_streak_limit", 5, 1, 1000, "ticks", "consecutive missed deadlines tolerated; one more shuts down");
+// A streak catches a loop that cannot keep up; the window catches one that keeps stalling
+// with good ticks in between (each stall resets the streak).
+inline constexpr Param kLoopOverrunWindowLimit = integer("loop.overrun_window_limit", 5, 1, 1000, "ticks",
+                                                         "missed deadlines tolerated within overrun_window_s; one more shuts down");
+inline constexpr Param kLoopOverrunWindowS =
+    number("loop.overrun_window_s", 10, 1, 600, "s", "the window overrun_window_limit counts in");
 inline constexpr Param kLoopRtPriority =
     integer("loop.rt_priority", 40, 1, 98, "", "SCHED_FIFO priority of the loop thread (the unit's LimitRTPRIO must allow it)");
 // --- [motion] ---
@@ -116,7 +122,7 @@ inline constexpr Param kControlEvictIdleS = number("control.evict_idle_s", 10, 1
 // Every key, in file order.
 inline constexpr const Param* kAll[] = {
     &kI2cDevice,         &kI2cAddress,          &kI2cRetryBudget,   &kPwmOscillatorHz,     &kPwmFreqHz,
-    &kLoopRateHz,        &kLoopOverrunLimit,    &kLoopRtPriority,   &kMotionDeadbandDeg,   &kMotionDeadbandSteps,
+    &kLoopRateHz,        &kLoopOverrunLimit,    &kLoopOverrunWindowLimit, &kLoopOverrunWindowS,    &kLoopRtPriority,   &kMotionDeadbandDeg,   &kMotionDeadbandSteps,
     &kMotionSlewDegPerTick, &kMotionStopTimeoutS, &kEstopEnabled,   &kEstopChip,           &kEstopLine,
     &kEstopActiveLevel,  &kEstopBias,           &kPowerEnabled,     &kPowerChip,           &kPowerLine,
     &kPowerActiveLevel,  &kLedEnabled,          &kLedChip,          &kLedLine,             &kLedActiveLevel,

@@ -10,6 +10,9 @@
 namespace crawl6::firmware {
 namespace {
 
+constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
+
+
 using tables::kJoints;
 using tables::kTransitionPoints;
 
@@ -107,6 +110,12 @@ Command Command::jog(int servo, double angle_rad) {
   return c;
 }
 
+Command Command::jog_by(int servo, double step_rad) {
+  Command c = jog(servo, step_rad);
+  c.relative = true;
+  return c;
+}
+
 Command Command::set_period(double period_s) {
   Command c;
   c.kind = CommandKind::set_period;
@@ -167,7 +176,7 @@ bool Controller::check(const Command& c, char* err, std::size_t n) const {
       const tables::GaitTable& gt = *tables_.gaits[gi];
       const double p = (c.period_s == 0.0) ? gt.default_period_s : c.period_s;
       if (!(p >= gt.min_period_s && p <= gt.max_period_s)) {
-        return reject(err, n, "walk %s: period_s %g outside the gait's range [%g, %g] s", gt.name, p, gt.min_period_s,
+        return reject(err, n, "walk %s: period_s %.12g outside the gait's range [%g, %g] s", gt.name, p, gt.min_period_s,
                       gt.max_period_s);
       }
       const double need = std::max(max_rate_cycle_[gi] / p, max_rate_seq_[gi] * gt.default_period_s / p);
@@ -205,12 +214,19 @@ bool Controller::check(const Command& c, char* err, std::size_t n) const {
 
 bool Controller::apply(const Command& c, char* err, std::size_t n) {
   if (!check(c, err, n)) return false;
+  double jog_rad = c.angle_rad;
   if (c.kind == CommandKind::jog) {
     const std::size_t j = static_cast<std::size_t>(c.servo - 1);
-    if (!(c.angle_rad >= config_.min_angle_rad[j] && c.angle_rad <= config_.max_angle_rad[j])) {
+    if (c.relative) jog_rad += state_ == State::jog ? target_[j] : cmd_[j];
+    if (!(jog_rad >= config_.min_angle_rad[j] - 1e-12 && jog_rad <= config_.max_angle_rad[j] + 1e-12)) {
+      if (c.relative) {
+        return reject(err, n, "jog: servo %d would reach %.6g deg, outside its joint limits [%.6g, %.6g] deg", c.servo,
+                      jog_rad * kDegPerRad, config_.min_angle_rad[j] * kDegPerRad, config_.max_angle_rad[j] * kDegPerRad);
+      }
       return reject(err, n, "jog: servo %d angle %g rad beyond its joint limits [%g, %g] rad", c.servo, c.angle_rad,
                     config_.min_angle_rad[j], config_.max_angle_rad[j]);
     }
+    jog_rad = std::clamp(jog_rad, config_.min_angle_rad[j], config_.max_angle_rad[j]);
   }
   const char* name = to_string(c.kind);
   const char* st = to_string(state_);
@@ -247,9 +263,10 @@ bool Controller::apply(const Command& c, char* err, std::size_t n) {
         // Switch through the stand pose: stop at the next transition point with an exit,
         // exit to standing, then enter the new gait.
         if (parking_) return reject(err, n, "walk: not allowed while shutting down");
-        if (gi == gait_) {
+        if (gi == gait_ && state_ == State::walking) {
           return reject(err, n, "walk: already walking %s (use period S to change its period)", c.gait);
         }
+        // Stopping this very gait: walk it again after the stop, through the stand pose.
         if (state_ == State::walking) begin_stop();
         pending_ = {true, gi, period, c.cycles};
         return true;
@@ -275,7 +292,7 @@ bool Controller::apply(const Command& c, char* err, std::size_t n) {
       if (state_ == State::standing) std::copy(cmd_, cmd_ + kJoints, target_);
       state_ = State::jog;
       stage_ = Stage::hold;
-      target_[c.servo - 1] = c.angle_rad;
+      target_[c.servo - 1] = jog_rad;
       return true;
     case CommandKind::relax:
       if (state_ != State::jog && !(state_ == State::standing && stage_ == Stage::hold)) {
@@ -301,7 +318,7 @@ bool Controller::apply(const Command& c, char* err, std::size_t n) {
       }
       const tables::GaitTable& gt = g();
       if (!(c.period_s >= gt.min_period_s && c.period_s <= gt.max_period_s)) {
-        return reject(err, n, "set_period: period %g is outside [%g, %g] s for gait %s", c.period_s,
+        return reject(err, n, "set_period: period %.12g is outside [%g, %g] s for gait %s", c.period_s,
                       gt.min_period_s, gt.max_period_s, gt.name);
       }
       const double need =

@@ -37,11 +37,15 @@ struct Command {
   double period_s = 0.0;           // walk: 0 = the gait's default; set_period: new period
   std::int64_t cycles = 0;         // walk: 0 = until stop
   int servo = 0;                   // jog, relax, hold: 1..6
-  double angle_rad = 0.0;          // jog: absolute joint angle
+  double angle_rad = 0.0;          // jog: absolute joint angle, or the step when relative
+  bool relative = false;           // jog: angle_rad is added to the servo's present jog target
 
   static Command simple(CommandKind k);
   static Command walk(const char* gait, double period_s = 0.0, std::int64_t cycles = 0);
   static Command jog(int servo, double angle_rad);
+  // Relative jog, resolved by the controller against its target (not the slewing command), so
+  // quick repeats add up: eight jog_by(s, 10 deg) reach +80 deg wherever the ramp is.
+  static Command jog_by(int servo, double step_rad);
   static Command set_period(double period_s);
   // relax: that servo's channel full off (limp), the others keep holding; standing or jog.
   // hold: a relaxed servo takes its last commanded angle again. The daemon cannot know where

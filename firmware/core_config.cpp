@@ -15,6 +15,8 @@ CoreConfig core_config(const DaemonConfig& c) {
   core.deadband.steps = c.motion.deadband_steps;
   core.safety.i2c_retry_budget = static_cast<int>(c.i2c.retry_budget);
   core.safety.missed_deadline_limit = static_cast<int>(c.loop.overrun_streak_limit);
+  core.safety.overrun_window_limit = static_cast<int>(c.loop.overrun_window_limit);
+  core.safety.overrun_window_s = c.loop.overrun_window_s;
   core.safety.terminate_timeout_s = c.motion.stop_timeout_s;
   return core;
 }

@@ -308,7 +308,9 @@ int run_daemon(const Inputs& in, const std::string& hal_kind, const std::string&
   server.stop();
   if (core.read_status(&snap)) cache.update(snap);
   ::close(sig_fd);
-  log_line("loop ended after " + std::to_string(lt.ticks) + " ticks; outputs off" +
+  log_line("loop ended after " + std::to_string(lt.ticks) + " ticks; " +
+           (snap.outputs_live ? "outputs NOT confirmed off: the PCA9685 may still drive the servos"
+                              : "outputs off") +
            (snap.fault_reason[0] ? std::string(" (") + snap.fault_reason + ")" : std::string()));
   return terminating ? 0 : 1;
 }

@@ -44,6 +44,7 @@ std::int64_t Loop::run(LoopBody& body, const std::atomic<bool>* stop, std::int64
     info.deadline_ns = deadline_ns_;
     info.wake_ns = wake_ns;
     info.dt_s = static_cast<double>(pending_periods_ * period_ns_) * 1e-9;
+    info.period_s = static_cast<double>(period_ns_) * 1e-9;
     info.missed_streak = missed_streak_;
     info.overruns = overruns_;
     info.sleep_status = slept;

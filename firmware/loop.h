@@ -22,6 +22,7 @@ struct TickInfo {
   std::int64_t deadline_ns = 0;   // the absolute deadline this tick was scheduled for
   std::int64_t wake_ns = 0;       // when it really began
   double dt_s = 0.0;              // nominal time since the previous tick (more after skipped deadlines)
+  double period_s = 0.0;          // the loop's nominal period: what one tick may advance motion by
   std::int64_t missed_streak = 0; // consecutive ticks that ended after the next deadline
   std::int64_t overruns = 0;      // all such ticks since start
   hal::Status sleep_status = hal::Status::ok;  // what the clock's sleep returned

@@ -165,4 +165,11 @@ hal::Status OutputStage::all_off() {
   return driver_.all_off();
 }
 
+hal::Status OutputStage::all_off_confirmed(bool* confirmed) {
+  *confirmed = false;
+  const hal::Status st = all_off();
+  if (!hal::ok(st)) return st;
+  return driver_.read_all_off(confirmed);
+}
+
 }  // namespace crawl6::firmware

@@ -44,6 +44,8 @@ class OutputStage {
   hal::Status write(const double* angle_rad, const double* rate_rad_s, double dt_s, const bool* relaxed = nullptr);
   // Every output off (ALL_LED full-off) and servo setpoints forgotten.
   hal::Status all_off();
+  // All-off and read back: ok with *confirmed set when the chip reports every channel full off.
+  hal::Status all_off_confirmed(bool* confirmed);
   // Servo setpoints unknown (someone else turned the outputs off): next command unshaped.
   void forget_setpoints() {
     for (auto& s : shaper_) s.reset();

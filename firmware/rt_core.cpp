@@ -85,13 +85,19 @@ void RtCore::handle_calibration(const ServoCalibration* cal, Reply* r) {
 void RtCore::enter_fault() {
   controller_.fault();
   output_.forget_setpoints();
-  outputs_live_ = false;
 }
 
 void RtCore::handle(const Command& c, Reply* r) {
   r->ok = false;
-  if (terminating_) {
+  // While parking after SIGTERM only what brings the robot to rest is taken: off (a person
+  // must always be able to switch the outputs off) and stop (the park is one already).
+  if (terminating_ && c.kind != CommandKind::off && c.kind != CommandKind::stop) {
     std::snprintf(r->message, sizeof r->message, "%s: daemon is shutting down (SIGTERM)", to_string(c.kind));
+    return;
+  }
+  if (terminating_ && c.kind == CommandKind::stop) {
+    r->ok = true;
+    r->message[0] = '\0';
     return;
   }
   const bool leaving_fault =
@@ -118,6 +124,7 @@ bool RtCore::tick(const TickInfo& info) {
   }
   safety_.poll_estop();
   safety_.note_deadlines(info.missed_streak);
+  safety_.note_overruns(info.overruns, info.wake_ns);
   if (safety_.tripped() && controller_.state() != State::fault) enter_fault();
 
   for (int k = 0; k < kCommandsPerTick && !replies_.full(); ++k) {
@@ -147,10 +154,16 @@ bool RtCore::tick(const TickInfo& info) {
     controller_.begin_park(config_.safety.terminate_timeout_s);
   }
 
-  controller_.step(info.dt_s);
+  // Motion advances by at most one nominal period per tick, whatever the gap since the last
+  // one: after a stall (SIGSTOP, a slow transfer) the servos are still where the last tick left
+  // them, so the table resumes from there and the slew limit keeps its per-tick meaning.
+  const double dt_s = info.period_s > 0 ? std::min(info.dt_s, info.period_s) : info.dt_s;
+  controller_.step(dt_s);
 
   if (terminating_ && (controller_.parked() || info.wake_ns >= terminate_deadline_ns_)) {
-    if (controller_.parked()) {
+    if (controller_.state() == State::off && terminate_while_moving_) {
+      safety_.shutdown("SIGTERM: outputs off by an off command while parking");
+    } else if (controller_.parked()) {
       safety_.shutdown(terminate_while_moving_ ? "SIGTERM: stopped at a transition point" : "SIGTERM: outputs off");
     } else {
       char why[kReasonChars];
@@ -163,16 +176,21 @@ bool RtCore::tick(const TickInfo& info) {
   }
 
   if (controller_.outputs_enabled()) {
-    const hal::Status st = output_.write(controller_.angle_rad(), controller_.rate_rad_s(), info.dt_s, controller_.relaxed());
-    outputs_live_ = true;
+    const hal::Status st = output_.write(controller_.angle_rad(), controller_.rate_rad_s(), dt_s, controller_.relaxed());
+    chip_off_confirmed_ = false;  // even a failed burst may have reached some channels
     if (!safety_.note_bus(st)) enter_fault();
-  } else if (outputs_live_) {
-    // A commanded off (not a fault): same all-off register write, retried next tick if it fails.
-    const hal::Status st = output_.all_off();
-    if (hal::ok(st)) outputs_live_ = false;
-    if (!safety_.note_bus(st)) enter_fault();
+  } else if (!chip_off_confirmed_) {
+    // Off (commanded or a fault): all-off, then read the channels back; repeated every tick
+    // until the chip itself says every channel is full off. Status reports this, not the ask.
+    bool confirmed = false;
+    const hal::Status st = output_.all_off_confirmed(&confirmed);
+    if (confirmed) chip_off_confirmed_ = true;
+    if (!safety_.note_bus(hal::ok(st) && !confirmed ? hal::Status::io_error : st)) enter_fault();
   }
-  safety_.set_outputs_live(outputs_live_, info.tick);
+  outputs_live_ = !chip_off_confirmed_;
+  // Servo power follows what is asked (off at once on a fault); the LED blinks while the chip
+  // is not yet confirmed dark after an off.
+  safety_.set_outputs_live(controller_.outputs_enabled(), info.tick, outputs_live_ && !controller_.outputs_enabled());
   publish(info);
   return !finished_;
 }
@@ -196,6 +214,7 @@ void RtCore::publish(const TickInfo& info) {
   s.outputs_live = outputs_live_;
   for (std::size_t i = 0; i < kServos; ++i) {
     s.commanded_angle_rad[i] = controller_.angle_rad()[i];
+    s.target_angle_rad[i] = controller_.target_rad()[i];
     s.relaxed[i] = controller_.relaxed()[i];
     s.counts[i] = outputs_live_ && !s.relaxed[i] ? output_.last_counts(i) : 0;
   }

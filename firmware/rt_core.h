@@ -90,9 +90,10 @@ struct StatusSnapshot {
   std::int64_t cycles_requested = 0;
   double period_s = 0.0;         // effective; eases toward period_target_s after a period change
   double period_target_s = 0.0;
-  bool outputs_live = false;
+  bool outputs_live = false;     // the chip may drive pulses: false only once read back all off
   bool relaxed[kServos] = {};    // channel full off while the others are driven
   double commanded_angle_rad[kServos] = {};
+  double target_angle_rad[kServos] = {};  // where jog/stand/the table is taking each servo
   std::uint16_t counts[kServos] = {};
   TimingSummary period_error;  // loop wake - deadline
   TimingSummary compute;       // tick body time
@@ -175,7 +176,8 @@ class RtCore final : public LoopBody {
   bool terminate_while_moving_ = false;  // walking/stopping when SIGTERM came
   std::int64_t terminate_deadline_ns_ = 0;
   bool finished_ = false;
-  bool outputs_live_ = false;
+  bool outputs_live_ = false;        // the chip may be driving pulses (not confirmed all off)
+  bool chip_off_confirmed_ = true;   // Driver::init() left every channel full off
   TimingSummary period_summary_;
   TimingSummary compute_summary_;
 };

@@ -1,6 +1,7 @@
 // The single shutdown path and the triggers that take it (bus errors, overruns, e-stop).
 #include "firmware/safety.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
 
@@ -25,6 +26,8 @@ bool validate(const SafetyConfig& c, std::string* why) {
   };
   if (outside(schema::kI2cRetryBudget, c.i2c_retry_budget) ||
       outside(schema::kLoopOverrunLimit, c.missed_deadline_limit) ||
+      outside(schema::kLoopOverrunWindowLimit, c.overrun_window_limit) ||
+      outside(schema::kLoopOverrunWindowS, c.overrun_window_s) ||
       outside(schema::kMotionStopTimeoutS, c.terminate_timeout_s)) {
   } else if (!in_range(c.estop_read_retry_budget, 0, 10)) {
     os << "safety estop_read_retry_budget (" << c.estop_read_retry_budget << ") must be within [0, 10]";
@@ -62,6 +65,7 @@ bool Safety::clear(const char** why_not) {
   reason_[0] = '\0';
   bus_failures_ = 0;
   estop_read_failures_ = 0;
+  overrun_count_ = 0;  // a cleared fault starts a fresh window
   return true;
 }
 
@@ -116,14 +120,32 @@ bool Safety::note_deadlines(std::int64_t missed_streak) {
   return !tripped_;
 }
 
-void Safety::set_outputs_live(bool live, std::int64_t tick) {
+bool Safety::note_overruns(std::int64_t overruns_total, std::int64_t now_ns) {
+  const std::size_t need =
+      std::min(static_cast<std::size_t>(std::max(config_.overrun_window_limit, 0)) + 1, kOverrunRing);
+  for (; overruns_seen_ < overruns_total; ++overruns_seen_) overrun_ns_[overrun_count_++ % need] = now_ns;
+  if (overrun_count_ < need) return !tripped_;
+  // The slot the next overrun would take holds the oldest of the last `need`.
+  const std::int64_t oldest_ns = overrun_ns_[overrun_count_ % need];
+  const std::int64_t window_ns = static_cast<std::int64_t>(config_.overrun_window_s * 1e9);
+  if (now_ns - oldest_ns <= window_ns) {
+    char why[kReasonChars];
+    std::snprintf(why, sizeof why, "missed %zu loop deadlines within %g s (limit %d)", need, config_.overrun_window_s,
+                  config_.overrun_window_limit);
+    shutdown(why);
+    return false;
+  }
+  return !tripped_;
+}
+
+void Safety::set_outputs_live(bool live, std::int64_t tick, bool unconfirmed_off) {
   const int power = live ? 1 : 0;
   if (lines_.servo_power && power != power_level_ &&
       hal::ok(lines_.servo_power->set_active(live))) {
     power_level_ = power;
   }
   // 1 Hz blink on fault at 50 Hz ticks: 25 on, 25 off.
-  const int led = tripped_ ? static_cast<int>((tick / 25) % 2) : power;
+  const int led = tripped_ || unconfirmed_off ? static_cast<int>((tick / 25) % 2) : power;
   if (lines_.status_led && led != led_level_ && hal::ok(lines_.status_led->set_active(led != 0))) {
     led_level_ = led;
   }

@@ -129,4 +129,15 @@ Status Driver::all_off() {
   return Status::ok;
 }
 
+Status Driver::read_all_off(bool* all_off) {
+  *all_off = false;
+  std::uint8_t buf[4 * kChannels];
+  const Status s = bus_.read_registers(config_.address, led_on_l(0), buf, sizeof buf);
+  if (!ok(s)) return fail(s, "PCA9685 LEDn read-back failed");
+  bool off = true;
+  for (unsigned ch = 0; ch < kChannels; ++ch) off = off && (buf[4 * ch + 3] & LED_FULL) != 0;
+  *all_off = off;
+  return Status::ok;
+}
+
 }  // namespace crawl6::hal::pca9685

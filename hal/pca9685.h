@@ -95,6 +95,10 @@ class Driver {
   // Every output low through ALL_LED_OFF_H full-off. The pHAT ties OE low, so this
   // register write is the only way to stop the pulses.
   Status all_off();
+  // Reads LEDn_ON_L..LEDn_OFF_H of all 16 channels in one burst and sets *all_off when every
+  // channel's full-off bit (OFF_H bit 4) is set: the only way to know all_off() took, since
+  // ALL_LED_* registers read back as 0 (datasheet 7.3.4). No allocation.
+  Status read_all_off(bool* all_off);
 
   std::uint8_t prescale() const { return prescale_; }
   double actual_freq_hz() const;

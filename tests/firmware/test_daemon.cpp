@@ -431,22 +431,24 @@ void injected_nacks_take_the_shutdown_path_and_show_in_status(void**) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   if (s["state"] != "fault") fail_msg("no fault; status %s", s.dump().c_str());
-  assert_false(s["outputs_on"].get<bool>());
+  // The bus stays dead: the chip keeps its last pulses, and status must say so.
+  assert_true(s["outputs_on"].get<bool>());
   const std::string reason = s["shutdown_reason"].get<std::string>();
   expect_contains(reason, "nack");
   assert_int_equal(s["faults"].size(), 1);
   assert_string_equal(s["faults"][0].get<std::string>().c_str(), reason.c_str());
   assert_true(s["bus_failures"].get<int>() >= 1);
   assert_string_equal(request(sock, "stand").c_str(), "ERR stand: not allowed in state fault (send reset or off first)");
-  assert_string_equal(request(sock, "reset").c_str(), "OK fault cleared, outputs off");
+  // reset clears the latch, but the all-off it retries every tick is never read back: the
+  // reply says so, status keeps outputs_on, and the still-dead bus trips the fault again.
+  expect_contains(request(sock, "reset"), "ERR reset: asked, but the PCA9685 has not confirmed every channel off");
   s = status(sock);
-  assert_string_equal(s["state"].get<std::string>().c_str(), "off");
-  assert_string_equal(s["shutdown_reason"].get<std::string>().c_str(), "");
-  assert_int_equal(s["faults"].size(), 1);  // history survives the reset
-  assert_string_equal(request(sock, "reset").c_str(), "ERR reset: only allowed in state fault (state is off)");
+  assert_true(s["outputs_on"].get<bool>());
+  expect_contains(request(sock, "off"), "not confirmed every channel off");
   kill(pid, SIGTERM);
   assert_int_equal(wait_exit(pid, 5000), 0);
   expect_contains(io_test::slurp(d.path + "/log"), "sim: every I2C transfer after the next 20 NACKs");
+  expect_contains(io_test::slurp(d.path + "/log"), "outputs NOT confirmed off: the PCA9685 may still drive the servos");
   // The knob is for the simulation only.
   assert_int_equal(run_to_exit({"--config", config_file(d), "--calibration", d.path + "/c.toml", "--sim-nack-after", "3"},
                                d.path + "/log2"),

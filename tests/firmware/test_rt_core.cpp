@@ -16,6 +16,15 @@ using firmware::CommandKind;
 using firmware::State;
 using test::CoreBench;
 
+static void expect_contains_text(const char* text, const char* part) {
+  if (std::strstr(text, part) == nullptr) fail_msg("\"%s\" does not contain \"%s\"", text, part);
+}
+#define assert_near_tol(a, b, tol)                                                                        \
+  do {                                                                                                    \
+    const double a_ = (a), b_ = (b);                                                                      \
+    if (!(std::fabs(a_ - b_) <= (tol))) fail_msg("%s = %.12g, expected %.12g +- %g", #a, a_, b_, (double)(tol)); \
+  } while (0)
+
 
 static void commands_go_through_the_mailbox_and_get_one_reply_each(void**) {
   CoreBench b;
@@ -416,6 +425,117 @@ static void with_the_outputs_off_a_channel_change_applies_and_stand_uses_it(void
   for (unsigned ch : {4u, 6u, 10u, 11u}) assert_true(b.rig.chip.full_off(ch));
 }
 
+
+// A bus outage long enough to fault also eats the shutdown's all-off writes: the chip keeps its
+// last pulses. Status must say so (outputs_live) until an all-off is read back, and the core
+// must keep retrying it every tick once the bus is back.
+static void an_all_off_lost_in_a_bus_outage_is_retried_until_the_chip_reads_back_dark(void**) {
+  CoreBench b;
+  b.walk_a_while(20);
+  b.rig.bus.fail_next(40, hal::Status::io_error);  // budget + 1 bursts, the all-offs, then more
+  b.run(1);
+  int ticks = 1;
+  while (b.core.controller().state() != State::fault && ticks < 20) ticks += static_cast<int>(b.run(1));
+  assert_true(b.core.controller().state() == State::fault);
+  expect_contains_text(b.core.safety().reason(), "all-off write also failed");
+  assert_false(b.all_dark());           // the chip drives the last pulses...
+  assert_true(b.status().outputs_live);  // ...and status says so
+  // reset/off while the bus is still dead change the state, not the chip: still reported live.
+  b.call(Command::simple(CommandKind::off));
+  assert_false(b.all_dark());
+  assert_true(b.status().outputs_live);
+  // The bus comes back (the 40 failures are used up): the next ticks darken and confirm.
+  for (int i = 0; i < 60 && b.status().outputs_live; ++i) b.run(1);
+  assert_true(b.all_dark());
+  assert_false(b.status().outputs_live);
+  // Confirmed: nothing more is written.
+  b.rig.bus.set_logging(true);
+  b.run(10);
+  assert_int_equal(b.rig.bus.log().size(), 0);
+}
+
+// Every tick's step of each servo, in counts, while the loop is stalled once for `stall_ns`.
+static int largest_step_counts_across_a_stall(std::int64_t stall_ns) {
+  CoreBench b;
+  b.walk_a_while(80);
+  std::uint16_t before[6];
+  for (int i = 0; i < 6; ++i) before[i] = b.rig.chip.off_count(b.rig.cal[i].channel);
+  b.extra_compute_ns = stall_ns;  // this tick takes that long (SIGSTOP, a slow transfer)
+  b.run(1);
+  b.extra_compute_ns = 0;
+  int worst = 0;
+  for (int k = 0; k < 5; ++k) {
+    b.run(1);
+    for (int i = 0; i < 6; ++i) {
+      const std::uint16_t now = b.rig.chip.off_count(b.rig.cal[i].channel);
+      worst = std::max(worst, std::abs(static_cast<int>(now) - static_cast<int>(before[i])));
+      before[i] = now;
+    }
+  }
+  return worst;
+}
+
+// The slew limit is per nominal tick: a 1 s or 2 s stall must not let the next tick jump.
+static void a_loop_stall_moves_no_servo_further_than_one_tick_allows(void**) {
+  const int normal = largest_step_counts_across_a_stall(0);
+  for (std::int64_t stall_ns : {1'000'000'000LL, 2'000'000'000LL}) {
+    const int after = largest_step_counts_across_a_stall(stall_ns);
+    if (after > normal + 1) fail_msg("after a %lld ms stall a tick stepped %d counts (normal %d)",
+                                     static_cast<long long>(stall_ns / 1'000'000), after, normal);
+  }
+}
+
+// Stalls with good ticks between them reset the streak; the window still counts them.
+static void repeated_stalls_trip_the_overrun_window(void**) {
+  CoreBench b;
+  b.walk_a_while(20);
+  const firmware::SafetyConfig defaults;
+  for (int k = 0; k <= defaults.overrun_window_limit && b.core.controller().state() != State::fault; ++k) {
+    b.extra_compute_ns = 150'000'000;
+    b.run(1);
+    b.extra_compute_ns = 0;
+    b.run(10);
+  }
+  assert_true(b.core.controller().state() == State::fault);
+  char want[128];
+  std::snprintf(want, sizeof want, "missed %d loop deadlines within %g s (limit %d)", defaults.overrun_window_limit + 1,
+                defaults.overrun_window_s, defaults.overrun_window_limit);
+  assert_string_equal(b.core.safety().reason(), want);
+  assert_true(b.all_dark());
+}
+
+// A person must be able to switch the outputs off at any moment: also while SIGTERM parks.
+static void off_is_taken_while_parking_after_sigterm(void**) {
+  CoreBench b;
+  b.walk_a_while(60);
+  b.core.request_terminate();
+  b.run(2);
+  assert_false(b.core.finished());
+  const firmware::Reply stand = b.call(Command::simple(CommandKind::stand));
+  assert_false(stand.ok);
+  assert_true(b.call(Command::simple(CommandKind::stop)).ok);  // the park is a stop already
+  assert_true(b.call(Command::simple(CommandKind::off)).ok);
+  b.run(3);
+  assert_true(b.core.finished());
+  assert_true(b.all_dark());
+  assert_string_equal(b.core.safety().reason(), "SIGTERM: outputs off by an off command while parking");
+}
+
+// Relative jogs resolve against the jog target, not the slewing command: quick repeats add up.
+static void quick_relative_jogs_add_up_against_the_target(void**) {
+  CoreBench b;
+  assert_true(b.call(Command::simple(CommandKind::stand)).ok);
+  b.run(100);
+  const double start = b.core.controller().angle_rad()[2];
+  const double step = 0.02;
+  for (int k = 0; k < 8; ++k) assert_true(b.call(Command::jog_by(3, step)).ok);  // one tick apart
+  b.run(200);
+  assert_near_tol(b.core.controller().angle_rad()[2], start + 8 * step, 1e-9);
+  const firmware::Reply over = b.call(Command::jog_by(3, 1.0));
+  assert_false(over.ok);
+  expect_contains_text(over.message, "would reach");
+}
+
 int main() {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(commands_go_through_the_mailbox_and_get_one_reply_each),
@@ -436,6 +556,11 @@ int main() {
       cmocka_unit_test(a_new_calibration_while_standing_ramps_within_the_new_limits),
       cmocka_unit_test(calibrations_that_would_move_a_servo_at_once_are_refused_and_change_nothing),
       cmocka_unit_test(with_the_outputs_off_a_channel_change_applies_and_stand_uses_it),
+      cmocka_unit_test(an_all_off_lost_in_a_bus_outage_is_retried_until_the_chip_reads_back_dark),
+      cmocka_unit_test(a_loop_stall_moves_no_servo_further_than_one_tick_allows),
+      cmocka_unit_test(repeated_stalls_trip_the_overrun_window),
+      cmocka_unit_test(off_is_taken_while_parking_after_sigterm),
+      cmocka_unit_test(quick_relative_jogs_add_up_against_the_target),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
