@@ -38,14 +38,10 @@ OutputStage::OutputStage(hal::pca9685::Driver& driver, const ServoCalibration* c
 }
 
 void OutputStage::window(const ServoCalibration& c, std::uint16_t* lo, std::uint16_t* hi) const {
-  // Joint limits as pulses (direction may reverse them), intersected with the pulse limits.
-  const double pa = angle_to_pulse_us(c, c.min_angle_rad);
-  const double pb = angle_to_pulse_us(c, c.max_angle_rad);
-  const double pmin = std::max(std::min(pa, pb), c.min_pulse_us);
-  const double pmax = std::min(std::max(pa, pb), c.max_pulse_us);
-  // Inward rounding: every count in [lo, hi] is a pulse inside both windows.
-  *lo = static_cast<std::uint16_t>(std::ceil(pmin / us_per_count_ - 1e-9));
-  *hi = static_cast<std::uint16_t>(std::floor(pmax / us_per_count_ + 1e-9));
+  long l = 0, h = 0;
+  count_window(c, period_us_, &l, &h);
+  *lo = static_cast<std::uint16_t>(l);
+  *hi = static_cast<std::uint16_t>(h);
 }
 
 void OutputStage::configure(const ServoCalibration* cal) {
@@ -65,7 +61,10 @@ void OutputStage::configure(const ServoCalibration* cal) {
 
 bool OutputStage::accepts(const ServoCalibration* cal, bool live, const bool* relaxed, char* err,
                           std::size_t err_size) const {
-  if (!live) return true;  // nothing is driven: any valid calibration applies
+  for (std::size_t i = 0; i < kServos; ++i) {
+    if (!check_count_window(cal[i], period_us_, err, err_size)) return false;
+  }
+  if (!live) return true;  // nothing is driven: any calibration with a count window applies
   for (std::size_t i = 0; i < kServos; ++i) {
     if (!sent_[i] || (relaxed && relaxed[i])) continue;
     if (cal[i].channel != cal_[i].channel) {

@@ -28,7 +28,8 @@ bool validate_calibrations(const ServoCalibration* cal, std::string* why);
 class OutputStage {
  public:
   // Construct after driver.init() succeeded (the count windows use the driver's real PWM
-  // period). cal: six calibrations that pass validate_calibrations.
+  // period). cal: six calibrations that pass validate_calibrations and, at that period,
+  // check_count_window.
   OutputStage(hal::pca9685::Driver& driver, const ServoCalibration* cal, const DeadbandConfig& deadband);
   OutputStage(const OutputStage&) = delete;
   OutputStage& operator=(const OutputStage&) = delete;
@@ -51,7 +52,8 @@ class OutputStage {
   }
 
   // Live calibration change, in two steps so a refusal changes nothing. accepts(): false (err
-  // names servo and reason) when `cal` would move a servo that is being driven -- its channel
+  // names servo and reason) when a servo's new count window holds fewer than two counts
+  // (check_count_window), or when `cal` would move a servo that is being driven -- its channel
   // changes, or the count it holds now lies outside the new window -- so applying it cannot
   // make the output jump or leave the new limits. `live` = outputs are on; relaxed servos
   // (may be null) are not driven. recalibrate(): takes `cal` (which passes

@@ -1,6 +1,7 @@
 // Servo output mapping: calibration checks, angle <-> pulse line, pulse -> clamped PCA9685 counts.
 #include "firmware/servo_map.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -78,6 +79,54 @@ std::uint16_t pulse_us_to_counts(const ServoCalibration& c, double pulse_us, dou
 
 double counts_to_pulse_us(std::uint16_t counts, double period_us) {
   return counts * period_us / hal::pca9685::kCountsPerPeriod;
+}
+
+namespace {
+// Pulses the calibration allows: joint-limit pulses intersected with the pulse limits.
+void pulse_window(const ServoCalibration& c, double* pmin_us, double* pmax_us) {
+  const double pa = angle_to_pulse_us(c, c.min_angle_rad);
+  const double pb = angle_to_pulse_us(c, c.max_angle_rad);
+  *pmin_us = std::max(std::min(pa, pb), c.min_pulse_us);
+  *pmax_us = std::min(std::max(pa, pb), c.max_pulse_us);
+}
+}  // namespace
+
+void count_window(const ServoCalibration& c, double period_us, long* lo, long* hi) {
+  const double per_count_us = period_us / hal::pca9685::kCountsPerPeriod;
+  double pmin = 0, pmax = 0;
+  pulse_window(c, &pmin, &pmax);
+  // Inward rounding: every count in [lo, hi] is a pulse inside both windows.
+  *lo = std::max(1L, static_cast<long>(std::ceil(pmin / per_count_us - 1e-9)));
+  *hi = std::min(static_cast<long>(hal::pca9685::kMaxCount), static_cast<long>(std::floor(pmax / per_count_us + 1e-9)));
+}
+
+bool check_count_window(const ServoCalibration& c, double period_us, char* err, std::size_t err_size) {
+  long lo = 0, hi = 0;
+  count_window(c, period_us, &lo, &hi);
+  if (hi - lo >= 1) return true;
+  double pmin = 0, pmax = 0;
+  pulse_window(c, &pmin, &pmax);
+  const double per_count_us = period_us / hal::pca9685::kCountsPerPeriod;
+  const char* what = lo > hi ? "no whole PCA9685 count lies" : "only one whole PCA9685 count lies";
+  std::snprintf(err, err_size,
+                "servo %d: %s in the pulse window [%.2f, %.2f] us (min_pulse_us..max_pulse_us = [%g, %g] us and "
+                "joint limits [%g, %g] rad together); one count is %.2f us at %.2f Hz, the servo needs at least two: "
+                "widen the window",
+                c.servo, what, pmin, pmax, c.min_pulse_us, c.max_pulse_us, c.min_angle_rad, c.max_angle_rad,
+                per_count_us, 1e6 / period_us);
+  return false;
+}
+
+ServoCalibration effective_calibration(const ServoCalibration& c, double period_us) {
+  long lo = 0, hi = 0;
+  count_window(c, period_us, &lo, &hi);
+  const double a = pulse_us_to_angle_rad(c, counts_to_pulse_us(static_cast<std::uint16_t>(lo), period_us));
+  const double b = pulse_us_to_angle_rad(c, counts_to_pulse_us(static_cast<std::uint16_t>(hi), period_us));
+  ServoCalibration e = c;
+  // Inside the joint limits also when a limit's pulse falls exactly on a count (rounding).
+  e.min_angle_rad = std::max(std::min(a, b), c.min_angle_rad);
+  e.max_angle_rad = std::min(std::max(a, b), c.max_angle_rad);
+  return e;
 }
 
 }  // namespace crawl6::firmware

@@ -1,6 +1,7 @@
 // Servo output mapping: joint angle (rad) -> pulse (us) -> PCA9685 counts, clamped last.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 
@@ -33,5 +34,19 @@ double pulse_us_to_angle_rad(const ServoCalibration& cal, double pulse_us);
 // limits so the emitted pulse never leaves them -- this is the last stage before the bus.
 std::uint16_t pulse_us_to_counts(const ServoCalibration& cal, double pulse_us, double period_us);
 double counts_to_pulse_us(std::uint16_t counts, double period_us);
+
+// Count window of a calibration: the whole counts [*lo, *hi] whose pulse lies inside both the
+// joint-limit pulses (direction may reverse them) and the pulse limits, rounded inward, within
+// 1..kMaxCount. Empty (*lo > *hi) when the two windows together are narrower than one count.
+void count_window(const ServoCalibration& cal, double period_us, long* lo, long* hi);
+// The count window holds at least two counts: with none every count leaves the calibration,
+// with one the servo cannot move. On failure err (snprintf, no allocation) names the servo,
+// the pulse window in us and the size of one count, e.g. "servo 1: no whole PCA9685 count
+// lies in the pulse window [1500, 1501] us ...".
+bool check_count_window(const ServoCalibration& cal, double period_us, char* err, std::size_t err_size);
+// `cal` with its joint limits narrowed to the angles of its count window's two ends: the
+// angles the chip really drives. Commanding inside them, the count means the commanded angle
+// (to within rounding); beyond them the output clamps. Precondition: check_count_window.
+ServoCalibration effective_calibration(const ServoCalibration& cal, double period_us);
 
 }  // namespace crawl6::firmware

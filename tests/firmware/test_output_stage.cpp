@@ -1,4 +1,5 @@
 // Tests of firmware/output_stage on the PCA9685 register fake: one burst, limits under fuzzing.
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -124,6 +125,28 @@ static void a_failed_burst_is_reported_and_the_next_one_is_unshaped(void**) {
   assert_true(std::fabs(r.chip.pulse_us(r.cal[0].channel) - want_us) <= 0.5 * out.period_us() / 4096 + 1e-9);
 }
 
+// A window narrower than one count is refused whether the outputs are on or off, saying why
+// (not with the reversed "[1503.9, 1499.0] us" of the empty window it would otherwise report).
+static void a_calibration_without_a_whole_count_is_not_accepted(void**) {
+  test::CoreRig r;
+  firmware::OutputStage out(r.driver, r.cal, firmware::DeadbandConfig{});
+  firmware::ServoCalibration next[6];
+  std::copy(r.cal, r.cal + 6, next);
+  next[0].zero_pulse_us = 1500;
+  next[0].min_pulse_us = 1500;
+  next[0].max_pulse_us = 1501;
+  std::string why;
+  assert_true(firmware::validate_calibrations(next, &why));  // no period: cannot tell
+  char err[400] = {};
+  assert_false(out.accepts(next, false, nullptr, err, sizeof err));
+  assert_true(std::strstr(err, "servo 1: no whole PCA9685 count lies in the pulse window [1500.00, 1501.00] us"));
+  const double a[6] = {0, 0, 0, 0, 0, 0};
+  out.write(a, kZeroRates, 0.02);
+  err[0] = '\0';
+  assert_false(out.accepts(next, true, nullptr, err, sizeof err));
+  assert_true(std::strstr(err, "no whole PCA9685 count"));
+}
+
 static void bad_calibration_sets_are_refused_with_the_servo_named(void**) {
   firmware::ServoCalibration cal[6];
   test::make_calibrations(cal);
@@ -147,6 +170,7 @@ int main() {
       cmocka_unit_test(all_off_forgets_setpoints_and_the_chip_goes_dark),
       cmocka_unit_test(a_failed_burst_is_reported_and_the_next_one_is_unshaped),
       cmocka_unit_test(bad_calibration_sets_are_refused_with_the_servo_named),
+      cmocka_unit_test(a_calibration_without_a_whole_count_is_not_accepted),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -107,6 +107,56 @@ void bad_calibration_is_rejected_naming_servo_and_field(void**) {
   assert_true(why.find("servo index") != std::string::npos);
 }
 
+// At 50 Hz one count is 4.88 us: 1500..1501 us (or +-0.0005 rad = +-0.32 us) holds none, and
+// the output clamp would then emit a count outside the window (1498.16 us).
+void a_window_narrower_than_one_count_is_refused_saying_why(void**) {
+  char err[400] = {};
+  ServoCalibration c = cal(1);
+  assert_true(check_count_window(c, kPeriod50HzUs, err, sizeof err));
+  c.min_pulse_us = 1480;
+  c.max_pulse_us = 1481;
+  assert_false(check_count_window(c, kPeriod50HzUs, err, sizeof err));
+  assert_true(std::string(err).rfind("servo 1: no whole PCA9685 count lies in the pulse window [1480.00, 1481.00] us", 0) == 0);
+  assert_true(std::string(err).find("one count is 4.88 us at 50.03 Hz") != std::string::npos);
+  c = cal(1);
+  c.min_angle_rad = -0.0005;
+  c.max_angle_rad = 0.0005;
+  assert_false(check_count_window(c, kPeriod50HzUs, err, sizeof err));
+  assert_true(std::string(err).find("[1479.70, 1480.30] us") != std::string::npos);
+  // One count (1498.16 us) fits in 1497..1499 us: still refused, the servo could not move.
+  c = cal(1);
+  c.min_pulse_us = 1497;
+  c.max_pulse_us = 1499;
+  c.zero_pulse_us = 1498;
+  assert_false(check_count_window(c, kPeriod50HzUs, err, sizeof err));
+  assert_true(std::string(err).find("only one whole PCA9685 count") != std::string::npos);
+}
+
+// The effective joint limits are the angles of the count window's ends: a pulse window
+// tighter than the joint limits narrows them, and the count window they give is the same.
+void effective_limits_are_the_angles_of_the_count_window(void**) {
+  for (int dir : {1, -1}) {
+    ServoCalibration c = cal(3);
+    c.direction = dir;
+    c.min_pulse_us = 1300;  // 1480 -180 .. +120 us: tighter than +-0.5236 rad * 600 us/rad
+    c.max_pulse_us = 1600;
+    const ServoCalibration e = effective_calibration(c, kPeriod50HzUs);
+    long lo = 0, hi = 0, elo = 0, ehi = 0;
+    count_window(c, kPeriod50HzUs, &lo, &hi);
+    count_window(e, kPeriod50HzUs, &elo, &ehi);
+    assert_int_equal(lo, elo);
+    assert_int_equal(hi, ehi);
+    assert_true(e.min_angle_rad >= c.min_angle_rad && e.max_angle_rad <= c.max_angle_rad);
+    const double per_count = kPeriod50HzUs / 4096;
+    const double ends[2] = {angle_to_pulse_us(c, e.min_angle_rad), angle_to_pulse_us(c, e.max_angle_rad)};
+    for (double p : ends) {
+      assert_true(p >= 1300 && p <= 1600);
+      assert_true(std::fabs(p / per_count - std::round(p / per_count)) < 1e-9);  // whole counts
+    }
+    assert_true(std::fabs(std::fabs(e.max_angle_rad - e.min_angle_rad) * 600 - (hi - lo) * per_count) < 1e-9);
+  }
+}
+
 }  // namespace
 
 int main() {
@@ -116,6 +166,8 @@ int main() {
       cmocka_unit_test(counts_round_to_nearest_within_half_a_count),
       cmocka_unit_test(fuzzed_inputs_never_emit_a_pulse_outside_calibration),
       cmocka_unit_test(bad_calibration_is_rejected_naming_servo_and_field),
+      cmocka_unit_test(a_window_narrower_than_one_count_is_refused_saying_why),
+      cmocka_unit_test(effective_limits_are_the_angles_of_the_count_window),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
