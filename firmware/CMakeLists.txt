@@ -7,7 +7,8 @@ target_link_libraries(crawl6_firmware_map PUBLIC crawl6_hal_core)
 
 # --- core: the 50 Hz real-time core (loop, interpolation, state machine, deadband, output, safety) ---
 add_library(crawl6_firmware_core STATIC
-  interpolate.cpp timing_stats.cpp loop.cpp deadband.cpp controller.cpp output_stage.cpp safety.cpp rt_core.cpp)
+  interpolate.cpp timing_stats.cpp loop.cpp deadband.cpp controller.cpp output_stage.cpp safety.cpp rt_core.cpp
+  calibration_limits.cpp)
 target_include_directories(crawl6_firmware_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crawl6_firmware_core PUBLIC crawl6_firmware_map crawl6_tables crawl6_hal_core)
 

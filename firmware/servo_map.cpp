@@ -108,12 +108,11 @@ bool check_count_window(const ServoCalibration& c, double period_us, char* err, 
   pulse_window(c, &pmin, &pmax);
   const double per_count_us = period_us / hal::pca9685::kCountsPerPeriod;
   const char* what = lo > hi ? "no whole PCA9685 count lies" : "only one whole PCA9685 count lies";
+  // Short enough for the core's reply (kErrorChars): this also refuses a live calibration.
   std::snprintf(err, err_size,
-                "servo %d: %s in the pulse window [%.2f, %.2f] us (min_pulse_us..max_pulse_us = [%g, %g] us and "
-                "joint limits [%g, %g] rad together); one count is %.2f us at %.2f Hz, the servo needs at least two: "
-                "widen the window",
-                c.servo, what, pmin, pmax, c.min_pulse_us, c.max_pulse_us, c.min_angle_rad, c.max_angle_rad,
-                per_count_us, 1e6 / period_us);
+                "servo %d: %s in its pulse window [%.2f, %.2f] us (pulse and joint limits together); one count is "
+                "%.2f us at %.2f Hz, it needs two",
+                c.servo, what, pmin, pmax, per_count_us, 1e6 / period_us);
   return false;
 }
 

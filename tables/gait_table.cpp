@@ -38,9 +38,27 @@ bool fail(std::string* why, const std::string& text) {
   return false;
 }
 
+// First joint of p outside the limits, or -1.
+int joint_outside(const JointLimits& l, const Pose& p) {
+  for (std::size_t j = 0; j < kJoints; ++j) {
+    if (!(p.angle_rad[j] >= l.min_angle_rad[j] && p.angle_rad[j] <= l.max_angle_rad[j])) return static_cast<int>(j);
+  }
+  return -1;
+}
+
+bool check_inside(const JointLimits& l, const Pose& p, const std::string& what, std::string* why) {
+  const int j = joint_outside(l, p);
+  if (j < 0) return true;
+  std::ostringstream os;
+  os.precision(9);
+  os << what << ": servo " << j + 1 << " angle " << p.angle_rad[j] << " rad is outside the robot's joint limits ["
+     << l.min_angle_rad[j] << ", " << l.max_angle_rad[j] << "] rad";
+  return fail(why, os.str());
+}
+
 // Checks one entry/exit sequence and that it runs from `from` to `to`.
 bool check_sequence(const std::string& where, const PoseSequence* seq, const Pose& from,
-                    const Pose& to, std::string* why) {
+                    const Pose& to, const JointLimits& limits, std::string* why) {
   if (seq == nullptr) return fail(why, where + ": sequence is missing");
   if (seq->pose_count < 2 || seq->poses == nullptr) {
     return fail(why, where + ": pose_count (" + std::to_string(seq->pose_count) + ") must be >= 2");
@@ -54,6 +72,7 @@ bool check_sequence(const std::string& where, const PoseSequence* seq, const Pos
     if (!finite_pose(seq->poses[i])) {
       return fail(why, where + ": pose " + std::to_string(i) + " has a non-finite angle");
     }
+    if (!check_inside(limits, seq->poses[i], where + ": pose " + std::to_string(i), why)) return false;
   }
   if (!same_pose(seq->poses[0], from)) return fail(why, where + ": first pose does not match the pose it starts from");
   if (!same_pose(seq->poses[seq->pose_count - 1], to)) return fail(why, where + ": last pose does not match the pose it ends at");
@@ -86,6 +105,7 @@ bool check_gait(const TableSet& set, const GaitTable& g, std::string* why) {
     if (!finite_pose(g.keyframes[k])) {
       return fail(why, where + ": keyframe " + std::to_string(k) + " has a non-finite angle");
     }
+    if (!check_inside(set.limits, g.keyframes[k], where + ": keyframe " + std::to_string(k), why)) return false;
   }
   for (std::size_t t = 0; t < kTransitionPoints; ++t) {
     const std::size_t k = g.transition_keyframe[t];
@@ -103,13 +123,15 @@ bool check_gait(const TableSet& set, const GaitTable& g, std::string* why) {
     return fail(why, where + ": robot_hash " + g.robot_hash + " differs from the table set's " + set.robot_hash);
   }
   const Pose& first = g.keyframes[g.transition_keyframe[0]];
-  if (!check_sequence(where + " entry", g.entry, set.stand, first, why)) return false;
+  if (!check_sequence(where + " entry", g.entry, set.stand, first, set.limits, why)) return false;
   bool any_exit = false;
   for (std::size_t t = 0; t < kTransitionPoints; ++t) {
     if (g.exit[t] == nullptr) continue;
     any_exit = true;
     const Pose& from = g.keyframes[g.transition_keyframe[t]];
-    if (!check_sequence(where + " exit[" + std::to_string(t) + "]", g.exit[t], from, set.stand, why)) return false;
+    if (!check_sequence(where + " exit[" + std::to_string(t) + "]", g.exit[t], from, set.stand, set.limits, why)) {
+      return false;
+    }
   }
   if (!any_exit) return fail(why, where + ": needs an exit sequence from at least one transition point");
   return true;
@@ -120,6 +142,15 @@ bool check_gait(const TableSet& set, const GaitTable& g, std::string* why) {
 bool validate(const TableSet& set, std::string* why) {
   if (!is_hash(set.robot_hash)) return fail(why, "table set: robot_hash must be 16 lowercase hex digits");
   if (!finite_pose(set.stand)) return fail(why, "table set: stand pose has a non-finite angle");
+  for (std::size_t j = 0; j < kJoints; ++j) {
+    const double lo = set.limits.min_angle_rad[j], hi = set.limits.max_angle_rad[j];
+    if (!std::isfinite(lo) || !std::isfinite(hi) || !(lo < hi)) {
+      std::ostringstream os;
+      os << "table set: servo " << j + 1 << " joint limits [" << lo << ", " << hi << "] rad must be finite and ordered";
+      return fail(why, os.str());
+    }
+  }
+  if (!check_inside(set.limits, set.stand, "table set: stand pose", why)) return false;
   if (set.gait_count > 0 && set.gaits == nullptr) return fail(why, "table set: gaits is null");
   for (std::size_t i = 0; i < set.gait_count; ++i) {
     if (set.gaits[i] == nullptr) return fail(why, "table set: gait " + std::to_string(i) + " is null");

@@ -52,17 +52,27 @@ struct GaitTable {
   const char* search_hash;  // kHashChars hex digits of the gait-search inputs
 };
 
+// Joint limits of the robot description the tables were built for, rad, servo 1..6 at
+// index 0..5: the daemon has no description at run time, so the calibration is checked
+// against these (firmware/calibration_limits.h).
+struct JointLimits {
+  double min_angle_rad[kJoints];
+  double max_angle_rad[kJoints];
+};
+
 // Everything compiled into one daemon build.
 struct TableSet {
   const char* robot_hash;  // every gait must carry the same hash
   Pose stand;              // home / standing pose
+  JointLimits limits;      // of the robot description (robot_hash)
   const GaitTable* const* gaits;
   std::size_t gait_count;
 };
 
 // Start-up check of a table set: finite angles, period ranges, keyframe counts, ascending
 // transition points, hashes of 16 hex digits that agree, entry/exit sequences that start and
-// end on the poses they join (within 1e-9 rad). On failure *why names gait and field,
+// end on the poses they join (within 1e-9 rad), ordered joint limits that hold the stand pose,
+// every keyframe and every entry/exit pose. On failure *why names gait and field,
 // e.g. "gait 'crawl_forward': min_period_s (3) must be <= default_period_s (2)".
 bool validate(const TableSet& set, std::string* why);
 

@@ -15406,7 +15406,9 @@ constexpr const GaitTable* kGaits[] = {&kCrawlForward, &kCrawlBackward, &kCrabLe
 }  // namespace
 
 const TableSet& builtin_table_set() {
-  static const TableSet set{"9b95b06188daa610", Pose{{0.0, 0.0, 0.0, 0.0, -0.26179938779914941, -0.26179938779914941}}, kGaits, 6};
+  static const TableSet set{"9b95b06188daa610", Pose{{0.0, 0.0, 0.0, 0.0, -0.26179938779914941, -0.26179938779914941}},
+      JointLimits{{-0.52359900000000004, -0.52359900000000004, -0.52359900000000004, -0.52359900000000004, -0.78539800000000004, -0.78539800000000004}, {0.52359900000000004, 0.52359900000000004, 0.52359900000000004, 0.52359900000000004, 0.261799, 0.261799}},
+      kGaits, 6};
   return set;
 }
 

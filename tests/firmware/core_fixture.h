@@ -75,7 +75,9 @@ struct WaveFixture {
     wave_slow.exit[2] = nullptr;
     gaits[0] = &wave;
     gaits[1] = &wave_slow;
-    set = {"0123456789abcdef", stand, gaits, 2};
+    const tables::JointLimits limits{{-0.5236, -0.5236, -0.5236, -0.5236, -0.5236, -0.5236},
+                                     {0.5236, 0.5236, 0.5236, 0.5236, 0.5236, 0.5236}};
+    set = {"0123456789abcdef", stand, limits, gaits, 2};
   }
   WaveFixture(const WaveFixture&) = delete;
   WaveFixture& operator=(const WaveFixture&) = delete;

@@ -81,6 +81,21 @@ static void non_finite_angles_and_duplicate_names_are_refused(void**) {
   expect_refused(f.set, "table set: gait name 'wave' appears twice");
 }
 
+static void every_pose_must_lie_inside_the_robot_joint_limits(void**) {
+  test::WaveFixture f;
+  f.set.limits.max_angle_rad[2] = -0.6;
+  expect_refused(f.set, "table set: servo 3 joint limits [-0.5236, -0.6] rad must be finite and ordered");
+  f.set.limits.max_angle_rad[2] = 0.5236;
+  f.set.limits.min_angle_rad[4] = 0.1;  // the stand pose of servo 5 is 0.06
+  expect_refused(f.set, "table set: stand pose: servo 5 angle 0.06 rad is outside the robot's joint limits [0.1, 0.5236]");
+  f.set.limits.min_angle_rad[4] = -0.5236;
+  f.keyframes[7].angle_rad[0] = 0.6;
+  expect_refused(f.set, "gait 'wave': keyframe 7: servo 1 angle 0.6 rad is outside the robot's joint limits");
+  f.keyframes[7].angle_rad[0] = 0.0;
+  f.exit0_poses[1].angle_rad[5] = -0.7;
+  expect_refused(f.set, "gait 'wave' exit[0]: pose 1: servo 6 angle -0.7 rad is outside");
+}
+
 int main() {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(the_fixture_is_valid_and_gaits_are_found_by_name),
@@ -89,6 +104,7 @@ int main() {
       cmocka_unit_test(hashes_must_be_sixteen_hex_digits_and_agree),
       cmocka_unit_test(sequences_must_join_the_poses_they_connect),
       cmocka_unit_test(non_finite_angles_and_duplicate_names_are_refused),
+      cmocka_unit_test(every_pose_must_lie_inside_the_robot_joint_limits),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

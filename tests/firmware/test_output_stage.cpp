@@ -139,7 +139,7 @@ static void a_calibration_without_a_whole_count_is_not_accepted(void**) {
   assert_true(firmware::validate_calibrations(next, &why));  // no period: cannot tell
   char err[400] = {};
   assert_false(out.accepts(next, false, nullptr, err, sizeof err));
-  assert_true(std::strstr(err, "servo 1: no whole PCA9685 count lies in the pulse window [1500.00, 1501.00] us"));
+  assert_true(std::strstr(err, "servo 1: no whole PCA9685 count lies in its pulse window [1500.00, 1501.00] us"));
   const double a[6] = {0, 0, 0, 0, 0, 0};
   out.write(a, kZeroRates, 0.02);
   err[0] = '\0';

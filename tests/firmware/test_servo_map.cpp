@@ -116,7 +116,7 @@ void a_window_narrower_than_one_count_is_refused_saying_why(void**) {
   c.min_pulse_us = 1480;
   c.max_pulse_us = 1481;
   assert_false(check_count_window(c, kPeriod50HzUs, err, sizeof err));
-  assert_true(std::string(err).rfind("servo 1: no whole PCA9685 count lies in the pulse window [1480.00, 1481.00] us", 0) == 0);
+  assert_true(std::string(err).rfind("servo 1: no whole PCA9685 count lies in its pulse window [1480.00, 1481.00] us", 0) == 0);
   assert_true(std::string(err).find("one count is 4.88 us at 50.03 Hz") != std::string::npos);
   c = cal(1);
   c.min_angle_rad = -0.0005;

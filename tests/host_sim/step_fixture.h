@@ -76,7 +76,12 @@ struct StepInPlaceFixture {
             robot_hash.c_str(),
             "0000000000000000"};
     gaits[0] = &gait;
-    set = {robot_hash.c_str(), stand, gaits, 1};
+    tables::JointLimits limits{};
+    for (std::size_t j = 0; j < tables::kJoints; ++j) {
+      limits.min_angle_rad[j] = kin.description().servos[j].min_angle_rad;
+      limits.max_angle_rad[j] = kin.description().servos[j].max_angle_rad;
+    }
+    set = {robot_hash.c_str(), stand, limits, gaits, 1};
   }
   StepInPlaceFixture(const StepInPlaceFixture&) = delete;
   StepInPlaceFixture& operator=(const StepInPlaceFixture&) = delete;

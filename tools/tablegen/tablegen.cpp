@@ -861,6 +861,10 @@ GeneratedSet generate(const Kinematics& kin, const Selection& sel, const Generat
     set.search_hash = hex;
   }
   set.stand = to_pose(kin.home().q_rad);
+  for (int j = 0; j < 6; ++j) {
+    set.min_angle_rad[j] = d.servos[j].min_angle_rad;
+    set.max_angle_rad[j] = d.servos[j].max_angle_rad;
+  }
   const IkResult grid_home = stance_of(kin, sel.home_feet_m, selection_source + ": home_feet_m");
   const int seq_m = opt.dense_samples_per_part / 2;
   const double seq_dt_s = opt.move_duration_s / (3.0 * seq_m);
@@ -951,7 +955,11 @@ std::string emit_cpp(const GeneratedSet& set) {
   o << "};\n\n}  // namespace\n\nconst TableSet& builtin_table_set() {\n  static const TableSet set{\"" << set.robot_hash
     << "\", Pose{{";
   for (int j = 0; j < 6; ++j) o << (j ? ", " : "") << num(set.stand[j]);
-  o << "}}, kGaits, " << set.gaits.size() << "};\n  return set;\n}\n\n}  // namespace crawl6::tables\n";
+  o << "}},\n      JointLimits{{";
+  for (int j = 0; j < 6; ++j) o << (j ? ", " : "") << num(set.min_angle_rad[j]);
+  o << "}, {";
+  for (int j = 0; j < 6; ++j) o << (j ? ", " : "") << num(set.max_angle_rad[j]);
+  o << "}},\n      kGaits, " << set.gaits.size() << "};\n  return set;\n}\n\n}  // namespace crawl6::tables\n";
   return o.str();
 }
 

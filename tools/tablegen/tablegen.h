@@ -167,6 +167,7 @@ struct GeneratedGait {
 struct GeneratedSet {
   std::string robot_hash, search_hash, robot_source, selection_source;
   Pose6 stand{};
+  Pose6 min_angle_rad{}, max_angle_rad{};  // the description's joint limits
   std::vector<GeneratedGait> gaits;
 };
 
