@@ -1,7 +1,9 @@
 // Calibration TOML: per-key range checks here, cross-field checks by servo_map's validate().
 #include "firmware/calibration_store.h"
 
+#include <dirent.h>
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -59,7 +61,54 @@ bool write_all(int fd, const std::string& data) {
   return true;
 }
 
+// Directory and file name of path ("calibration.toml" -> ".", "calibration.toml").
+void split_path(const std::string& path, std::string* dir, std::string* name) {
+  const std::size_t slash = path.rfind('/');
+  *dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+  *name = slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+std::string temp_prefix(const std::string& name) { return "." + name + ".tmp-"; }
+
+// A process with that pid exists (EPERM: it does, owned by someone else).
+bool process_alive(long pid) { return ::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM; }
+
 }  // namespace
+
+std::vector<std::string> remove_stale_temp_files(const std::string& path, std::string* why) {
+  std::string dir, name;
+  split_path(path, &dir, &name);
+  const std::string prefix = temp_prefix(name);
+  std::vector<std::string> removed;
+  DIR* d = ::opendir(dir.c_str());
+  if (d == nullptr) {
+    if (why) *why = errno_text("cannot list", dir);
+    return removed;
+  }
+  // readdir64: a 32-bit readdir fails (EOVERFLOW) on ext4's 64-bit directory offsets.
+  for (;;) {
+    errno = 0;
+    const struct dirent64* e = ::readdir64(d);
+    if (e == nullptr) {
+      if (errno != 0 && why && why->empty()) *why = errno_text("cannot list", dir);
+      break;
+    }
+    const std::string entry = e->d_name;
+    if (entry.rfind(prefix, 0) != 0) continue;
+    const std::string digits = entry.substr(prefix.size());
+    if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos) continue;
+    const long pid = std::stol(digits);
+    if (pid == static_cast<long>(::getpid()) || process_alive(pid)) continue;  // a save may be under way
+    const std::string stale = dir + "/" + entry;
+    if (::unlink(stale.c_str()) == 0) {
+      removed.push_back(stale);
+    } else if (errno != ENOENT && why && why->empty()) {
+      *why = errno_text("cannot remove", stale);
+    }
+  }
+  ::closedir(d);
+  return removed;
+}
 
 CalibrationSet default_calibration() {
   // Joint limits of gait/robots/reference.json (servos 5, 6 are the lower pair, biased down);
@@ -165,10 +214,11 @@ bool save_calibration(const std::string& path, const CalibrationSet& set, std::s
     return false;
   }
 
-  const std::size_t slash = path.rfind('/');
-  const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
-  const std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
-  const std::string tmp = dir + "/." + name + ".tmp-" + std::to_string(::getpid());
+  std::string dir, name;
+  split_path(path, &dir, &name);
+  // Temp files of a save killed half-way would pile up beside the calibration otherwise.
+  remove_stale_temp_files(path, nullptr);
+  const std::string tmp = dir + "/" + temp_prefix(name) + std::to_string(::getpid());
 
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) {

@@ -3,6 +3,7 @@
 
 #include <array>
 #include <string>
+#include <vector>
 
 #include "firmware/config.h"
 #include "firmware/servo_map.h"
@@ -46,6 +47,13 @@ std::string calibration_json(const CalibrationSet& cal);
 // Atomic replace: write `<dir>/.<name>.tmp-<pid>`, fsync it, rename over `path`, fsync the
 // directory. On any failure the temp file is removed, the old file is left as it was, false is
 // returned and *why names the step and errno text. Validates `cal` first (nothing written if bad).
+// Stale temp files are removed first (remove_stale_temp_files).
 bool save_calibration(const std::string& path, const CalibrationSet& cal, std::string* why);
+
+// Temp files `<dir>/.<name>.tmp-<pid>` that a save killed half-way (kill -9, power cut) left
+// beside `path`: removed, except this process's own and those of a process still running.
+// Returns the paths removed; *why (may be null) gets the first failure (directory unreadable,
+// unlink refused), which leaves the rest as they were. crawl6d calls it at start and in saves.
+std::vector<std::string> remove_stale_temp_files(const std::string& path, std::string* why);
 
 }  // namespace crawl6::firmware

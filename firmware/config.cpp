@@ -1,8 +1,11 @@
 // crawl6d.toml loader: every key checked against ConfigBounds, unknown keys rejected.
 #include "firmware/config.h"
 
+#include <algorithm>
 #include <cctype>
+#include <filesystem>
 #include <sstream>
+#include <system_error>
 
 #include "firmware/config_fields.h"
 
@@ -11,6 +14,11 @@ namespace crawl6::firmware {
 namespace {
 
 using config_fields::Section;
+
+// A line given as an offset: decimal digits only (anything else is a line name).
+bool is_line_offset(const std::string& line) {
+  return !line.empty() && line.find_first_not_of("0123456789") == std::string::npos;
+}
 
 GpioLineConfig read_gpio(Section s, bool output) {
   GpioLineConfig g;
@@ -24,6 +32,16 @@ GpioLineConfig read_gpio(Section s, bool output) {
   if (g.enabled) {
     if (g.chip.empty()) s.fail("chip", "missing (required when enabled, e.g. \"gpiochip0\")");
     if (g.line.empty()) s.fail("line", "missing (required when enabled: line name or offset)");
+  }
+  if (is_line_offset(g.line)) {
+    // The kernel counts a chip's lines in 16 bits (struct gpio_chip's ngpio): a bigger offset
+    // is a typo, and would not even fit the unsigned the backend passes to libgpiod.
+    unsigned long offset = 0;  // saturating: "99999999999999999999" must not wrap or throw
+    for (char ch : g.line) offset = std::min(offset * 10 + static_cast<unsigned long>(ch - '0'), 1UL << 20);
+    if (offset > ConfigBounds::kMaxGpioLineOffset) {
+      s.fail("line", "offset " + g.line + " is outside [0, " + std::to_string(ConfigBounds::kMaxGpioLineOffset) +
+                         "] (or give the line's name, e.g. \"P9_12\")");
+    }
   }
   s.finish();
   return g;
@@ -51,6 +69,14 @@ DaemonConfig parse_daemon_config(const std::string& text, const std::string& fil
     Section s = root.table("i2c");
     c.i2c.device = s.string("device", c.i2c.device);
     if (c.i2c.device.rfind("/dev/", 0) != 0) s.fail("device", "\"" + c.i2c.device + "\" must be a /dev/ path");
+    // "/dev/../etc/passwd" starts with /dev/ too: check where it leads (symlinks resolved as
+    // far as the path exists, so a host without the i2c node can still check the file).
+    std::error_code ec;
+    const std::string real = std::filesystem::weakly_canonical(c.i2c.device, ec).string();
+    if (ec || real.rfind("/dev/", 0) != 0 || real.size() <= 5) {
+      s.fail("device", "\"" + c.i2c.device + "\" leads to \"" + (ec ? ec.message() : real) +
+                           "\", outside /dev/ (must name an i2c-dev node, e.g. \"/dev/i2c-2\")");
+    }
     // 7-bit addresses outside 0x08..0x77 are reserved (I2C spec 3.1.12).
     c.i2c.address = static_cast<std::uint8_t>(s.integer("address", 0x08, 0x77, c.i2c.address));
     c.i2c.retry_budget = static_cast<unsigned>(s.integer("retry_budget", 0, B::kMaxRetryBudget, c.i2c.retry_budget));

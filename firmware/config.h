@@ -25,7 +25,7 @@ constexpr const char* kDefaultSocketPath = "/run/crawl6/control.sock";
 struct GpioLineConfig {
   bool enabled = false;
   std::string chip;       // "gpiochip0" or "/dev/gpiochip0"
-  std::string line;       // line name ("P9_12") or offset as decimal text ("28")
+  std::string line;       // line name ("P9_12") or offset as decimal text ("28", <= 65535)
   bool active_low = false;
   // Inputs only: "as-is" (board resistor), "pull-up", "pull-down", "disabled" (libgpiod bias).
   std::string bias = "as-is";
@@ -98,6 +98,7 @@ struct ConfigBounds {
   static constexpr int kMinRtPriority = 1, kMaxRtPriority = 98;
   static constexpr unsigned kMinLineBytes = 64, kMaxLineBytes = 4096;
   static constexpr unsigned kMaxClients = 64;
+  static constexpr unsigned long kMaxGpioLineOffset = 65535;
 };
 
 // Parses and validates TOML text; `file` names the source in errors. Unknown keys are errors.

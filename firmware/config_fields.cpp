@@ -1,12 +1,16 @@
 // Checked reads of TOML keys: every error names file, key path and the allowed range.
 #include "firmware/config_fields.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
+#include <cstring>
 #include <limits>
-#include <sstream>
 
 namespace crawl6::firmware::config_fields {
 
@@ -57,12 +61,43 @@ toml::table parse_document(std::string_view text, const std::string& file) {
 }
 
 std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path + ": cannot open for reading");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw ConfigError(path + ": read error");
-  return ss.str();
+  // O_NONBLOCK: opening a FIFO must not wait for a writer; the type is checked before reading.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw ConfigError(path + ": cannot open for reading: " + std::strerror(errno));
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st{};
+  if (::fstat(fd, &st) != 0) throw ConfigError(path + ": cannot stat: " + std::strerror(errno));
+  if (!S_ISREG(st.st_mode)) {
+    const char* kind = S_ISFIFO(st.st_mode)  ? "a FIFO"
+                       : S_ISCHR(st.st_mode) ? "a character device"
+                       : S_ISBLK(st.st_mode) ? "a block device"
+                       : S_ISDIR(st.st_mode) ? "a directory"
+                       : S_ISSOCK(st.st_mode) ? "a socket"
+                                              : "not a plain file";
+    throw ConfigError(path + ": is " + kind + ", not a regular file");
+  }
+  const auto too_big = [&] {
+    return ConfigError(path + ": is larger than " + std::to_string(kMaxFileBytes) +
+                       " bytes, the limit for a config or calibration file");
+  };
+  if (st.st_size > static_cast<off_t>(kMaxFileBytes)) throw too_big();
+  // Read to EOF but never past the cap: the file may grow while it is read.
+  std::string text;
+  char buf[4096];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw ConfigError(path + ": read error: " + std::strerror(errno));
+    }
+    if (n == 0) break;
+    text.append(buf, static_cast<std::size_t>(n));
+    if (text.size() > kMaxFileBytes) throw too_big();
+  }
+  return text;
 }
 
 Section::Section(const toml::table* table, std::string file, std::string prefix)

@@ -17,7 +17,12 @@ namespace crawl6::firmware::config_fields {
 // Parses a whole document; a syntax error becomes ConfigError "file:line:col: message".
 toml::table parse_document(std::string_view text, const std::string& file);
 
-// Reads text of a file; ConfigError naming the file when it cannot be opened or read.
+// Config and calibration files are a few KiB; anything near this is not one.
+constexpr std::size_t kMaxFileBytes = 1 << 20;
+
+// Reads text of a regular file of at most kMaxFileBytes; ConfigError naming the file when it
+// cannot be opened or read, is not a regular file (a FIFO would block start-up, /dev/zero
+// never ends) or is larger.
 std::string read_file(const std::string& path);
 
 // One TOML table being read. Every getter records the key as known, so finish() can reject

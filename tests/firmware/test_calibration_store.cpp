@@ -1,6 +1,7 @@
 // Calibration file: exact round trip, one clear error per bad key, atomic save under injected faults.
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -9,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "firmware/calibration_store.h"
 #include "gait/robot_description.h"
@@ -170,6 +172,54 @@ void save_replaces_the_file_and_leaves_no_temp(void**) {
   assert_true(no_temp_left(d.path, "calibration.toml"));
 }
 
+// A pid that no process has now: a child that exited and was reaped.
+long dead_pid() {
+  const pid_t pid = fork();
+  if (pid == 0) _exit(0);
+  waitpid(pid, nullptr, 0);
+  return pid;
+}
+
+bool exists(const std::string& path) { return access(path.c_str(), F_OK) == 0; }
+
+// A save killed by kill -9 leaves its temp file; the next save (and crawl6d's start) removes
+// it, but not the temp file of a process that is still running (its save may be under way).
+void temp_files_of_dead_savers_are_removed(void**) {
+  TempDir d;
+  const std::string path = d.path + "/calibration.toml";
+  const std::string dead = d.path + "/.calibration.toml.tmp-" + std::to_string(dead_pid());
+  const std::string live = d.path + "/.calibration.toml.tmp-" + std::to_string(getppid());
+  const std::string other = d.path + "/.calibration.toml.tmp-x1";
+  for (const std::string& f : {dead, live, other}) spit(f, "partial");
+  std::string why;
+  assert_true(save_calibration(path, awkward_set(), &why));
+  assert_false(exists(dead));
+  assert_true(exists(live) && exists(other));
+  assert_true(no_temp_left(d.path, "calibration.toml"));
+
+  spit(dead, "partial");
+  const std::vector<std::string> removed = remove_stale_temp_files(path, &why);
+  assert_int_equal(removed.size(), 1);
+  assert_string_equal(removed[0].c_str(), dead.c_str());
+  assert_true(exists(path) && exists(live));
+}
+
+// A FIFO as the calibration file would block crawl6d's start-up, /dev/zero would never end.
+void the_calibration_file_must_be_a_regular_file(void**) {
+  TempDir d;
+  const std::string fifo = d.path + "/calibration.toml";
+  assert_int_equal(mkfifo(fifo.c_str(), 0600), 0);
+  for (const std::string& f : {fifo, std::string("/dev/zero")}) {
+    try {
+      load_calibration(f);
+      fail();
+    } catch (const ConfigError& e) {
+      assert_true(std::string(e.what()).rfind(f + ": is a ", 0) == 0);
+      assert_true(std::strstr(e.what(), ", not a regular file") != nullptr);
+    }
+  }
+}
+
 // Every failure: false, a reason naming the step, the old file byte for byte, no temp file.
 void check_failed_save(const char* expect_in_why, const CalibrationSet& set = awkward_set()) {
   TempDir d;
@@ -253,6 +303,8 @@ int main() {
       cmocka_unit_test(invalid_set_is_never_written),
       cmocka_unit_test(save_into_a_missing_directory_says_which),
       cmocka_unit_test(directory_fsync_failure_is_reported_after_the_rename),
+      cmocka_unit_test(temp_files_of_dead_savers_are_removed),
+      cmocka_unit_test(the_calibration_file_must_be_a_regular_file),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

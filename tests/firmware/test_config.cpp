@@ -1,5 +1,8 @@
 // crawl6d.toml loader: defaults, the shipped file, and one clear error for every bad key.
+#include <sys/stat.h>
+
 #include <cstdlib>
+#include <fstream>
 #include <string>
 
 #include "firmware/config.h"
@@ -137,8 +140,53 @@ void unreadable_file_is_named(void**) {
     load_daemon_config("/nonexistent/crawl6d.toml");
     fail();
   } catch (const ConfigError& e) {
-    assert_string_equal(e.what(), "/nonexistent/crawl6d.toml: cannot open for reading");
+    assert_string_equal(e.what(), "/nonexistent/crawl6d.toml: cannot open for reading: No such file or directory");
   }
+}
+
+// A FIFO would block start-up until a writer came, /dev/zero never ends: regular files only,
+// at most kMaxFileBytes, and the error names the file.
+void only_regular_files_of_bounded_size_are_read(void**) {
+  io_test::TempDir d;
+  const std::string fifo = d.path + "/crawl6d.toml";
+  assert_int_equal(mkfifo(fifo.c_str(), 0600), 0);
+  const auto error_loading = [](const std::string& path) {
+    try {
+      load_daemon_config(path);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("loaded");
+  };
+  assert_string_equal(error_loading(fifo).c_str(), (fifo + ": is a FIFO, not a regular file").c_str());
+  assert_string_equal(error_loading("/dev/zero").c_str(), "/dev/zero: is a character device, not a regular file");
+  assert_string_equal(error_loading(d.path).c_str(), (d.path + ": is a directory, not a regular file").c_str());
+  const std::string big = d.path + "/big.toml";
+  std::ofstream(big) << kRobot << std::string(1 << 20, '#');
+  assert_string_equal(error_loading(big).c_str(),
+                      (big + ": is larger than 1048576 bytes, the limit for a config or calibration file").c_str());
+}
+
+// "/dev/../etc/passwd" passes a prefix check; the path it leads to must stay in /dev/.
+void i2c_device_must_lead_into_dev(void**) {
+  expect_error("[i2c]\ndevice = \"/dev/../etc/passwd\"\n" + kRobot,
+               std::string(kFile) + ": i2c.device: \"/dev/../etc/passwd\" leads to \"/etc/passwd\", outside /dev/ " +
+                   "(must name an i2c-dev node, e.g. \"/dev/i2c-2\")");
+  expect_error("[i2c]\ndevice = \"/dev/.\"\n" + kRobot,
+               std::string(kFile) + ": i2c.device: \"/dev/.\" leads to \"/dev\", outside /dev/ " +
+                   "(must name an i2c-dev node, e.g. \"/dev/i2c-2\")");
+  // A node that does not exist on this host is fine (checked where it is opened).
+  assert_string_equal(parse_daemon_config("[i2c]\ndevice = \"/dev/i2c-77\"\n" + kRobot, kFile).i2c.device.c_str(),
+                      "/dev/i2c-77");
+}
+
+void gpio_line_offsets_are_range_checked(void**) {
+  expect_error("[gpio.estop]\nenabled = true\nchip = \"gpiochip0\"\nline = \"99999999999999999999\"\n" + kRobot,
+               std::string(kFile) + ": gpio.estop.line: offset 99999999999999999999 is outside [0, 65535] " +
+                   "(or give the line's name, e.g. \"P9_12\")");
+  const DaemonConfig c =
+      parse_daemon_config("[gpio.estop]\nenabled = true\nchip = \"gpiochip0\"\nline = \"65535\"\n" + kRobot, kFile);
+  assert_string_equal(c.estop.line.c_str(), "65535");
 }
 
 // The shipped file loads, spells out exactly the built-in defaults, and names the shipped robot.
@@ -163,6 +211,9 @@ int main() {
       cmocka_unit_test(bad_strings_are_errors),
       cmocka_unit_test(syntax_errors_give_line_and_column),
       cmocka_unit_test(unreadable_file_is_named),
+      cmocka_unit_test(only_regular_files_of_bounded_size_are_read),
+      cmocka_unit_test(i2c_device_must_lead_into_dev),
+      cmocka_unit_test(gpio_line_offsets_are_range_checked),
       cmocka_unit_test(shipped_config_is_the_defaults_and_names_the_reference_robot),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
