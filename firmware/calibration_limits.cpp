@@ -43,8 +43,8 @@ bool pose_inside(const Reach& r, std::size_t i, const tables::Pose& p, const std
   const long n = std::lround((c.zero_pulse_us + c.direction * c.us_per_rad * a) / per_count_us);
   if (a >= c.min_angle_rad && a <= c.max_angle_rad && n >= r.lo && n <= r.hi) return true;
   if (why) {
-    char tail[200];
-    std::snprintf(tail, sizeof tail, ", its joint limits [%.6g, %.6g] rad within its pulse window [%g, %g] us in whole counts of %.2f us",
+    char tail[256];
+    std::snprintf(tail, sizeof tail, ", min_angle_rad..max_angle_rad [%.6g, %.6g] rad within min_pulse_us..max_pulse_us [%g, %g] us in whole counts of %.2f us",
                   c.min_angle_rad, c.max_angle_rad, c.min_pulse_us, c.max_pulse_us, per_count_us);
     *why = "servo " + std::to_string(c.servo) + ": " + what + " needs " + rad_deg(a) +
            ", outside what its calibration drives: " + range(r.effective.min_angle_rad, r.effective.max_angle_rad) +
@@ -68,7 +68,7 @@ bool check_calibration_limits(const tables::TableSet& tables, const ServoCalibra
                               std::string* why) {
   for (std::size_t i = 0; i < kServos; ++i) {
     const ServoCalibration& c = cal[i];
-    char err[256];
+    char err[400];
     if (!check_count_window(c, period_us, err, sizeof err)) {
       if (why) *why = err;
       return false;
@@ -76,7 +76,8 @@ bool check_calibration_limits(const tables::TableSet& tables, const ServoCalibra
     const double lo = tables.limits.min_angle_rad[i], hi = tables.limits.max_angle_rad[i];
     if (c.min_angle_rad < lo || c.max_angle_rad > hi) {
       if (why) {
-        *why = "servo " + std::to_string(c.servo) + ": joint limits " + range(c.min_angle_rad, c.max_angle_rad) +
+        *why = "servo " + std::to_string(c.servo) + ": joint limits min_angle_rad..max_angle_rad " +
+               range(c.min_angle_rad, c.max_angle_rad) +
                " reach beyond the robot description's " + range(lo, hi) + " (robot " + tables.robot_hash + ")";
       }
       return false;

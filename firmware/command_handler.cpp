@@ -6,6 +6,8 @@
 
 #include <cstdio>
 
+#include "firmware/calibration_limits.h"
+
 namespace crawl6::firmware {
 
 namespace {
@@ -92,8 +94,9 @@ control::ProtocolLimits CoreCommandHandler::limits() {
     l.gaits.push_back({g.name, g.description, g.default_period_s, g.min_period_s, g.max_period_s});
   }
   for (int i = 0; i < control::kProtocolServos; ++i) {
-    l.min_angle_deg[i] = active_.servos[i].min_angle_rad * kDegPerRad;
-    l.max_angle_deg[i] = active_.servos[i].max_angle_rad * kDegPerRad;
+    const ServoCalibration e = effective(i);
+    l.min_angle_deg[i] = e.min_angle_rad * kDegPerRad;
+    l.max_angle_deg[i] = e.max_angle_rad * kDegPerRad;
   }
   return l;
 }
@@ -130,11 +133,18 @@ control::Reply CoreCommandHandler::execute(const control::Command& c) {
     case K::set: {
       const double now_rad = cache_.latest().commanded_angle_rad[c.servo - 1];
       const double target_rad = c.kind == K::jog ? now_rad + c.angle_deg / kDegPerRad : c.angle_deg / kDegPerRad;
+      // The core's joint limits are the effective ones: beyond them the chip could not follow.
       const ServoCalibration& cal = active_.servos[c.servo - 1];
-      if (target_rad < cal.min_angle_rad - 1e-12 || target_rad > cal.max_angle_rad + 1e-12) {
+      const ServoCalibration e = effective(c.servo - 1);
+      if (target_rad < e.min_angle_rad - 1e-12 || target_rad > e.max_angle_rad + 1e-12) {
         return {false, "servo " + std::to_string(c.servo) + " would reach " + control::format_value(target_rad * kDegPerRad) +
-                           " deg, outside its joint limits [" + control::format_value(cal.min_angle_rad * kDegPerRad) +
-                           ", " + control::format_value(cal.max_angle_rad * kDegPerRad) + "] deg"};
+                           " deg, outside what its calibration drives [" +
+                           control::format_value(e.min_angle_rad * kDegPerRad) + ", " +
+                           control::format_value(e.max_angle_rad * kDegPerRad) + "] deg (joint limits [" +
+                           control::format_value(cal.min_angle_rad * kDegPerRad) + ", " +
+                           control::format_value(cal.max_angle_rad * kDegPerRad) + "] deg within pulse limits [" +
+                           control::format_value(cal.min_pulse_us) + ", " + control::format_value(cal.max_pulse_us) +
+                           "] us, whole counts)"};
       }
       return run(Command::jog(c.servo, target_rad),
                  "servo " + std::to_string(c.servo) + " to " + control::format_value(target_rad * kDegPerRad) + " deg");
@@ -182,10 +192,18 @@ control::Reply CoreCommandHandler::calib_zero(int servo) {
                                      " (in use now; calib save writes it to the file)");
 }
 
+// The tables' limits and poses first (check_calibration_limits); the core gets the effective
+// calibration, active_ keeps the one given (what calib show and calib save see).
 control::Reply CoreCommandHandler::apply_calibration(const CalibrationSet& next, const std::string& ok_text) {
-  const control::Reply r = run(
-      [&](std::uint32_t* seq, char* err, std::size_t n) { return core_.post_calibration(next.servos.data(), seq, err, n); },
-      ok_text);
+  std::string why;
+  if (!validate_calibrations(next.servos.data(), &why) ||
+      !check_calibration_limits(tables_, next.servos.data(), period_us(), &why)) {
+    return {false, why};
+  }
+  ServoCalibration eff[kServos];
+  effective_calibrations(next.servos.data(), period_us(), eff);
+  const control::Reply r =
+      run([&](std::uint32_t* seq, char* err, std::size_t n) { return core_.post_calibration(eff, seq, err, n); }, ok_text);
   if (r.ok) active_ = next;
   return r;
 }

@@ -35,7 +35,10 @@ class StatusCache {
 // RtCore::post / post_calibration (lock-free rings) and waits for the loop's reply (one tick,
 // at most reply_timeout_ns), then for a snapshot newer than the reply so the next request reads
 // its own write. Joint-limit checks of set/jog and the calib zero arithmetic happen here, in the
-// calibration the core uses (active_, which follows only what the core took).
+// calibration the core uses (active_, which follows only what the core took). A calibration
+// from calib load / calib zero must pass check_calibration_limits against the tables; the core
+// is given their effective_calibrations (and must have been built with those of `active`), so
+// a commanded angle is always one the chip drives.
 class CoreCommandHandler final : public control::CommandHandler {
  public:
   CoreCommandHandler(RtCore& core, const tables::TableSet& tables, const CalibrationSet& active,
@@ -52,6 +55,10 @@ class CoreCommandHandler final : public control::CommandHandler {
   template <typename Post>
   control::Reply run(const Post& post, const std::string& ok_text);
   void wait_for_snapshot_after(std::int64_t tick_before);
+  // PWM period the core's output stage runs at (fixed once the driver is up).
+  double period_us() const { return core_.output().period_us(); }
+  // Servo index i's calibration in use, joint limits narrowed to what the chip drives.
+  ServoCalibration effective(int i) const { return effective_calibration(active_.servos[i], period_us()); }
   std::string status_json();
 
   RtCore& core_;

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "firmware/builtin_tables.h"
+#include "firmware/calibration_limits.h"
 #include "firmware/calibration_store.h"
 #include "firmware/command_handler.h"
 #include "firmware/config.h"
@@ -180,6 +181,13 @@ Inputs load_inputs(const std::string& config_path, const std::string& calibratio
   }
   hal::pca9685::Config pc{c.i2c.address, c.pwm.oscillator_hz, c.pwm.freq_hz};
   if (!hal::pca9685::Driver::validate(pc, &why)) throw StartupConfigError(config_path + ": pwm: " + why);
+  // The period the driver will run at: count windows and reachable angles depend on it.
+  std::uint8_t prescale = 0;
+  hal::pca9685::prescale_for(c.pwm.oscillator_hz, c.pwm.freq_hz, &prescale, &why);
+  const double period_us = 1e6 / hal::pca9685::actual_freq_hz(c.pwm.oscillator_hz, prescale);
+  if (!fw::check_calibration_limits(tables, in.calibration.servos.data(), period_us, &why)) {
+    throw StartupConfigError(calibration_path + ": " + why);
+  }
   return in;
 }
 
@@ -215,6 +223,13 @@ int run_daemon(const Inputs& in, const std::string& hal_kind, const std::string&
   sched_param other{};
   pthread_setschedparam(pthread_self(), SCHED_OTHER, &other);
 
+  // A calib save killed half-way (kill -9, power cut) left its temp file beside the file.
+  std::string stale_why;
+  for (const std::string& f : fw::remove_stale_temp_files(calibration_path, &stale_why)) {
+    log_line("removed " + f + ", left by an interrupted calib save");
+  }
+  if (!stale_why.empty()) log_line("looking for stale calibration temp files: " + stale_why);
+
   Backends hw = make_backends(hal_kind, cfg);
   hal::pca9685::Driver driver(*hw.bus, *hw.clock, {cfg.i2c.address, cfg.pwm.oscillator_hz, cfg.pwm.freq_hz});
   const hal::Status init = driver.init();
@@ -234,7 +249,10 @@ int run_daemon(const Inputs& in, const std::string& hal_kind, const std::string&
            ctl::format_value(driver.us_per_count()) + " us per count (" + hal_kind + " HAL)");
 
   fw::SafetyLines lines{hw.estop.get(), hw.power.get(), hw.led.get()};
-  fw::RtCore core(tables, in.calibration.servos.data(), driver, in.core, lines);
+  // The core's joint limits are the angles the chip really drives (firmware/calibration_limits.h).
+  fw::ServoCalibration effective[fw::kServos];
+  fw::effective_calibrations(in.calibration.servos.data(), driver.period_us(), effective);
+  fw::RtCore core(tables, effective, driver, in.core, lines);
   fw::Loop loop(*hw.clock, fw::LoopConfig{cfg.loop.rate_hz});
 
   fw::StatusCache cache;

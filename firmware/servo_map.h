@@ -42,7 +42,7 @@ void count_window(const ServoCalibration& cal, double period_us, long* lo, long*
 // The count window holds at least two counts: with none every count leaves the calibration,
 // with one the servo cannot move. On failure err (snprintf, no allocation) names the servo,
 // the pulse window in us and the size of one count, e.g. "servo 1: no whole PCA9685 count
-// lies in its pulse window [1500.00, 1501.00] us ...", short enough for a core Reply.
+// lies in its pulse window [1500.00, 1501.00] us ...", and the keys to widen.
 bool check_count_window(const ServoCalibration& cal, double period_us, char* err, std::size_t err_size);
 // `cal` with its joint limits narrowed to the angles of its count window's two ends: the
 // angles the chip really drives. Commanding inside them, the count means the commanded angle

@@ -59,11 +59,11 @@ static void joint_limits_beyond_the_description_are_refused(void**) {
   c.servos[0].min_angle_rad = -1.5;
   c.servos[0].max_angle_rad = 1.5;
   expect_refused(tables::builtin_table_set(), c.servos.data(),
-                 "servo 1: joint limits [-1.5, 1.5] rad ([-85.94, 85.94] deg) reach beyond the robot description's "
+                 "servo 1: joint limits min_angle_rad..max_angle_rad [-1.5, 1.5] rad ([-85.94, 85.94] deg) reach beyond the robot description's "
                  "[-0.523599, 0.523599] rad ([-30.00, 30.00] deg) (robot 9b95b06188daa610)");
   c = firmware::default_calibration();
   c.servos[4].min_angle_rad = -0.8;
-  expect_refused(tables::builtin_table_set(), c.servos.data(), "servo 5: joint limits [-0.8, 0.261799] rad");
+  expect_refused(tables::builtin_table_set(), c.servos.data(), "servo 5: joint limits min_angle_rad..max_angle_rad [-0.8, 0.261799] rad");
 }
 
 static void a_range_without_the_stand_pose_is_refused(void**) {
@@ -71,8 +71,9 @@ static void a_range_without_the_stand_pose_is_refused(void**) {
   c.servos[4].max_angle_rad = -0.5;
   expect_refused(tables::builtin_table_set(), c.servos.data(),
                  "servo 5: the stand pose needs -0.261799 rad (-15.00 deg), outside what its calibration drives: "
-                 "[-0.78477, -0.501147] rad ([-44.96, -28.71] deg), its joint limits [-0.785398, -0.5] rad within its "
-                 "pulse window [900, 2100] us in whole counts of 4.88 us; fix the calibration or the tables");
+                 "[-0.78477, -0.501147] rad ([-44.96, -28.71] deg), min_angle_rad..max_angle_rad [-0.785398, -0.5] rad "
+                 "within min_pulse_us..max_pulse_us [900, 2100] us in whole counts of 4.88 us; fix the calibration "
+                 "or the tables");
 }
 
 static void a_range_without_a_keyframe_or_sequence_pose_names_the_gait(void**) {

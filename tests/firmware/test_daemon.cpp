@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 
 #include <poll.h>
@@ -135,7 +136,11 @@ void builtin_tables_are_for_the_reference_robot_home_pose(void**) {
   const auto robot = crawl6::gait::load_robot_description(source_dir() + "/gait/robots/reference.json");
   const crawl6::tables::TableSet& t = crawl6::tables::builtin_table_set();
   assert_string_equal(t.robot_hash, robot.content_hash.c_str());
-  for (int i = 0; i < 6; ++i) assert_true(t.stand.angle_rad[i] == robot.standing_pose_rad[i]);
+  for (int i = 0; i < 6; ++i) {
+    assert_true(t.stand.angle_rad[i] == robot.standing_pose_rad[i]);
+    assert_true(t.limits.min_angle_rad[i] == robot.servos[i].min_angle_rad);
+    assert_true(t.limits.max_angle_rad[i] == robot.servos[i].max_angle_rad);
+  }
 }
 
 void check_config_accepts_the_shipped_files(void**) {
@@ -168,6 +173,57 @@ void bad_inputs_exit_78_with_the_file_and_key(void**) {
   expect_contains(io_test::slurp(log), "bad.toml: servo: has 1 tables, need exactly 6");
   assert_int_equal(run_to_exit({"--hal", "mujoco", "--check-config"}, log), 105);  // CLI11 ValidationError
   expect_contains(io_test::slurp(log), "--hal");
+}
+
+// The shipped config with `from` replaced by `to`.
+std::string config_with(const TempDir& d, const std::string& from, const std::string& to) {
+  const std::string path = config_file(d);
+  std::string text = io_test::slurp(path);
+  const std::size_t at = text.find(from);
+  assert_true(at != std::string::npos);
+  text.replace(at, from.size(), to);
+  std::ofstream(path) << text;
+  return path;
+}
+
+// The shipped calibration changed by `edit`, written to d/cal.toml.
+std::string calibration_with(const TempDir& d, const std::function<void(crawl6::firmware::CalibrationSet&)>& edit) {
+  crawl6::firmware::CalibrationSet c = crawl6::firmware::default_calibration();
+  edit(c);
+  const std::string path = d.path + "/cal.toml";
+  std::ofstream(path) << crawl6::firmware::format_calibration(c);
+  return path;
+}
+
+// What a calibration may not ask, refused at start-up (exit 78) naming file, servo and key:
+// no whole count in its window, limits beyond the description's, a range without the stand
+// pose; a FIFO or /dev/zero as the file; an i2c device outside /dev/; a huge line offset.
+void calibrations_and_paths_the_daemon_cannot_use_exit_78(void**) {
+  TempDir d;
+  const std::string log = d.path + "/log";
+  const std::string cfg = config_file(d);
+  const auto check = [&](const std::string& config, const std::string& cal, const std::string& want) {
+    assert_int_equal(run_to_exit({"--config", config, "--calibration", cal, "--check-config"}, log), 78);
+    expect_contains(io_test::slurp(log), want);
+  };
+  using Set = crawl6::firmware::CalibrationSet;
+  std::string cal = calibration_with(d, [](Set& c) { c.servos[0].min_pulse_us = 1500, c.servos[0].max_pulse_us = 1501; });
+  check(cfg, cal, "crawl6d: " + cal + ": servo 1: no whole PCA9685 count lies in its pulse window [1500.00, 1501.00] us");
+  cal = calibration_with(d, [](Set& c) { c.servos[1].min_angle_rad = -0.0005, c.servos[1].max_angle_rad = 0.0005; });
+  check(cfg, cal, cal + ": servo 2: no whole PCA9685 count lies in its pulse window [1499.68, 1500.32] us");
+  cal = calibration_with(d, [](Set& c) { c.servos[4].max_angle_rad = -0.5; });
+  check(cfg, cal, cal + ": servo 5: the stand pose needs -0.261799 rad (-15.00 deg), outside what its calibration drives");
+  cal = calibration_with(d, [](Set& c) { c.servos[0].min_angle_rad = -1.5, c.servos[0].max_angle_rad = 1.5; });
+  check(cfg, cal, cal + ": servo 1: joint limits min_angle_rad..max_angle_rad [-1.5, 1.5] rad");
+  const std::string fifo = d.path + "/fifo.toml";
+  assert_int_equal(mkfifo(fifo.c_str(), 0600), 0);
+  check(cfg, fifo, fifo + ": is a FIFO, not a regular file");
+  check(cfg, "/dev/zero", "/dev/zero: is a character device, not a regular file");
+  const std::string shipped = source_dir() + "/firmware/etc/calibration.toml";
+  check(config_with(d, "device = \"/dev/i2c-2\"", "device = \"/dev/../etc/passwd\""), shipped,
+        "crawl6d.toml: i2c.device: \"/dev/../etc/passwd\" leads to \"/etc/passwd\", outside /dev/");
+  check(config_with(d, "line = \"P9_12\"", "line = \"99999999999999999999\""), shipped,
+        "crawl6d.toml: gpio.estop.line: offset 99999999999999999999 is outside [0, 65535]");
 }
 
 void runs_on_sim_serves_commands_and_stops_on_sigterm(void**) {
@@ -209,7 +265,10 @@ void runs_on_sim_serves_commands_and_stops_on_sigterm(void**) {
   for (std::size_t i = 0; i < tables.gait_count; ++i) known += (i ? ", " : "") + std::string(tables.gaits[i]->name);
   assert_string_equal(request(sock, "walk no_such_gait").c_str(),
                       ("ERR walk: unknown gait 'no_such_gait' (known: " + (known.empty() ? "none" : known) + ")").c_str());
-  assert_string_equal(request(sock, "set 5 20").c_str(), "ERR set: angle 20 is outside [-44.99999, 14.99998] deg for servo 5");
+  // Servo 5's limits are what the chip drives: its joint limits [-45, 15] deg in whole counts.
+  // 14.9 deg would be clamped to 14.77 on the chip while status said 14.9.
+  assert_string_equal(request(sock, "set 5 20").c_str(), "ERR set: angle 20 is outside [-44.96398, 14.76719] deg for servo 5");
+  assert_string_equal(request(sock, "set 5 14.9").c_str(), "ERR set: angle 14.9 is outside [-44.96398, 14.76719] deg for servo 5");
   assert_string_equal(request(sock, "calib zero 3").substr(0, 3).c_str(), "OK ");
   assert_string_equal(request(sock, "set 3 10").c_str(), "OK servo 3 to 10 deg");
   // Moves are slew-limited: wait until servo 3 arrives, then jog relative to it.
@@ -395,6 +454,47 @@ void relax_hold_and_live_calibration_over_the_socket(void**) {
   assert_int_equal(wait_exit(pid, 5000), 0);
 }
 
+// calib load checks what the start-up checks; a save killed half-way leaves a temp file that
+// the next start removes.
+void live_calibration_is_checked_like_the_start_and_stale_temps_go(void**) {
+  TempDir d;
+  const std::string sock = d.path + "/control.sock";
+  const std::string cal = d.path + "/calibration.toml";
+  const pid_t dead = fork();
+  if (dead == 0) _exit(0);
+  waitpid(dead, nullptr, 0);
+  const std::string stale = d.path + "/.calibration.toml.tmp-" + std::to_string(dead);
+  std::ofstream(stale) << "[[servo]]\nservo = 1\nchan";
+  const pid_t pid = start_sim_daemon(d, sock);
+  assert_true(access(stale.c_str(), F_OK) != 0);
+  expect_contains(io_test::slurp(d.path + "/log"), "removed " + stale + ", left by an interrupted calib save");
+  assert_string_equal(request(sock, "stand").c_str(), "OK standing");
+  wait_status(sock, [](const nlohmann::json& j) { return j["stage"] == "hold"; }, "stood still");
+  const std::string shown = request(sock, "calib show");
+
+  crawl6::firmware::CalibrationSet next = crawl6::firmware::default_calibration();
+  next.servos[4].max_angle_rad = -0.5;
+  std::string why;
+  assert_true(crawl6::firmware::save_calibration(cal, next, &why));
+  const std::string r = request(sock, "calib load");
+  expect_contains(r, "ERR calib load: " + cal + ": servo 5: the stand pose needs -0.261799 rad (-15.00 deg), outside "
+                     "what its calibration drives");
+  expect_contains(r, "(the calibration in use is unchanged)");
+  next = crawl6::firmware::default_calibration();
+  next.servos[0].min_pulse_us = 1500;
+  next.servos[0].max_pulse_us = 1501;
+  assert_true(crawl6::firmware::save_calibration(cal, next, &why));
+  expect_contains(request(sock, "calib load"),
+                  "ERR calib load: " + cal + ": servo 1: no whole PCA9685 count lies in its pulse window [1500.00, 1501.00] us");
+  assert_int_equal(unlink(cal.c_str()), 0);
+  assert_int_equal(mkfifo(cal.c_str(), 0600), 0);
+  assert_string_equal(request(sock, "calib load").c_str(),
+                      ("ERR calib load: " + cal + ": is a FIFO, not a regular file (the calibration in use is unchanged)").c_str());
+  assert_string_equal(request(sock, "calib show").c_str(), shown.c_str());
+  kill(pid, SIGTERM);
+  assert_int_equal(wait_exit(pid, 5000), 0);
+}
+
 void a_second_daemon_on_the_same_socket_refuses_to_start(void**) {
   TempDir d;
   const std::string sock = d.path + "/control.sock";
@@ -483,9 +583,11 @@ int main() {
       cmocka_unit_test_teardown(builtin_tables_are_for_the_reference_robot_home_pose, kill_leftover_daemons),
       cmocka_unit_test_teardown(check_config_accepts_the_shipped_files, kill_leftover_daemons),
       cmocka_unit_test_teardown(bad_inputs_exit_78_with_the_file_and_key, kill_leftover_daemons),
+      cmocka_unit_test_teardown(calibrations_and_paths_the_daemon_cannot_use_exit_78, kill_leftover_daemons),
       cmocka_unit_test_teardown(runs_on_sim_serves_commands_and_stops_on_sigterm, kill_leftover_daemons),
       cmocka_unit_test_teardown(period_changes_while_walking_and_is_refused_otherwise, kill_leftover_daemons),
       cmocka_unit_test_teardown(relax_hold_and_live_calibration_over_the_socket, kill_leftover_daemons),
+      cmocka_unit_test_teardown(live_calibration_is_checked_like_the_start_and_stale_temps_go, kill_leftover_daemons),
       cmocka_unit_test_teardown(a_second_daemon_on_the_same_socket_refuses_to_start, kill_leftover_daemons),
       cmocka_unit_test_teardown(injected_nacks_take_the_shutdown_path_and_show_in_status, kill_leftover_daemons),
       cmocka_unit_test_teardown(linux_hal_refuses_a_bus_locked_by_another_process, kill_leftover_daemons),
