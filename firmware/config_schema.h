@@ -82,6 +82,9 @@ inline constexpr Param kMotionStopTimeoutS =
     number("motion.stop_timeout_s", 30, 1, 120, "s", "SIGTERM: time allowed to reach a transition point before outputs off");
 inline constexpr double kStopMarginS = 5.0;
 // --- [gpio.*] (libgpiod lines; all optional) ---
+// Offsets given as numbers: the kernel counts a chip's lines in 16 bits (struct gpio_chip's
+// ngpio), so a larger one is a typo.
+inline constexpr unsigned long kMaxGpioLineOffset = 65535;
 inline constexpr Param kEstopEnabled = boolean("gpio.estop.enabled", false, "e-stop input fitted");
 inline constexpr Param kEstopChip = string("gpio.estop.chip", "", "gpiochip name or /dev path (required when enabled)");
 inline constexpr Param kEstopLine = string("gpio.estop.line", "", "line name or offset (required when enabled)");
