@@ -42,7 +42,7 @@ sockaddr_un make_address(const std::string& path) {
 
 void check_path_length(const std::string& path) {
   if (path.empty() || path.size() > kMaxPathBytes) {
-    throw std::runtime_error("control socket path \"" + path + "\" is " + std::to_string(path.size()) +
+    throw ControlSocketSetupError("control socket path \"" + path + "\" is " + std::to_string(path.size()) +
                              " bytes, allowed 1.." + std::to_string(kMaxPathBytes));
   }
 }
@@ -61,7 +61,7 @@ void clear_stale_socket(const std::string& path, const sockaddr_un& addr) {
     throw std::runtime_error(sys_error("control socket " + path));
   }
   if (!S_ISSOCK(st.st_mode)) {
-    throw std::runtime_error("control socket " + path + ": exists and is not a socket (remove it or pick another path)");
+    throw ControlSocketSetupError("control socket " + path + ": exists and is not a socket (remove it or pick another path)");
   }
   const int probe = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
   if (probe < 0) throw std::runtime_error(sys_error("control socket probe"));
@@ -152,7 +152,7 @@ ControlServer::ControlServer(const ControlSocketOptions& options, LineHandler& h
     if (listen_fd_ < 0) throw std::runtime_error(sys_error("control socket"));
     if (::bind(listen_fd_, reinterpret_cast<const sockaddr*>(&staged), sizeof staged) != 0) {
       if (errno == ENOENT) {
-        throw std::runtime_error("control socket " + options_.path + ": directory " + parent_dir(options_.path) +
+        throw ControlSocketSetupError("control socket " + options_.path + ": directory " + parent_dir(options_.path) +
                                  " does not exist (systemd creates it with RuntimeDirectory=crawl6)");
       }
       throw std::runtime_error(sys_error("control socket " + options_.path + ": bind"));
@@ -172,8 +172,11 @@ ControlServer::ControlServer(const ControlSocketOptions& options, LineHandler& h
                    "' does not exist, socket keeps the daemon's group (create it: groupadd --system " +
                    options_.group + ")";
       } else if (::chown(staging.c_str(), static_cast<uid_t>(-1), found->gr_gid) != 0) {
-        throw std::runtime_error(sys_error("control socket " + options_.path + ": chown to group '" +
-                                           options_.group + "'"));
+        // EPERM: the daemon's user is not in that group. A restart cannot fix it: the config
+        // (control.socket_group) or the user's groups must change.
+        throw ControlSocketSetupError(sys_error("control socket " + options_.path + ": chown to group '" +
+                                                options_.group + "'") +
+                                      " (is the daemon's user a member of it?)");
       }
     }
     if (::listen(listen_fd_, 16) != 0) throw std::runtime_error(sys_error("control socket " + options_.path + ": listen"));

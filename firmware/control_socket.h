@@ -21,6 +21,7 @@
 #include <cstddef>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <thread>
@@ -37,6 +38,13 @@ class LineHandler {
   virtual std::string too_long_reply(std::size_t max_line_bytes) = 0;
   // Lines served first and on the reserved slots (default: the protocol's stop and off).
   virtual bool is_urgent(std::string_view line);
+};
+
+// A start-up failure that only a change of config or system setup can fix (path too long, not
+// a socket, directory missing, group the user may not chown to): crawl6d exits 78 on it so
+// systemd does not restart it in a loop (the unit's RestartPreventExitStatus=78).
+struct ControlSocketSetupError : std::runtime_error {
+  using std::runtime_error::runtime_error;
 };
 
 struct ControlSocketOptions {

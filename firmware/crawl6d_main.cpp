@@ -15,6 +15,7 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <csignal>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -191,6 +192,31 @@ Inputs load_inputs(const std::string& config_path, const std::string& calibratio
   return in;
 }
 
+// Every signal whose default action would end the daemon without a park: SIGTERM's path for
+// all of them (park at the next transition point, outputs off, socket removed), so no signal
+// leaves the chip driving. SIGHUP is taken too, but only logged: crawl6d rereads nothing on it
+// (`calib load` over the socket reloads the calibration; a config change needs a restart).
+// Crash signals (SEGV, BUS, ILL, FPE, ABRT) are not caught here: the unit's ExecStopPost turns
+// the outputs off after any death.
+constexpr int kParkSignals[] = {SIGTERM, SIGINT,    SIGQUIT, SIGUSR1, SIGUSR2, SIGALRM,  SIGVTALRM,
+                                SIGPROF, SIGXCPU,   SIGXFSZ, SIGPWR,  SIGIO,   SIGSTKFLT};
+
+// Blocks them (before any thread exists, so all threads inherit the mask) and returns the
+// signalfd that delivers them to the main loop. SIGPIPE (a client gone mid-reply) and the
+// terminal stop signals are ignored: the socket code handles EPIPE, a daemon has no terminal.
+int take_signals() {
+  sigset_t sigs;
+  sigemptyset(&sigs);
+  for (int s : kParkSignals) sigaddset(&sigs, s);
+  sigaddset(&sigs, SIGHUP);
+  for (int s = SIGRTMIN; s <= SIGRTMAX; ++s) sigaddset(&sigs, s);
+  pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
+  for (int s : {SIGPIPE, SIGTSTP, SIGTTIN, SIGTTOU}) std::signal(s, SIG_IGN);
+  const int fd = signalfd(-1, &sigs, SFD_CLOEXEC | SFD_NONBLOCK);
+  if (fd < 0) throw std::runtime_error(std::string("signalfd: ") + std::strerror(errno));
+  return fd;
+}
+
 // The loop thread body: real-time priority for this thread only, then the fixed-rate loop.
 struct LoopThread {
   std::atomic<bool> done{false};
@@ -208,15 +234,7 @@ int run_daemon(const Inputs& in, const std::string& hal_kind, const std::string&
   const fw::DaemonConfig& cfg = in.config;
   const crawl6::tables::TableSet& tables = crawl6::tables::builtin_table_set();
 
-  // Signals go to the signalfd only: block them before any thread exists so all inherit it.
-  sigset_t sigs;
-  sigemptyset(&sigs);
-  sigaddset(&sigs, SIGTERM);
-  sigaddset(&sigs, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
-  const int sig_fd = signalfd(-1, &sigs, SFD_CLOEXEC | SFD_NONBLOCK);
-  if (sig_fd < 0) throw std::runtime_error(std::string("signalfd: ") + std::strerror(errno));
-
+  const int sig_fd = take_signals();
   // systemd's CPUSchedulingPolicy=fifo applies to the whole process; only the loop thread
   // should keep it, so the others drop to SCHED_OTHER (always permitted) and the loop thread
   // asks for FIFO again (permitted by LimitRTPRIO).
@@ -291,7 +309,14 @@ int run_daemon(const Inputs& in, const std::string& hal_kind, const std::string&
     if (p.revents & POLLIN) {
       signalfd_siginfo si{};
       while (::read(sig_fd, &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
-        if (!terminating) {
+        if (si.ssi_signo == SIGHUP) {
+          log_line("Hangup: ignored (crawl6d rereads nothing on SIGHUP; send calib load to reload the calibration, "
+                   "restart for a config change)");
+          continue;
+        }
+        if (terminating) {
+          log_line(std::string(strsignal(static_cast<int>(si.ssi_signo))) + ": already stopping");
+        } else {
           terminating = true;
           log_line(std::string(strsignal(static_cast<int>(si.ssi_signo))) +
                    ": stopping at the next transition point, then outputs off");
@@ -389,6 +414,9 @@ int main(int argc, char** argv) {
   log_line(fw::summarize(in.config));
   try {
     return run_daemon(in, hal_kind, calibration_path, !no_realtime, sim_faults);
+  } catch (const ctl::ControlSocketSetupError& e) {
+    log_line(e.what());
+    return kExitConfig;
   } catch (const std::exception& e) {
     log_line(e.what());
     return 1;

@@ -321,6 +321,7 @@ void bench_loop(double seconds) {
   test::CoreRig rig;
   firmware::CoreConfig cfg;
   cfg.safety.missed_deadline_limit = 1000;  // measure, do not shut down, on a loaded host
+  cfg.safety.overrun_window_limit = 1000;
   firmware::RtCore core(f.set, rig.cal, rig.driver, cfg, firmware::SafetyLines{});
   const firmware::RealtimeReport rt = firmware::request_realtime(50, true);
   hal::LinuxClock clock;

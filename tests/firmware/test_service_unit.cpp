@@ -46,6 +46,10 @@ std::string value_of(const std::string& key) {
 }
 
 // Runs a shell command, returns its combined output; *rc gets the exit status.
+void expect_contains(const std::string& text, const std::string& part) {
+  if (text.find(part) == std::string::npos) fail_msg("\"%s\" does not contain \"%s\"", text.c_str(), part.c_str());
+}
+
 std::string run(const std::string& cmd, int* rc) {
   std::string out;
   FILE* p = popen((cmd + " 2>&1").c_str(), "r");
@@ -64,6 +68,9 @@ std::string write_unit(const TempDir& d, const std::string& text, const std::str
   const std::size_t at = t.find("ExecStart=" + installed);
   if (at == std::string::npos) fail_msg("ExecStart=%s not found", installed.c_str());
   t.replace(at + 10, installed.size(), CRAWL6D_PATH);
+  const std::string ctl = "/usr/bin/crawl6ctl";
+  const std::size_t post = t.find("ExecStopPost=" + ctl);
+  if (post != std::string::npos) t.replace(post + 13, ctl.size(), CRAWL6CTL_PATH);
   const std::string path = d.path + "/" + name;
   std::ofstream(path) << t;
   return path;
@@ -113,6 +120,31 @@ void priorities_and_timeouts_fit_the_daemon(void**) {
                                         .c_str());
 }
 
+// After any end of crawl6d the unit turns every channel off with crawl6ctl --direct on the
+// config's bus. Run here as written (against a config whose i2c.device is a plain file, as no
+// I2C bus exists on the test host), it must get as far as the bus: exit 4 naming that device,
+// not a usage error (2) nor a wrong device.
+void exec_stop_post_turns_the_outputs_off_through_crawl6ctl_direct(void**) {
+  const std::string post = value_of("ExecStopPost");
+  expect_contains(post, "/usr/bin/crawl6ctl --direct --config /etc/crawl6/crawl6d.toml off");
+  TempDir d;
+  const std::string fake_bus = "/dev/shm/crawl6-unit-bus-" + std::to_string(getpid());
+  std::ofstream(fake_bus) << "";
+  std::string cfg = io_test::slurp(io_test::source_dir() + "/firmware/etc/crawl6d.toml");
+  cfg.replace(cfg.find("device = \"/dev/i2c-2\""), std::string("device = \"/dev/i2c-2\"").size(),
+              "device = \"" + fake_bus + "\"");
+  std::ofstream(d.path + "/crawl6d.toml") << cfg;
+  std::string cmd = post;
+  cmd.replace(cmd.find("/usr/bin/crawl6ctl"), std::string("/usr/bin/crawl6ctl").size(), CRAWL6CTL_PATH);
+  cmd.replace(cmd.find("/etc/crawl6/crawl6d.toml"), std::string("/etc/crawl6/crawl6d.toml").size(),
+              d.path + "/crawl6d.toml");
+  int rc = -1;
+  const std::string out = run(cmd + " --socket " + d.path + "/none.sock 2>&1", &rc);
+  ::unlink(fake_bus.c_str());
+  assert_int_equal(rc, 4);
+  expect_contains(out, fake_bus);
+}
+
 void systemd_analyze_verify_is_clean(void**) {
   TempDir d;
   int rc = -1;
@@ -137,6 +169,7 @@ int main() {
   const CMUnitTest tests[] = {
       cmocka_unit_test(has_every_required_directive),
       cmocka_unit_test(priorities_and_timeouts_fit_the_daemon),
+      cmocka_unit_test(exec_stop_post_turns_the_outputs_off_through_crawl6ctl_direct),
       cmocka_unit_test(systemd_analyze_verify_is_clean),
       cmocka_unit_test(systemd_analyze_verify_reports_a_typo),
   };

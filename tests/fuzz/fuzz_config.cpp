@@ -52,6 +52,8 @@ std::string to_toml(const DaemonConfig& c) {
          format_round_trip(c.pwm.oscillator_hz) + "\nfreq_hz = " + format_round_trip(c.pwm.freq_hz) +
          "\n[loop]\nrate_hz = " + format_round_trip(c.loop.rate_hz) +
          "\noverrun_streak_limit = " + std::to_string(c.loop.overrun_streak_limit) +
+         "\noverrun_window_limit = " + std::to_string(c.loop.overrun_window_limit) +
+         "\noverrun_window_s = " + format_round_trip(c.loop.overrun_window_s) +
          "\nrt_priority = " + std::to_string(c.loop.rt_priority) + "\n[motion]\ndeadband_deg = " +
          format_round_trip(c.motion.deadband_deg) + "\ndeadband_steps = \"" + to_string(c.motion.deadband_steps) +
          "\"\nslew_limit_deg_per_tick = " + format_round_trip(c.motion.slew_limit_deg_per_tick) +
@@ -76,6 +78,7 @@ bool same(const DaemonConfig& a, const DaemonConfig& b) {
   return a.i2c.device == b.i2c.device && a.i2c.address == b.i2c.address && a.i2c.retry_budget == b.i2c.retry_budget &&
          a.pwm.oscillator_hz == b.pwm.oscillator_hz && a.pwm.freq_hz == b.pwm.freq_hz &&
          a.loop.rate_hz == b.loop.rate_hz && a.loop.overrun_streak_limit == b.loop.overrun_streak_limit &&
+         a.loop.overrun_window_limit == b.loop.overrun_window_limit && a.loop.overrun_window_s == b.loop.overrun_window_s &&
          a.loop.rt_priority == b.loop.rt_priority && a.motion.deadband_deg == b.motion.deadband_deg &&
          a.motion.deadband_steps == b.motion.deadband_steps &&
          a.motion.slew_limit_deg_per_tick == b.motion.slew_limit_deg_per_tick &&
@@ -107,6 +110,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       {&sc::kPwmFreqHz, c.pwm.freq_hz},
       {&sc::kLoopRateHz, c.loop.rate_hz},
       {&sc::kLoopOverrunLimit, c.loop.overrun_streak_limit},
+      {&sc::kLoopOverrunWindowLimit, c.loop.overrun_window_limit},
+      {&sc::kLoopOverrunWindowS, c.loop.overrun_window_s},
       {&sc::kLoopRtPriority, c.loop.rt_priority},
       {&sc::kMotionDeadbandDeg, c.motion.deadband_deg},
       {&sc::kMotionSlewDegPerTick, c.motion.slew_limit_deg_per_tick},

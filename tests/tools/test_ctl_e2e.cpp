@@ -39,7 +39,19 @@ namespace {
 class Daemon {
  public:
   explicit Daemon(const TempDir& dir) : socket_(dir.file("control.sock")), calibration_(dir.file("calibration.toml")) {
-    const std::string config = std::string(std::getenv("CRAWL6_SOURCE_DIR")) + "/firmware/etc/crawl6d.toml";
+    // The shipped file, with the overrun limits out of reach: the test shares 2 cores with
+    // builds and sanitizers, and late ticks are test_rt_core's subject, not this one's.
+    std::string cfg_text;
+    {
+      std::ifstream in(std::string(std::getenv("CRAWL6_SOURCE_DIR")) + "/firmware/etc/crawl6d.toml");
+      cfg_text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    for (const std::string key : {"overrun_streak_limit = ", "overrun_window_limit = "}) {
+      const std::size_t at = cfg_text.find(key);
+      if (at != std::string::npos) cfg_text.replace(at + key.size(), cfg_text.find(' ', at + key.size()) - at - key.size(), "1000");
+    }
+    const std::string config = dir.file("crawl6d.toml");
+    std::ofstream(config) << cfg_text;
     log_ = dir.file("crawl6d.log");
     pid_ = ::fork();
     if (pid_ == 0) {

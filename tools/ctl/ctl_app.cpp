@@ -227,8 +227,10 @@ int run_ctl(const std::vector<std::string>& args, std::ostream& out, std::ostrea
                "drive the PCA9685 directly for bring-up, without crawl6d (refused while crawl6d runs or holds "
                "the bus)");
   DirectOptions& d = s.direct_options;
-  app.add_option("--i2c", d.i2c_device, "--direct: I2C device of the Servo pHAT")->capture_default_str();
-  app.add_option("--address", d.address, "--direct: PCA9685 7-bit address")
+  auto* i2c_opt = app.add_option("--i2c", d.i2c_device,
+                                 "--direct: I2C device of the Servo pHAT (default: the config's i2c.device)")
+                      ->capture_default_str();
+  auto* address_opt = app.add_option("--address", d.address, "--direct: PCA9685 7-bit address (default: the config's i2c.address)")
       ->check(CLI::Range(0x08, 0x77))
       ->default_str("0x40");
   auto* config_opt = app.add_option("--config", d.config_path, "--direct: daemon config (PWM frequency, oscillator)")
@@ -350,6 +352,8 @@ int run_ctl(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     return rc == 0 ? kExitOk : kExitUsage;
   }
   d.config_given = config_opt->count() > 0;
+  d.i2c_given = i2c_opt->count() > 0;
+  d.address_given = address_opt->count() > 0;
 
   try {
     return action();

@@ -36,6 +36,10 @@ class Transport {
 struct DirectOptions {
   std::string i2c_device = "/dev/i2c-2";
   unsigned address = 0x40;
+  // --i2c / --address on the command line; otherwise the daemon config's i2c.device and
+  // i2c.address apply when that file exists (so the unit's ExecStopPost hits the same chip).
+  bool i2c_given = false;
+  bool address_given = false;
   std::string config_path = "/etc/crawl6/crawl6d.toml";  // PWM frequency and oscillator trim
   bool config_given = false;  // --config on the command line: a missing file is then an error
   std::string calibration_path = "/var/lib/crawl6/calibration.toml";

@@ -267,6 +267,21 @@ void refuse_if_daemon_answers(const std::string& socket_path) {
   }
 }
 
+DirectOptions with_config_bus(const DirectOptions& o) {
+  DirectOptions out = o;
+  if (o.i2c_given && o.address_given) return out;
+  struct stat st {};
+  if (!o.config_given && ::stat(o.config_path.c_str(), &st) != 0) return out;
+  try {
+    const firmware::DaemonConfig cfg = firmware::load_daemon_config(o.config_path);
+    if (!o.i2c_given) out.i2c_device = cfg.i2c.device;
+    if (!o.address_given) out.address = cfg.i2c.address;
+  } catch (const firmware::ConfigError& e) {
+    throw HardwareError(e.what());
+  }
+  return out;
+}
+
 DirectSetup load_direct_setup(const DirectOptions& o) {
   DirectSetup setup;
   setup.chip.address = static_cast<std::uint8_t>(o.address);
@@ -288,7 +303,8 @@ DirectSetup load_direct_setup(const DirectOptions& o) {
   return setup;
 }
 
-std::unique_ptr<Transport> open_linux_direct(const DirectOptions& o) {
+std::unique_ptr<Transport> open_linux_direct(const DirectOptions& given) {
+  const DirectOptions o = with_config_bus(given);
   // A daemon that answers on its socket owns the servos even if it has not locked the bus.
   refuse_if_daemon_answers(o.socket_path);
   hal::BusLock lock = lock_i2c_device(o.i2c_device);

@@ -55,6 +55,8 @@ class DirectExecutor final : public Transport {
 void refuse_if_daemon_answers(const std::string& socket_path);
 // 2. flock(LOCK_EX | LOCK_NB) on the i2c-dev node (hal::BusLock); returns the held lock.
 hal::BusLock lock_i2c_device(const std::string& device);
+// 0. The bus and address: the command line's, else the daemon config's (when it exists).
+DirectOptions with_config_bus(const DirectOptions& options);
 // 3. PWM settings from the daemon config (when present or given) and the calibration file
 // (defaults before the first save).
 DirectSetup load_direct_setup(const DirectOptions& options);
