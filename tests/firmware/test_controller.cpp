@@ -137,6 +137,18 @@ static void a_walk_of_n_cycles_exits_and_ends_standing_exactly(void**) {
   assert_true(t >= 298 && t <= 303);
 }
 
+// walk G while G is stopping is not "already walking G": G is walked again after the stop.
+static void walking_the_gait_that_is_stopping_walks_it_again_after_the_stop(void**) {
+  Bench b;
+  b.to_cycle("wave", 2.0);
+  assert_true(b.ok(Command::simple(CommandKind::stop)));
+  assert_true(b.c.state() == State::stopping);
+  if (!b.ok(Command::walk("wave", 2.0))) fail_msg("walk wave while stopping wave refused: %s", b.err);
+  assert_true(b.run_until([&] { return b.c.stage() == Stage::exit; }, 2000) >= 0);  // the stop runs on
+  assert_true(b.run_until([&] { return b.c.state() == State::walking && b.c.stage() == Stage::cycle; }, 2000) >= 0);
+  assert_string_equal(b.c.gait_name(), "wave");
+}
+
 static void stop_always_ends_on_a_transition_point_that_has_an_exit(void**) {
   // Fuzz the moment of the stop over two cycles in uneven steps.
   for (int wait = 0; wait < 200; wait += 7) {
@@ -528,6 +540,7 @@ int main() {
       cmocka_unit_test(walking_plays_entry_then_the_table_at_the_requested_period),
       cmocka_unit_test(a_walk_of_n_cycles_exits_and_ends_standing_exactly),
       cmocka_unit_test(stop_always_ends_on_a_transition_point_that_has_an_exit),
+      cmocka_unit_test(walking_the_gait_that_is_stopping_walks_it_again_after_the_stop),
       cmocka_unit_test(entry_and_exit_join_the_cycle_without_a_velocity_jump),
       cmocka_unit_test(stop_during_entry_finishes_it_then_exits),
       cmocka_unit_test(walking_another_gait_switches_through_the_stand_pose),
