@@ -179,7 +179,7 @@ bool Controller::check(const Command& c, char* err, std::size_t n) const {
         return reject(err, n, "walk %s: period_s %.12g outside the gait's range [%g, %g] s", gt.name, p, gt.min_period_s,
                       gt.max_period_s);
       }
-      const double need = std::max(max_rate_cycle_[gi] / p, max_rate_seq_[gi] * gt.default_period_s / p);
+      const double need = slew_needed_rad_per_s(gi, p);
       if (need > config_.max_slew_rad_per_s) {
         return reject(err, n, "walk %s: period_s %g needs %.3g rad/s, above max_slew_rad_per_s %g (use a longer period)",
                       gt.name, p, need, config_.max_slew_rad_per_s);
@@ -212,126 +212,154 @@ bool Controller::check(const Command& c, char* err, std::size_t n) const {
   return reject(err, n, "unknown command kind %d", static_cast<int>(c.kind));
 }
 
+double Controller::slew_needed_rad_per_s(int gait, double period_s) const {
+  const tables::GaitTable& gt = *tables_.gaits[gait];
+  return std::max(max_rate_cycle_[gait] / period_s, max_rate_seq_[gait] * gt.default_period_s / period_s);
+}
+
+bool Controller::resolve_jog(const Command& c, double* angle_rad, char* err, std::size_t n) const {
+  const std::size_t j = static_cast<std::size_t>(c.servo - 1);
+  double a = c.angle_rad;
+  if (c.relative) a += state_ == State::jog ? target_[j] : cmd_[j];
+  if (!(a >= config_.min_angle_rad[j] - 1e-12 && a <= config_.max_angle_rad[j] + 1e-12)) {
+    if (c.relative) {
+      return reject(err, n, "jog: servo %d would reach %.6g deg, outside its joint limits [%.6g, %.6g] deg", c.servo,
+                    a * kDegPerRad, config_.min_angle_rad[j] * kDegPerRad, config_.max_angle_rad[j] * kDegPerRad);
+    }
+    return reject(err, n, "jog: servo %d angle %g rad beyond its joint limits [%g, %g] rad", c.servo, c.angle_rad,
+                  config_.min_angle_rad[j], config_.max_angle_rad[j]);
+  }
+  *angle_rad = std::clamp(a, config_.min_angle_rad[j], config_.max_angle_rad[j]);
+  return true;
+}
+
 bool Controller::apply(const Command& c, char* err, std::size_t n) {
   if (!check(c, err, n)) return false;
-  double jog_rad = c.angle_rad;
-  if (c.kind == CommandKind::jog) {
-    const std::size_t j = static_cast<std::size_t>(c.servo - 1);
-    if (c.relative) jog_rad += state_ == State::jog ? target_[j] : cmd_[j];
-    if (!(jog_rad >= config_.min_angle_rad[j] - 1e-12 && jog_rad <= config_.max_angle_rad[j] + 1e-12)) {
-      if (c.relative) {
-        return reject(err, n, "jog: servo %d would reach %.6g deg, outside its joint limits [%.6g, %.6g] deg", c.servo,
-                      jog_rad * kDegPerRad, config_.min_angle_rad[j] * kDegPerRad, config_.max_angle_rad[j] * kDegPerRad);
-      }
-      return reject(err, n, "jog: servo %d angle %g rad beyond its joint limits [%g, %g] rad", c.servo, c.angle_rad,
-                    config_.min_angle_rad[j], config_.max_angle_rad[j]);
-    }
-    jog_rad = std::clamp(jog_rad, config_.min_angle_rad[j], config_.max_angle_rad[j]);
-  }
-  const char* name = to_string(c.kind);
-  const char* st = to_string(state_);
   if (state_ == State::fault && c.kind != CommandKind::off && c.kind != CommandKind::reset) {
-    return reject(err, n, "%s: not allowed in state fault (send reset or off first)", name);
+    return reject(err, n, "%s: not allowed in state fault (send reset or off first)", to_string(c.kind));
   }
   switch (c.kind) {
     case CommandKind::off:
-    case CommandKind::reset:
-      if (c.kind == CommandKind::reset && state_ != State::fault) {
-        return reject(err, n, "reset: only allowed in state fault (state is %s)", st);
-      }
-      state_ = State::off;
-      stage_ = Stage::none;
-      gait_ = -1;
-      pending_.valid = false;
-      clear_relaxed();
-      parked_ = parking_;
-      return true;
-    case CommandKind::stand:
-      if (state_ == State::walking || state_ == State::stopping) {
-        return reject(err, n, "stand: not allowed in state %s (send stop)", st);
-      }
-      if (state_ != State::standing) go_standing_ramp();
-      return true;
-    case CommandKind::walk: {
-      const int gi = tables::find_gait(tables_, c.gait);
-      const double period = (c.period_s == 0.0) ? tables_.gaits[gi]->default_period_s : c.period_s;
-      if (state_ == State::standing) {
-        start_walk(gi, period, c.cycles);
-        return true;
-      }
-      if (state_ == State::walking || state_ == State::stopping) {
-        // Switch through the stand pose: stop at the next transition point with an exit,
-        // exit to standing, then enter the new gait.
-        if (parking_) return reject(err, n, "walk: not allowed while shutting down");
-        if (gi == gait_ && state_ == State::walking) {
-          return reject(err, n, "walk: already walking %s (use period S to change its period)", c.gait);
-        }
-        // Stopping this very gait: walk it again after the stop, through the stand pose.
-        if (state_ == State::walking) begin_stop();
-        pending_ = {true, gi, period, c.cycles};
-        return true;
-      }
-      return reject(err, n, "walk: not allowed in state %s (send stand first)", st);
-    }
-    case CommandKind::stop:
-      pending_.valid = false;
-      if (state_ == State::walking) {
-        begin_stop();
-        return true;
-      }
-      if (state_ == State::stopping || state_ == State::standing) return true;  // already there
-      return reject(err, n, "stop: not allowed in state %s (nothing is walking)", st);
-    case CommandKind::jog:
-      if (state_ != State::standing && state_ != State::jog) {
-        return reject(err, n, "jog: not allowed in state %s (send %s)", st,
-                      state_ == State::off ? "stand first" : "stop and wait for standing");
-      }
-      if (relaxed_[c.servo - 1]) {
-        return reject(err, n, "jog: servo %d is relaxed (send hold %d first)", c.servo, c.servo);
-      }
-      if (state_ == State::standing) std::copy(cmd_, cmd_ + kJoints, target_);
-      state_ = State::jog;
-      stage_ = Stage::hold;
-      target_[c.servo - 1] = jog_rad;
-      return true;
-    case CommandKind::relax:
-      if (state_ != State::jog && !(state_ == State::standing && stage_ == Stage::hold)) {
-        return reject(err, n, "relax: not allowed in state %s%s (only standing still or jogging)", st,
-                      state_ == State::standing ? " while ramping" : "");
-      }
-      if (state_ == State::standing) std::copy(cmd_, cmd_ + kJoints, target_);
-      state_ = State::jog;
-      stage_ = Stage::hold;
-      // Frozen where it was last commanded: that is where hold re-engages it.
-      target_[c.servo - 1] = cmd_[c.servo - 1];
-      relaxed_[c.servo - 1] = true;
-      return true;
-    case CommandKind::hold:
-      if (state_ != State::jog && state_ != State::standing) {
-        return reject(err, n, "hold: not allowed in state %s (no servo is relaxed)", st);
-      }
-      relaxed_[c.servo - 1] = false;
-      return true;
-    case CommandKind::set_period: {
-      if (state_ != State::walking && state_ != State::stopping) {
-        return reject(err, n, "set_period: not allowed in state %s (only while walking)", st);
-      }
-      const tables::GaitTable& gt = g();
-      if (!(c.period_s >= gt.min_period_s && c.period_s <= gt.max_period_s)) {
-        return reject(err, n, "set_period: period %.12g is outside [%g, %g] s for gait %s", c.period_s,
-                      gt.min_period_s, gt.max_period_s, gt.name);
-      }
-      const double need =
-          std::max(max_rate_cycle_[gait_] / c.period_s, max_rate_seq_[gait_] * gt.default_period_s / c.period_s);
-      if (need > config_.max_slew_rad_per_s) {
-        return reject(err, n, "set_period: period %g s needs %.3g rad/s, above max_slew_rad_per_s %g (use a longer period)",
-                      c.period_s, need, config_.max_slew_rad_per_s);
-      }
-      period_target_s_ = c.period_s;  // reached smoothly, see ease_period()
-      return true;
-    }
+    case CommandKind::reset: return apply_off(c, err, n);
+    case CommandKind::stand: return apply_stand(err, n);
+    case CommandKind::walk: return apply_walk(c, err, n);
+    case CommandKind::stop: return apply_stop(err, n);
+    case CommandKind::jog: return apply_jog(c, err, n);
+    case CommandKind::relax: return apply_relax(c, err, n);
+    case CommandKind::hold: return apply_hold(c, err, n);
+    case CommandKind::set_period: return apply_set_period(c, err, n);
   }
   return reject(err, n, "unknown command");
+}
+
+bool Controller::apply_off(const Command& c, char* err, std::size_t n) {
+  if (c.kind == CommandKind::reset && state_ != State::fault) {
+    return reject(err, n, "reset: only allowed in state fault (state is %s)", to_string(state_));
+  }
+  state_ = State::off;
+  stage_ = Stage::none;
+  gait_ = -1;
+  pending_.valid = false;
+  clear_relaxed();
+  parked_ = parking_;
+  return true;
+}
+
+bool Controller::apply_stand(char* err, std::size_t n) {
+  if (state_ == State::walking || state_ == State::stopping) {
+    return reject(err, n, "stand: not allowed in state %s (send stop)", to_string(state_));
+  }
+  if (state_ != State::standing) go_standing_ramp();
+  return true;
+}
+
+bool Controller::apply_walk(const Command& c, char* err, std::size_t n) {
+  const int gi = tables::find_gait(tables_, c.gait);
+  const double period = (c.period_s == 0.0) ? tables_.gaits[gi]->default_period_s : c.period_s;
+  if (state_ == State::standing) {
+    start_walk(gi, period, c.cycles);
+    return true;
+  }
+  if (state_ == State::walking || state_ == State::stopping) {
+    // Switch through the stand pose: stop at the next transition point with an exit,
+    // exit to standing, then enter the new gait.
+    if (parking_) return reject(err, n, "walk: not allowed while shutting down");
+    if (gi == gait_ && state_ == State::walking) {
+      return reject(err, n, "walk: already walking %s (use period S to change its period)", c.gait);
+    }
+    // Stopping this very gait: walk it again after the stop, through the stand pose.
+    if (state_ == State::walking) begin_stop();
+    pending_ = {true, gi, period, c.cycles};
+    return true;
+  }
+  return reject(err, n, "walk: not allowed in state %s (send stand first)", to_string(state_));
+}
+
+bool Controller::apply_stop(char* err, std::size_t n) {
+  pending_.valid = false;
+  if (state_ == State::walking) {
+    begin_stop();
+    return true;
+  }
+  if (state_ == State::stopping || state_ == State::standing) return true;  // already there
+  return reject(err, n, "stop: not allowed in state %s (nothing is walking)", to_string(state_));
+}
+
+bool Controller::apply_jog(const Command& c, char* err, std::size_t n) {
+  double angle_rad = 0.0;
+  if (!resolve_jog(c, &angle_rad, err, n)) return false;
+  if (state_ != State::standing && state_ != State::jog) {
+    return reject(err, n, "jog: not allowed in state %s (send %s)", to_string(state_),
+                  state_ == State::off ? "stand first" : "stop and wait for standing");
+  }
+  if (relaxed_[c.servo - 1]) {
+    return reject(err, n, "jog: servo %d is relaxed (send hold %d first)", c.servo, c.servo);
+  }
+  if (state_ == State::standing) std::copy(cmd_, cmd_ + kJoints, target_);
+  state_ = State::jog;
+  stage_ = Stage::hold;
+  target_[c.servo - 1] = angle_rad;
+  return true;
+}
+
+bool Controller::apply_relax(const Command& c, char* err, std::size_t n) {
+  if (state_ != State::jog && !(state_ == State::standing && stage_ == Stage::hold)) {
+    return reject(err, n, "relax: not allowed in state %s%s (only standing still or jogging)", to_string(state_),
+                  state_ == State::standing ? " while ramping" : "");
+  }
+  if (state_ == State::standing) std::copy(cmd_, cmd_ + kJoints, target_);
+  state_ = State::jog;
+  stage_ = Stage::hold;
+  // Frozen where it was last commanded: that is where hold re-engages it.
+  target_[c.servo - 1] = cmd_[c.servo - 1];
+  relaxed_[c.servo - 1] = true;
+  return true;
+}
+
+bool Controller::apply_hold(const Command& c, char* err, std::size_t n) {
+  if (state_ != State::jog && state_ != State::standing) {
+    return reject(err, n, "hold: not allowed in state %s (no servo is relaxed)", to_string(state_));
+  }
+  relaxed_[c.servo - 1] = false;
+  return true;
+}
+
+bool Controller::apply_set_period(const Command& c, char* err, std::size_t n) {
+  if (state_ != State::walking && state_ != State::stopping) {
+    return reject(err, n, "set_period: not allowed in state %s (only while walking)", to_string(state_));
+  }
+  const tables::GaitTable& gt = g();
+  if (!(c.period_s >= gt.min_period_s && c.period_s <= gt.max_period_s)) {
+    return reject(err, n, "set_period: period %.12g is outside [%g, %g] s for gait %s", c.period_s, gt.min_period_s,
+                  gt.max_period_s, gt.name);
+  }
+  const double need = slew_needed_rad_per_s(gait_, c.period_s);
+  if (need > config_.max_slew_rad_per_s) {
+    return reject(err, n, "set_period: period %g s needs %.3g rad/s, above max_slew_rad_per_s %g (use a longer period)",
+                  c.period_s, need, config_.max_slew_rad_per_s);
+  }
+  period_target_s_ = c.period_s;  // reached smoothly, see ease_period()
+  return true;
 }
 
 void Controller::start_walk(int gait, double period_s, std::int64_t cycles) {

@@ -116,6 +116,19 @@ class Controller {
 
  private:
   const tables::GaitTable& g() const { return *tables_.gaits[gait_]; }
+  // apply() by command; each checks its state first and changes nothing when it refuses.
+  bool apply_off(const Command& c, char* err, std::size_t n);
+  bool apply_stand(char* err, std::size_t n);
+  bool apply_walk(const Command& c, char* err, std::size_t n);
+  bool apply_stop(char* err, std::size_t n);
+  bool apply_jog(const Command& c, char* err, std::size_t n);
+  bool apply_relax(const Command& c, char* err, std::size_t n);
+  bool apply_hold(const Command& c, char* err, std::size_t n);
+  bool apply_set_period(const Command& c, char* err, std::size_t n);
+  // A jog's absolute target (relative ones against the jog target), inside the joint limits.
+  bool resolve_jog(const Command& c, double* angle_rad, char* err, std::size_t n) const;
+  // Joint speed gait `gait` needs at `period_s` (its cycle and its sequences, scaled).
+  double slew_needed_rad_per_s(int gait, double period_s) const;
   double seq_scale() const { return period_s_ / g().default_period_s; }
   // Progress (cycles since the start transition point) of transition point k in cycle c.
   double transition_progress(std::int64_t c, std::size_t k) const;
