@@ -217,8 +217,8 @@ int take_signals() {
   return fd;
 }
 
-// The loop thread body: real-time priority for this thread only, then the fixed-rate loop.
-struct LoopThread {
+// What the loop thread leaves for the main thread: done flag, realtime outcome, tick count.
+struct LoopRun {
   std::atomic<bool> done{false};
   std::string realtime_text;
   std::int64_t ticks = 0;
@@ -227,6 +227,117 @@ struct LoopThread {
 // Fault knobs of the sim backend, from the command line (tests of the shutdown path).
 struct SimFaults {
   long nack_after_transfers = -1;  // < 0: none
+};
+
+// A calib save killed half-way (kill -9, power cut) left its temp file beside the file.
+void remove_stale_calibration_temps(const std::string& calibration_path) {
+  std::string why;
+  for (const std::string& f : fw::remove_stale_temp_files(calibration_path, &why)) {
+    log_line("removed " + f + ", left by an interrupted calib save");
+  }
+  if (!why.empty()) log_line("looking for stale calibration temp files: " + why);
+}
+
+// Datasheet init with read-back; throws naming chip, bus and the failed step.
+void init_chip(hal::pca9685::Driver& driver, const fw::DaemonConfig& cfg, const std::string& hal_kind) {
+  const hal::Status init = driver.init();
+  if (!hal::ok(init)) {
+    char addr[8];
+    std::snprintf(addr, sizeof addr, "%02x", cfg.i2c.address);
+    throw std::runtime_error(std::string("PCA9685 at 0x") + addr + " on " +
+                             (hal_kind == "linux" ? cfg.i2c.device : std::string("the simulated bus")) +
+                             ": init failed (" + hal::to_string(init) + "): " + driver.last_error());
+  }
+  log_line("PCA9685 ready: " + ctl::format_value(driver.actual_freq_hz()) + " Hz, " +
+           ctl::format_value(driver.us_per_count()) + " us per count (" + hal_kind + " HAL)");
+}
+
+ctl::ControlSocketOptions socket_options(const fw::DaemonConfig& cfg) {
+  ctl::ControlSocketOptions so;
+  so.path = cfg.control.socket_path;
+  so.group = cfg.control.socket_group;
+  so.max_line_bytes = cfg.control.max_line_bytes;
+  so.max_clients = cfg.control.max_clients;
+  so.reserved_clients = cfg.control.reserved_clients;
+  so.half_line_timeout_s = cfg.control.half_line_timeout_s;
+  so.idle_timeout_s = cfg.control.idle_timeout_s;
+  so.evict_idle_s = cfg.control.evict_idle_s;
+  so.log = log_line;
+  return so;
+}
+
+// The main thread while the loop runs: signals, the status cache, readiness (the socket is
+// served only once status is real), watchdog pings while ticks advance, state changes logged.
+class Supervisor {
+ public:
+  Supervisor(fw::RtCore& core, fw::StatusCache& cache, ctl::ControlServer& server, int sig_fd, std::string ready_note)
+      : core_(core), cache_(cache), server_(server), sig_fd_(sig_fd), ready_note_(std::move(ready_note)) {}
+
+  // Until the loop thread says it is done.
+  void run(const LoopRun& loop) {
+    while (!loop.done.load(std::memory_order_acquire)) {
+      pollfd p{sig_fd_, POLLIN, 0};
+      ::poll(&p, 1, kMainPollMs);
+      if (p.revents & POLLIN) read_signals();
+      on_status(loop);
+    }
+  }
+  bool terminating() const { return terminating_; }
+  const fw::StatusSnapshot& last() const { return snap_; }
+
+ private:
+  void read_signals() {
+    signalfd_siginfo si{};
+    while (::read(sig_fd_, &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
+      const std::string name = strsignal(static_cast<int>(si.ssi_signo));
+      if (si.ssi_signo == SIGHUP) {
+        log_line("Hangup: ignored (crawl6d rereads nothing on SIGHUP; send calib load to reload the calibration, "
+                 "restart for a config change)");
+      } else if (terminating_) {
+        log_line(name + ": already stopping");
+      } else {
+        terminating_ = true;
+        log_line(name + ": stopping at the next transition point, then outputs off");
+        notifier_.stopping("stopping: parking at the next transition point");
+        core_.request_terminate();
+      }
+    }
+  }
+
+  void on_status(const LoopRun& loop) {
+    const bool fresh = core_.read_status(&snap_);
+    if (fresh) cache_.update(snap_);
+    if (!ready_ && fresh) {
+      // Earlier clients wait in the listen backlog.
+      server_.start();
+      ready_ = true;
+      log_line("ready: " + loop.realtime_text + "; " + ready_note_ + "; socket " + server_.path());
+      notifier_.ready(std::string("ready, ") + fw::to_string(snap_.state));
+    }
+    // Healthy = the loop published a newer tick since the last look (also while parking).
+    const bool progressed = snap_.tick > last_tick_seen_;
+    if (progressed) last_tick_seen_ = snap_.tick;
+    notifier_.watchdog(monotonic_ns(), progressed);
+    std::string state = fw::to_string(snap_.state);
+    if (snap_.fault_reason[0]) state += std::string(" (") + snap_.fault_reason + ")";
+    if (state != last_state_) {
+      last_state_ = state;
+      log_line("state " + state);
+      if (ready_) notifier_.status(state);
+    }
+  }
+
+  fw::RtCore& core_;
+  fw::StatusCache& cache_;
+  ctl::ControlServer& server_;
+  int sig_fd_;
+  std::string ready_note_;
+  fw::SystemdNotifier notifier_;
+  bool ready_ = false;
+  bool terminating_ = false;
+  std::int64_t last_tick_seen_ = -1;
+  std::string last_state_;
+  fw::StatusSnapshot snap_;
 };
 
 int run_daemon(const Inputs& in, const std::string& hal_kind, const std::string& calibration_path, bool realtime,
@@ -240,122 +351,48 @@ int run_daemon(const Inputs& in, const std::string& hal_kind, const std::string&
   // asks for FIFO again (permitted by LimitRTPRIO).
   sched_param other{};
   pthread_setschedparam(pthread_self(), SCHED_OTHER, &other);
-
-  // A calib save killed half-way (kill -9, power cut) left its temp file beside the file.
-  std::string stale_why;
-  for (const std::string& f : fw::remove_stale_temp_files(calibration_path, &stale_why)) {
-    log_line("removed " + f + ", left by an interrupted calib save");
-  }
-  if (!stale_why.empty()) log_line("looking for stale calibration temp files: " + stale_why);
+  remove_stale_calibration_temps(calibration_path);
 
   Backends hw = make_backends(hal_kind, cfg);
   hal::pca9685::Driver driver(*hw.bus, *hw.clock, {cfg.i2c.address, cfg.pwm.oscillator_hz, cfg.pwm.freq_hz});
-  const hal::Status init = driver.init();
-  if (!hal::ok(init)) {
-    throw std::runtime_error("PCA9685 at 0x" + [&] {
-      char b[8];
-      std::snprintf(b, sizeof b, "%02x", cfg.i2c.address);
-      return std::string(b);
-    }() + " on " + (hal_kind == "linux" ? cfg.i2c.device : std::string("the simulated bus")) +
-                             ": init failed (" + hal::to_string(init) + "): " + driver.last_error());
-  }
+  init_chip(driver, cfg, hal_kind);
   if (hw.sim_bus && faults.nack_after_transfers >= 0) {
     hw.sim_bus->fail_after(static_cast<std::size_t>(faults.nack_after_transfers), hal::Status::nack);
     log_line("sim: every I2C transfer after the next " + std::to_string(faults.nack_after_transfers) + " NACKs");
   }
-  log_line("PCA9685 ready: " + ctl::format_value(driver.actual_freq_hz()) + " Hz, " +
-           ctl::format_value(driver.us_per_count()) + " us per count (" + hal_kind + " HAL)");
 
-  fw::SafetyLines lines{hw.estop.get(), hw.power.get(), hw.led.get()};
   // The core's joint limits are the angles the chip really drives (firmware/calibration_limits.h).
   fw::ServoCalibration effective[fw::kServos];
   fw::effective_calibrations(in.calibration.servos.data(), driver.period_us(), effective);
-  fw::RtCore core(tables, effective, driver, in.core, lines);
+  fw::RtCore core(tables, effective, driver, in.core, fw::SafetyLines{hw.estop.get(), hw.power.get(), hw.led.get()});
   fw::Loop loop(*hw.clock, fw::LoopConfig{cfg.loop.rate_hz});
 
   fw::StatusCache cache;
   fw::CoreCommandHandler handler(core, tables, in.calibration, calibration_path, cfg.loop.rate_hz, cache);
   fw::ProtocolLines protocol(handler);
-  ctl::ControlSocketOptions so;
-  so.path = cfg.control.socket_path;
-  so.group = cfg.control.socket_group;
-  so.max_line_bytes = cfg.control.max_line_bytes;
-  so.max_clients = cfg.control.max_clients;
-  so.reserved_clients = cfg.control.reserved_clients;
-  so.half_line_timeout_s = cfg.control.half_line_timeout_s;
-  so.idle_timeout_s = cfg.control.idle_timeout_s;
-  so.evict_idle_s = cfg.control.evict_idle_s;
-  so.log = log_line;
-  ctl::ControlServer server(so, protocol);
+  ctl::ControlServer server(socket_options(cfg), protocol);
   if (!server.warning().empty()) log_line(server.warning());
 
-  LoopThread lt;
+  LoopRun lr;
   std::thread loop_thread([&] {
-    lt.realtime_text = realtime ? fw::request_realtime(cfg.loop.rt_priority, true).text
+    lr.realtime_text = realtime ? fw::request_realtime(cfg.loop.rt_priority, true).text
                                 : std::string("real-time scheduling not requested (--no-realtime)");
-    lt.ticks = loop.run(core);
-    lt.done.store(true, std::memory_order_release);
+    lr.ticks = loop.run(core);
+    lr.done.store(true, std::memory_order_release);
   });
+  Supervisor supervisor(core, cache, server, sig_fd, in.calibration_note);
+  supervisor.run(lr);
 
-  fw::SystemdNotifier notifier;
-  bool ready_sent = false;
-  bool terminating = false;
-  std::int64_t last_tick_seen = -1;
-  std::string last_state;
-  fw::StatusSnapshot snap;
-  while (!lt.done.load(std::memory_order_acquire)) {
-    pollfd p{sig_fd, POLLIN, 0};
-    ::poll(&p, 1, kMainPollMs);
-    if (p.revents & POLLIN) {
-      signalfd_siginfo si{};
-      while (::read(sig_fd, &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
-        if (si.ssi_signo == SIGHUP) {
-          log_line("Hangup: ignored (crawl6d rereads nothing on SIGHUP; send calib load to reload the calibration, "
-                   "restart for a config change)");
-          continue;
-        }
-        if (terminating) {
-          log_line(std::string(strsignal(static_cast<int>(si.ssi_signo))) + ": already stopping");
-        } else {
-          terminating = true;
-          log_line(std::string(strsignal(static_cast<int>(si.ssi_signo))) +
-                   ": stopping at the next transition point, then outputs off");
-          notifier.stopping("stopping: parking at the next transition point");
-          core.request_terminate();
-        }
-      }
-    }
-    const bool fresh = core.read_status(&snap);
-    if (fresh) cache.update(snap);
-    if (!ready_sent && fresh) {
-      // Serve requests only once the loop runs and status is real; earlier clients wait in
-      // the listen backlog.
-      server.start();
-      ready_sent = true;
-      log_line("ready: " + lt.realtime_text + "; " + in.calibration_note + "; socket " + server.path());
-      notifier.ready(std::string("ready, ") + fw::to_string(snap.state));
-    }
-    // Healthy = the loop published a newer tick since the last look (also while parking).
-    const bool progressed = snap.tick > last_tick_seen;
-    if (progressed) last_tick_seen = snap.tick;
-    notifier.watchdog(monotonic_ns(), progressed);
-    std::string state = fw::to_string(snap.state);
-    if (snap.fault_reason[0]) state += std::string(" (") + snap.fault_reason + ")";
-    if (state != last_state) {
-      last_state = state;
-      log_line("state " + state);
-      if (ready_sent) notifier.status(state);
-    }
-  }
   loop_thread.join();
   server.stop();
+  fw::StatusSnapshot snap = supervisor.last();
   if (core.read_status(&snap)) cache.update(snap);
   ::close(sig_fd);
-  log_line("loop ended after " + std::to_string(lt.ticks) + " ticks; " +
+  log_line("loop ended after " + std::to_string(lr.ticks) + " ticks; " +
            (snap.outputs_live ? "outputs NOT confirmed off: the PCA9685 may still drive the servos"
                               : "outputs off") +
            (snap.fault_reason[0] ? std::string(" (") + snap.fault_reason + ")" : std::string()));
-  return terminating ? 0 : 1;
+  return supervisor.terminating() ? 0 : 1;
 }
 
 }  // namespace
