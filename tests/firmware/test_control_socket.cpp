@@ -4,6 +4,7 @@
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -317,6 +318,37 @@ void bad_paths_are_named(void**) {
   expect_prefix(start_error(o), "control socket path \"\" is 0 bytes");
 }
 
+// A group the daemon's user may not chown to is a setup error (ControlSocketSetupError, which
+// crawl6d turns into exit 78), not a plain runtime failure that systemd would restart. As root
+// the case is made by dropping to nobody in a child; group "root" is one nobody is not in.
+void a_group_the_user_may_not_chown_to_is_a_setup_error(void**) {
+  TempDir d;
+  ::chmod(d.path.c_str(), 0777);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    if (::getuid() == 0 && (::setgid(65534) != 0 || ::setuid(65534) != 0)) _exit(3);
+    EchoHandler h;
+    ControlSocketOptions o = options(d);
+    o.group = "root";
+    try {
+      ControlServer s(o, h);
+    } catch (const ControlSocketSetupError& e) {
+      _exit(std::strstr(e.what(), "chown to group 'root'") ? 0 : 4);
+    } catch (...) {
+      _exit(5);
+    }
+    _exit(6);  // chown succeeded: this user is in group root
+  }
+  int status = 0;
+  assert_int_equal(::waitpid(pid, &status, 0), pid);
+  assert_true(WIFEXITED(status));
+  if (WEXITSTATUS(status) == 6) {
+    print_message("skipped: this user may chown to group root\n");
+    skip();
+  }
+  assert_int_equal(WEXITSTATUS(status), 0);
+}
+
 void group_is_applied_or_missing_group_is_a_clear_warning(void**) {
   TempDir d;
   EchoHandler h;
@@ -523,6 +555,7 @@ int main() {
       cmocka_unit_test(second_server_on_a_live_socket_is_refused),
       cmocka_unit_test(bad_paths_are_named),
       cmocka_unit_test(group_is_applied_or_missing_group_is_a_clear_warning),
+      cmocka_unit_test(a_group_the_user_may_not_chown_to_is_a_setup_error),
       cmocka_unit_test(stop_gets_through_while_every_slot_is_held_by_idle_or_half_line_clients),
       cmocka_unit_test(a_pipelined_burst_does_not_delay_another_clients_stop),
       cmocka_unit_test(a_pipelining_client_that_reads_gets_every_reply),
