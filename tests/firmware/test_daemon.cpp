@@ -22,7 +22,7 @@
 #include "firmware/calibration_store.h"
 #include "firmware/control_protocol.h"
 #include "gait/robot_description.h"
-#include "tests/firmware/io_test_support.h"
+#include "tests/firmware/daemon_test_support.h"
 
 using io_test::Client;
 using io_test::source_dir;
@@ -30,106 +30,7 @@ using io_test::TempDir;
 
 namespace {
 
-// Every daemon a test started. A failing assertion longjmps out of the test (no destructors),
-// so the per-test teardown kills whatever is still running instead.
-std::vector<pid_t> g_daemons;
-
-int kill_leftover_daemons(void**) {
-  for (pid_t p : g_daemons) {
-    if (kill(p, SIGKILL) == 0) waitpid(p, nullptr, 0);
-  }
-  g_daemons.clear();
-  return 0;
-}
-
-// Runs crawl6d with `args`, stderr to `log`; returns the pid.
-pid_t spawn(const std::vector<std::string>& args, const std::string& log, const std::string& notify_socket = "") {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    std::freopen(log.c_str(), "w", stderr);
-    std::freopen(log.c_str(), "a", stdout);
-    if (!notify_socket.empty()) {
-      setenv("NOTIFY_SOCKET", notify_socket.c_str(), 1);
-      setenv("WATCHDOG_USEC", "100000", 1);  // pings every 50 ms while the loop runs
-      setenv("WATCHDOG_PID", std::to_string(getpid()).c_str(), 1);
-    }
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(CRAWL6D_PATH));
-    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(CRAWL6D_PATH, argv.data());
-    _exit(127);
-  }
-  g_daemons.push_back(pid);
-  return pid;
-}
-
-void forget(pid_t pid) {  // reaped: its number may be reused, never signal it again
-  for (std::size_t i = 0; i < g_daemons.size(); ++i) {
-    if (g_daemons[i] == pid) g_daemons.erase(g_daemons.begin() + static_cast<std::ptrdiff_t>(i));
-  }
-}
-
-// Exit status, or -1 if it did not exit within timeout_ms (then it is killed).
-int wait_exit(pid_t pid, int timeout_ms) {
-  for (int t = 0; t < timeout_ms; t += 10) {
-    int st = 0;
-    if (waitpid(pid, &st, WNOHANG) == pid) {
-      forget(pid);
-      return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  kill(pid, SIGKILL);
-  waitpid(pid, nullptr, 0);
-  forget(pid);
-  return -1;
-}
-
-int run_to_exit(const std::vector<std::string>& args, const std::string& log) { return wait_exit(spawn(args, log), 10000); }
-
-bool wait_for_file(const std::string& path, int timeout_ms) {
-  for (int t = 0; t < timeout_ms; t += 10) {
-    if (access(path.c_str(), F_OK) == 0) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  return false;
-}
-
-std::string request(const std::string& sock, const std::string& line) {
-  Client c(sock);
-  c.send(line + "\n");
-  return c.line();
-}
-
-nlohmann::json status(const std::string& sock) {
-  const std::string r = request(sock, "status");
-  assert_true(r.rfind("OK {", 0) == 0);
-  return nlohmann::json::parse(r.substr(3));
-}
-
-void expect_contains(const std::string& text, const std::string& part) {
-  if (text.find(part) == std::string::npos) {
-    print_error("\"%s\"\n does not contain \"%s\"\n", text.c_str(), part.c_str());
-    fail();
-  }
-}
-
-std::string config_file(const TempDir& d, const std::string& extra = "", const std::string& hash = "") {
-  std::string text = io_test::slurp(source_dir() + "/firmware/etc/crawl6d.toml");
-  // The test shares 2 cores with builds: tolerate late ticks instead of tripping the
-  // missed-deadline shutdown (which test_rt_core covers).
-  const std::string streak = "overrun_streak_limit = 5";
-  text.replace(text.find(streak), streak.size(), "overrun_streak_limit = 1000");
-  if (!hash.empty()) {
-    const std::string key = "description_hash = \"";
-    const std::size_t at = text.find(key) + key.size();
-    text.replace(at, 16, hash);
-  }
-  const std::string path = d.path + "/crawl6d.toml";
-  std::ofstream(path) << text << extra;
-  return path;
-}
+using namespace daemon_test;
 
 // Whichever set crawl6d links (stand-only or generated), it is for the reference robot.
 void builtin_tables_are_for_the_reference_robot_home_pose(void**) {
@@ -325,28 +226,6 @@ void runs_on_sim_serves_commands_and_stops_on_sigterm(void**) {
   std::size_t pings = 0;
   for (std::size_t at = got.find("WATCHDOG=1|"); at != std::string::npos; at = got.find("WATCHDOG=1|", at + 1)) ++pings;
   assert_true(pings >= 3);
-}
-
-// A daemon on the sim HAL with its calibration file at d.path/calibration.toml (absent at start).
-pid_t start_sim_daemon(const TempDir& d, const std::string& sock) {
-  const pid_t pid = spawn({"--config", config_file(d), "--calibration", d.path + "/calibration.toml", "--hal", "sim",
-                           "--socket", sock, "--no-realtime"},
-                          d.path + "/log");
-  assert_true(wait_for_file(sock, 5000));
-  return pid;
-}
-
-nlohmann::json wait_status(const std::string& sock, const std::function<bool(const nlohmann::json&)>& done,
-                           const char* what, int timeout_s = 5) {
-  nlohmann::json s;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(timeout_s);
-  while (std::chrono::steady_clock::now() < deadline) {
-    s = status(sock);
-    if (done(s)) return s;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  fail_msg("never %s; status %s", what, s.dump().c_str());
-  return s;
 }
 
 void period_changes_while_walking_and_is_refused_otherwise(void**) {
