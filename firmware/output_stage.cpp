@@ -147,6 +147,9 @@ hal::Status OutputStage::write(const double* angle_rad, const double* rate_rad_s
     cmd.off_count = n;
   }
   const hal::Status st = driver_.write_channels(first_channel_, burst_, channel_count_);
+  if (hal::ok(st)) {
+    for (std::size_t i = 0; i < kServos; ++i) acked_[i] = sent_[i] ? last_[i] : 0;
+  }
   for (std::size_t i = 0; i < kServos; ++i) {
     // A failed burst may have reached some channels: the servo setpoints are unknown then.
     if (!sent_[i]) continue;

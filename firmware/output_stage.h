@@ -69,6 +69,10 @@ class OutputStage {
   std::uint16_t min_counts(std::size_t i) const { return lo_[i]; }
   std::uint16_t max_counts(std::size_t i) const { return hi_[i]; }
   std::uint16_t last_counts(std::size_t i) const { return last_[i]; }
+  // What the chip holds on servo i's channel after the last burst it acknowledged (0 = full
+  // off): a failed burst leaves the chip driving the previous counts, not last_counts(). (A
+  // burst NACKed half-way may have changed some channels; nothing on the bus tells which.)
+  std::uint16_t acked_counts(std::size_t i) const { return acked_[i]; }
   double period_us() const { return period_us_; }
   const DeadbandShaper& shaper(std::size_t i) const { return shaper_[i]; }
 
@@ -83,6 +87,7 @@ class OutputStage {
   std::uint16_t hi_[kServos] = {};
   std::uint16_t last_[kServos] = {};
   bool sent_[kServos] = {};  // a count was ever emitted (a NaN before that keeps the channel off)
+  std::uint16_t acked_[kServos] = {};
   // Count window of a calibration (joint limits and pulse limits, rounded inward).
   void window(const ServoCalibration& c, std::uint16_t* lo, std::uint16_t* hi) const;
   void configure(const ServoCalibration* cal);

@@ -216,7 +216,7 @@ void RtCore::publish(const TickInfo& info) {
     s.commanded_angle_rad[i] = controller_.angle_rad()[i];
     s.target_angle_rad[i] = controller_.target_rad()[i];
     s.relaxed[i] = controller_.relaxed()[i];
-    s.counts[i] = outputs_live_ && !s.relaxed[i] ? output_.last_counts(i) : 0;
+    s.counts[i] = outputs_live_ && !s.relaxed[i] ? output_.acked_counts(i) : 0;
   }
   s.period_error = period_summary_;
   s.compute = compute_summary_;

@@ -94,7 +94,7 @@ struct StatusSnapshot {
   bool relaxed[kServos] = {};    // channel full off while the others are driven
   double commanded_angle_rad[kServos] = {};
   double target_angle_rad[kServos] = {};  // where jog/stand/the table is taking each servo
-  std::uint16_t counts[kServos] = {};
+  std::uint16_t counts[kServos] = {};  // what the chip acknowledged last (0 when off or relaxed)
   TimingSummary period_error;  // loop wake - deadline
   TimingSummary compute;       // tick body time
   std::int64_t overruns = 0;

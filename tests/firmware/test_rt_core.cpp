@@ -454,6 +454,33 @@ static void an_all_off_lost_in_a_bus_outage_is_retried_until_the_chip_reads_back
   assert_int_equal(b.rig.bus.log().size(), 0);
 }
 
+// A failed burst leaves the chip on the previous counts: status reports those, not the counts
+// the lost burst carried, within the budget and after a fault whose all-off was lost too.
+static void status_counts_are_what_the_chip_last_acknowledged(void**) {
+  CoreBench b;
+  b.walk_a_while(20);
+  const auto expect_chip_counts = [&b](const char* when) {
+    const firmware::StatusSnapshot s = b.status();
+    assert_true(s.outputs_live);
+    for (int i = 0; i < 6; ++i) {
+      const unsigned ch = b.rig.cal[i].channel;
+      if (s.counts[i] != b.rig.chip.off_count(ch)) {
+        fail_msg("%s: status counts[%d] = %u, the chip drives %u", when, i, s.counts[i], b.rig.chip.off_count(ch));
+      }
+    }
+  };
+  const int budget = firmware::SafetyConfig{}.i2c_retry_budget;
+  b.rig.bus.fail_next(budget, hal::Status::nack);
+  for (int k = 0; k < budget; ++k) {
+    b.run(1);
+    expect_chip_counts("within the retry budget");
+  }
+  b.rig.bus.fail_always(hal::Status::io_error);
+  b.run(budget + 2);
+  assert_true(b.core.controller().state() == State::fault);
+  expect_chip_counts("fault with the bus gone");
+}
+
 // Every tick's step of each servo, in counts, while the loop is stalled once for `stall_ns`.
 static int largest_step_counts_across_a_stall(std::int64_t stall_ns) {
   CoreBench b;
@@ -557,6 +584,7 @@ int main() {
       cmocka_unit_test(calibrations_that_would_move_a_servo_at_once_are_refused_and_change_nothing),
       cmocka_unit_test(with_the_outputs_off_a_channel_change_applies_and_stand_uses_it),
       cmocka_unit_test(an_all_off_lost_in_a_bus_outage_is_retried_until_the_chip_reads_back_dark),
+      cmocka_unit_test(status_counts_are_what_the_chip_last_acknowledged),
       cmocka_unit_test(a_loop_stall_moves_no_servo_further_than_one_tick_allows),
       cmocka_unit_test(repeated_stalls_trip_the_overrun_window),
       cmocka_unit_test(off_is_taken_while_parking_after_sigterm),
