@@ -34,6 +34,12 @@ if(NOT CMAKE_CROSSCOMPILING)
                        $<IF:$<TARGET_EXISTS:crawl6_tables_builtin>,crawl6_tables_builtin,crawl6d_stand_only_tables>)
   target_compile_definitions(test_daemon PRIVATE CRAWL6D_PATH="$<TARGET_FILE:crawl6d>")
   add_dependencies(test_daemon crawl6d)
+  # The process-level part of the fault campaign: signals and kill -9 against crawl6d.
+  crawl6_add_test(test_daemon_signals SOURCES test_daemon_signals.cpp HOST_ONLY
+                  LIBS crawl6_firmware_config crawl6_firmware_control crawl6_json
+                       $<IF:$<TARGET_EXISTS:crawl6_tables_builtin>,crawl6_tables_builtin,crawl6d_stand_only_tables>)
+  target_compile_definitions(test_daemon_signals PRIVATE CRAWL6D_PATH="$<TARGET_FILE:crawl6d>")
+  add_dependencies(test_daemon_signals crawl6d)
   crawl6_add_test(test_service_unit SOURCES test_service_unit.cpp HOST_ONLY LIBS crawl6_firmware_config)
   target_compile_definitions(test_service_unit PRIVATE CRAWL6D_PATH="$<TARGET_FILE:crawl6d>")
   add_dependencies(test_service_unit crawl6d)

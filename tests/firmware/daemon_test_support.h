@@ -92,6 +92,21 @@ inline bool wait_for_file(const std::string& path, int timeout_ms) {
   return false;
 }
 
+// True once a client can connect to sock (a stale socket file left by a killed daemon refuses).
+inline bool wait_serving(const std::string& sock, int timeout_ms) {
+  for (int t = 0; t < timeout_ms; t += 10) {
+    const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::snprintf(a.sun_path, sizeof a.sun_path, "%s", sock.c_str());
+    const bool up = ::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+    ::close(fd);
+    if (up) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return false;
+}
+
 inline std::string request(const std::string& sock, const std::string& line) {
   Client c(sock);
   c.send(line + "\n");
@@ -114,9 +129,11 @@ inline void expect_contains(const std::string& text, const std::string& part) {
 inline std::string config_file(const TempDir& d, const std::string& extra = "", const std::string& hash = "") {
   std::string text = io_test::slurp(source_dir() + "/firmware/etc/crawl6d.toml");
   // The test shares 2 cores with builds: tolerate late ticks instead of tripping the
-  // missed-deadline shutdown (which test_rt_core covers).
-  const std::string streak = "overrun_streak_limit = 5";
-  text.replace(text.find(streak), streak.size(), "overrun_streak_limit = 1000");
+  // missed-deadline shutdowns, streak and window (which test_rt_core covers).
+  for (const char* key : {"overrun_streak_limit = 5", "overrun_window_limit = 5"}) {
+    const std::string k = key;
+    text.replace(text.find(k), k.size(), k.substr(0, k.size() - 1) + "1000");
+  }
   if (!hash.empty()) {
     const std::string key = "description_hash = \"";
     const std::size_t at = text.find(key) + key.size();
@@ -124,6 +141,17 @@ inline std::string config_file(const TempDir& d, const std::string& extra = "", 
   }
   const std::string path = d.path + "/crawl6d.toml";
   std::ofstream(path) << text << extra;
+  return path;
+}
+
+// The shipped config with `from` replaced by `to`.
+inline std::string config_with(const TempDir& d, const std::string& from, const std::string& to) {
+  const std::string path = config_file(d);
+  std::string text = io_test::slurp(path);
+  const std::size_t at = text.find(from);
+  assert_true(at != std::string::npos);
+  text.replace(at, from.size(), to);
+  std::ofstream(path) << text;
   return path;
 }
 

@@ -76,17 +76,6 @@ void bad_inputs_exit_78_with_the_file_and_key(void**) {
   expect_contains(io_test::slurp(log), "--hal");
 }
 
-// The shipped config with `from` replaced by `to`.
-std::string config_with(const TempDir& d, const std::string& from, const std::string& to) {
-  const std::string path = config_file(d);
-  std::string text = io_test::slurp(path);
-  const std::size_t at = text.find(from);
-  assert_true(at != std::string::npos);
-  text.replace(at, from.size(), to);
-  std::ofstream(path) << text;
-  return path;
-}
-
 // The shipped calibration changed by `edit`, written to d/cal.toml.
 std::string calibration_with(const TempDir& d, const std::function<void(crawl6::firmware::CalibrationSet&)>& edit) {
   crawl6::firmware::CalibrationSet c = crawl6::firmware::default_calibration();

@@ -1,16 +1,12 @@
 // Fault campaign over the sim HAL: NACK/io-error bursts around the retry budget, the bus gone and
 // back, e-stop taps and loop stalls, each while standing, walking or jogging, each followed by
 // reset/off and a return to that motion. Every write that reaches the PCA9685 fake and every tick
-// is checked against the calibration windows and against what status reports.
-//
-// CRAWL6_CAMPAIGN_SCALE (1..100, default 100) runs that percentage of each scenario list, always
-// keeping the first and the last entry (the shortest and longest fault); the armhf build under
-// qemu-arm sets it in ctest. The counts it printed say how many cases ran.
+// is checked against the calibration windows and against what status reports. Every case runs
+// in every build (host, ASan, armhf under qemu-arm): the whole campaign is simulated time only.
 #include <algorithm>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <vector>
 
@@ -286,18 +282,6 @@ struct Scenario {
   }
 };
 
-// The percentage of each list to run (CRAWL6_CAMPAIGN_SCALE), first and last always kept.
-template <typename T>
-std::vector<T> scaled(const std::vector<T>& all) {
-  const char* env = std::getenv("CRAWL6_CAMPAIGN_SCALE");
-  const int pct = env ? std::clamp(std::atoi(env), 1, 100) : 100;
-  if (pct == 100 || all.size() <= 2) return all;
-  std::vector<T> some;
-  const std::size_t keep = std::max<std::size_t>(2, (all.size() * static_cast<std::size_t>(pct) + 99) / 100);
-  for (std::size_t k = 0; k < keep; ++k) some.push_back(all[k * (all.size() - 1) / (keep - 1)]);
-  return some;
-}
-
 const Mode kModes[] = {Mode::standing, Mode::walking, Mode::jogging};
 const int kBudget = firmware::SafetyConfig{}.i2c_retry_budget;  // crawl6d.toml's default
 
@@ -311,7 +295,7 @@ void nack_bursts_around_the_retry_budget(void**) {
   for (int n = 1; n <= kBudget + 5; ++n) lengths.push_back(n);
   for (hal::Status st : {hal::Status::nack, hal::Status::io_error}) {
     for (Mode m : kModes) {
-      for (int n : scaled(lengths)) {
+      for (int n : lengths) {
         Scenario sc("%s burst of %d while %s", hal::to_string(st), n, to_string(m));
         sc.enter(m);
         sc.b.rig.bus.fail_next(static_cast<std::size_t>(n), st);
@@ -340,7 +324,7 @@ void the_bus_gone_and_back(void**) {
   const std::vector<double> outage_s = {0.1, 0.25, 0.5, 1.0, 2.0, 3.0};
   int k = 0;
   for (Mode m : kModes) {
-    for (double d : scaled(outage_s)) {
+    for (double d : outage_s) {
       const hal::Status st = (k % 2) ? hal::Status::io_error : hal::Status::nack;
       const bool off_during = (k++ % 2) == 1;
       Scenario sc("bus gone (%s) %.2f s while %s%s", hal::to_string(st), d, to_string(m), off_during ? ", off sent" : "");
@@ -376,7 +360,7 @@ void estop_taps(void**) {
   const long violations_before = g_counts.violations;
   const std::vector<int> press_ticks = {1, 2, 5, 25, 100, 250};
   for (Mode m : kModes) {
-    for (int n : scaled(press_ticks)) {
+    for (int n : press_ticks) {
       Scenario sc("e-stop %d ticks while %s", n, to_string(m));
       sc.enter(m);
       sc.b.estop.set(true);
@@ -407,7 +391,7 @@ void stalls_while_moving(void**) {
   const long violations_before = g_counts.violations;
   const std::vector<double> stall_s = {0.1, 0.5, 1.0, 2.0, 3.0};
   for (Mode m : {Mode::walking, Mode::jogging}) {
-    for (double d : scaled(stall_s)) {
+    for (double d : stall_s) {
       Scenario sc("stall of %.1f s while %s", d, to_string(m));
       sc.enter(m);
       sc.b.extra_compute_ns = static_cast<std::int64_t>(d * 1e9);

@@ -1,0 +1,105 @@
+// Process-level part of the fault campaign: signals and kill -9 against the real crawl6d on the
+// sim HAL, each while walking.
+//
+// With --hal sim the PCA9685 fake lives inside the crawl6d process, so these cases cannot read
+// its registers: the checks are what crawl6d reports (status over the socket, its log lines, its
+// exit code, the socket file). The register-level checks of the same shutdown paths are the
+// in-process campaign, test_fault_campaign.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <string>
+
+#include "firmware/builtin_tables.h"
+#include "tests/firmware/daemon_test_support.h"
+
+using namespace daemon_test;
+
+namespace {
+
+// The gait the cases walk: crawl_forward when the linked tables have it.
+std::string walking_gait() {
+  const crawl6::tables::TableSet& t = crawl6::tables::builtin_table_set();
+  for (std::size_t i = 0; i < t.gait_count; ++i) {
+    if (std::strcmp(t.gaits[i]->name, "crawl_forward") == 0) return "crawl_forward";
+  }
+  return "";
+}
+
+// stand, walk crawl_forward, and wait until status says walking. False (and nothing sent past
+// stand) when the linked tables are the stand-only set: the caller then tests while standing
+// and says so.
+bool stand_and_walk(const std::string& sock) {
+  assert_string_equal(request(sock, "stand").c_str(), "OK standing");
+  const std::string gait = walking_gait();
+  if (gait.empty()) {
+    print_message("the linked tables have no crawl_forward (stand-only set): signalled while standing\n");
+    return false;
+  }
+  expect_contains(request(sock, "walk " + gait), "OK walking " + gait);
+  wait_status(sock, [](const nlohmann::json& j) { return j["state"] == "walking" && j["outputs_on"] == true; },
+              "walked");
+  return true;
+}
+
+// A terminating signal while walking: crawl6d parks at the next transition point (within
+// motion.stop_timeout_s, 30 s), turns the outputs off, removes its socket and exits 0.
+void expect_parked_shutdown(int sig, const char* log_name) {
+  TempDir d;
+  const std::string sock = d.path + "/control.sock";
+  const pid_t pid = start_sim_daemon(d, sock);
+  const bool walked = stand_and_walk(sock);
+  assert_int_equal(kill(pid, sig), 0);
+  assert_int_equal(wait_exit(pid, 40000), 0);
+  assert_int_equal(access(sock.c_str(), F_OK), -1);  // socket removed
+  const std::string log = io_test::slurp(d.path + "/log");
+  expect_contains(log, std::string(log_name) + ": stopping at the next transition point, then outputs off");
+  expect_contains(log, "loop ended after ");
+  expect_contains(log, walked ? "; outputs off (SIGTERM: stopped at a transition point)" : "; outputs off (SIGTERM: outputs off)");
+}
+
+void sigterm_while_walking_parks_then_turns_the_outputs_off(void**) { expect_parked_shutdown(SIGTERM, strsignal(SIGTERM)); }
+void sigint_while_walking_parks_then_turns_the_outputs_off(void**) { expect_parked_shutdown(SIGINT, strsignal(SIGINT)); }
+
+// kill -9 while walking: nothing runs on the way out, so the socket file stays behind. A
+// restart on the same config and socket path replaces it and comes up off, outputs off.
+void sigkill_while_walking_then_a_restart_replaces_the_stale_socket_and_comes_up_off(void**) {
+  TempDir d;
+  const std::string sock = d.path + "/control.sock";
+  const pid_t first = start_sim_daemon(d, sock);
+  stand_and_walk(sock);
+  assert_int_equal(kill(first, SIGKILL), 0);
+  assert_int_equal(wait_exit(first, 5000), 128 + SIGKILL);
+  assert_int_equal(access(sock.c_str(), F_OK), 0);  // stale: kill -9 runs no clean-up
+  assert_false(wait_serving(sock, 50));             // and nobody listens on it
+
+  const pid_t second = spawn({"--config", d.path + "/crawl6d.toml", "--calibration", d.path + "/calibration.toml",
+                              "--hal", "sim", "--socket", sock, "--no-realtime"},
+                             d.path + "/log2");
+  if (!wait_serving(sock, 5000)) fail_msg("restart not serving; its log:\n%s", io_test::slurp(d.path + "/log2").c_str());
+  const nlohmann::json s = status(sock);
+  assert_string_equal(s["state"].get<std::string>().c_str(), "off");
+  assert_false(s["outputs_on"].get<bool>());
+  assert_string_equal(s["shutdown_reason"].get<std::string>().c_str(), "");
+  expect_contains(io_test::slurp(d.path + "/log2"), "ready: ");
+  // And it walks again.
+  stand_and_walk(sock);
+  assert_int_equal(kill(second, SIGTERM), 0);
+  assert_int_equal(wait_exit(second, 40000), 0);
+  assert_int_equal(access(sock.c_str(), F_OK), -1);
+}
+
+}  // namespace
+
+int main() {
+  signal(SIGPIPE, SIG_IGN);
+  const CMUnitTest tests[] = {
+      cmocka_unit_test_teardown(sigterm_while_walking_parks_then_turns_the_outputs_off, kill_leftover_daemons),
+      cmocka_unit_test_teardown(sigint_while_walking_parks_then_turns_the_outputs_off, kill_leftover_daemons),
+      cmocka_unit_test_teardown(sigkill_while_walking_then_a_restart_replaces_the_stale_socket_and_comes_up_off,
+                                kill_leftover_daemons),
+  };
+  return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
