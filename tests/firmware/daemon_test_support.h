@@ -130,9 +130,8 @@ inline std::string config_file(const TempDir& d, const std::string& extra = "", 
   std::string text = io_test::slurp(source_dir() + "/firmware/etc/crawl6d.toml");
   // The test shares 2 cores with builds: tolerate late ticks instead of tripping the
   // missed-deadline shutdowns, streak and window (which test_rt_core covers).
-  for (const char* key : {"overrun_streak_limit = 5", "overrun_window_limit = 5"}) {
-    const std::string k = key;
-    text.replace(text.find(k), k.size(), k.substr(0, k.size() - 1) + "1000");
+  for (const std::string& limit : {std::string("overrun_streak_limit = 5"), std::string("overrun_window_limit = 5")}) {
+    text.replace(text.find(limit), limit.size(), limit.substr(0, limit.size() - 1) + "1000");
   }
   if (!hash.empty()) {
     const std::string key = "description_hash = \"";
