@@ -9,8 +9,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstring>
+#include <memory>
 #include <string>
+#include <thread>
+#include <utility>
+#include <vector>
 
 #include "firmware/builtin_tables.h"
 #include "tests/firmware/daemon_test_support.h"
@@ -44,24 +49,60 @@ bool stand_and_walk(const std::string& sock) {
   return true;
 }
 
-// A terminating signal while walking: crawl6d parks at the next transition point (within
-// motion.stop_timeout_s, 30 s), turns the outputs off, removes its socket and exits 0.
-void expect_parked_shutdown(int sig, const char* log_name) {
-  TempDir d;
-  const std::string sock = d.path + "/control.sock";
-  const pid_t pid = start_sim_daemon(d, sock);
-  const bool walked = stand_and_walk(sock);
-  assert_int_equal(kill(pid, sig), 0);
-  assert_int_equal(wait_exit(pid, 40000), 0);
-  assert_int_equal(access(sock.c_str(), F_OK), -1);  // socket removed
-  const std::string log = io_test::slurp(d.path + "/log");
-  expect_contains(log, std::string(log_name) + ": stopping at the next transition point, then outputs off");
-  expect_contains(log, "loop ended after ");
-  expect_contains(log, walked ? "; outputs off (SIGTERM: stopped at a transition point)" : "; outputs off (SIGTERM: outputs off)");
+// Each signal a daemon may get, sent while walking (all daemons at once: a park takes up to a
+// gait cycle). SIGHUP (logged) and SIGPIPE leave crawl6d walking and serving; every other one
+// takes SIGTERM's path: a log line naming it, a park at the next transition point (within
+// motion.stop_timeout_s, 30 s), outputs off, the socket removed, exit 0. A second terminating
+// signal during the park is logged and changes nothing.
+void each_signal_while_walking_parks_then_turns_the_outputs_off_or_is_ignored(void**) {
+  struct Case {
+    int sig;
+    bool ignored;
+    TempDir d;
+    std::string sock;
+    pid_t pid = -1;
+    bool walked = false;
+  };
+  const std::pair<int, bool> plan[] = {{SIGHUP, true},   {SIGINT, false},  {SIGQUIT, false}, {SIGUSR1, false},
+                                       {SIGUSR2, false}, {SIGPIPE, true},  {SIGTERM, false}, {SIGALRM, false}};
+  std::vector<std::unique_ptr<Case>> cases;
+  for (const auto& [sig, ignored] : plan) {
+    cases.push_back(std::make_unique<Case>());
+    Case& c = *cases.back();
+    c.sig = sig;
+    c.ignored = ignored;
+    c.sock = c.d.path + "/control.sock";
+    c.pid = start_sim_daemon(c.d, c.sock);
+    c.walked = stand_and_walk(c.sock);
+  }
+  for (auto& c : cases) assert_int_equal(kill(c->pid, c->sig), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  for (auto& c : cases) {
+    const std::string log = io_test::slurp(c->d.path + "/log");
+    if (c->ignored) {
+      const nlohmann::json s = status(c->sock);  // still serving, still walking
+      if (s["state"] != (c->walked ? "walking" : "standing") || s["outputs_on"] != true) {
+        fail_msg("%s: status %s", strsignal(c->sig), s.dump().c_str());
+      }
+      if (c->sig == SIGHUP) expect_contains(log, "Hangup: ignored");
+      assert_int_equal(kill(c->pid, SIGTERM), 0);
+    } else {
+      expect_contains(log, std::string(strsignal(c->sig)) + ": stopping at the next transition point, then outputs off");
+      if (c->sig == SIGTERM) assert_int_equal(kill(c->pid, SIGINT), 0);  // during the park
+    }
+  }
+  for (auto& c : cases) {
+    const int rc = wait_exit(c->pid, 40000);
+    const std::string log = io_test::slurp(c->d.path + "/log");
+    if (rc != 0) fail_msg("%s: exit %d; log:\n%s", strsignal(c->sig), rc, log.c_str());
+    if (access(c->sock.c_str(), F_OK) == 0) fail_msg("%s left the socket file behind", strsignal(c->sig));
+    expect_contains(log, c->ignored ? "Terminated: stopping at the next transition point"
+                                    : std::string(strsignal(c->sig)) + ": stopping at the next transition point");
+    expect_contains(log, c->walked ? "ticks; outputs off (SIGTERM: stopped at a transition point)"
+                                   : "ticks; outputs off (SIGTERM: outputs off)");
+    if (c->sig == SIGTERM) expect_contains(log, "Interrupt: already stopping");
+  }
 }
-
-void sigterm_while_walking_parks_then_turns_the_outputs_off(void**) { expect_parked_shutdown(SIGTERM, strsignal(SIGTERM)); }
-void sigint_while_walking_parks_then_turns_the_outputs_off(void**) { expect_parked_shutdown(SIGINT, strsignal(SIGINT)); }
 
 // kill -9 while walking: nothing runs on the way out, so the socket file stays behind. A
 // restart on the same config and socket path replaces it and comes up off, outputs off.
@@ -84,10 +125,11 @@ void sigkill_while_walking_then_a_restart_replaces_the_stale_socket_and_comes_up
   assert_false(s["outputs_on"].get<bool>());
   assert_string_equal(s["shutdown_reason"].get<std::string>().c_str(), "");
   expect_contains(io_test::slurp(d.path + "/log2"), "ready: ");
-  // And it walks again.
+  // And it walks again; off first, so SIGTERM has nothing to park.
   stand_and_walk(sock);
+  assert_string_equal(request(sock, "off").c_str(), "OK outputs off");
   assert_int_equal(kill(second, SIGTERM), 0);
-  assert_int_equal(wait_exit(second, 40000), 0);
+  assert_int_equal(wait_exit(second, 5000), 0);
   assert_int_equal(access(sock.c_str(), F_OK), -1);
 }
 
@@ -96,8 +138,8 @@ void sigkill_while_walking_then_a_restart_replaces_the_stale_socket_and_comes_up
 int main() {
   signal(SIGPIPE, SIG_IGN);
   const CMUnitTest tests[] = {
-      cmocka_unit_test_teardown(sigterm_while_walking_parks_then_turns_the_outputs_off, kill_leftover_daemons),
-      cmocka_unit_test_teardown(sigint_while_walking_parks_then_turns_the_outputs_off, kill_leftover_daemons),
+      cmocka_unit_test_teardown(each_signal_while_walking_parks_then_turns_the_outputs_off_or_is_ignored,
+                                kill_leftover_daemons),
       cmocka_unit_test_teardown(sigkill_while_walking_then_a_restart_replaces_the_stale_socket_and_comes_up_off,
                                 kill_leftover_daemons),
   };
