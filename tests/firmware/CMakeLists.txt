@@ -2,7 +2,7 @@
 crawl6_add_test(test_servo_map SOURCES test_servo_map.cpp LIBS crawl6_firmware_map)
 
 # --- core: real-time core (tables format, interpolation, loop, deadband, controller, output, safety) ---
-foreach(t gait_table interpolate loop deadband controller output_stage rt_core)
+foreach(t gait_table interpolate loop deadband controller output_stage rt_core fault_campaign)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.cpp)
     crawl6_add_test(test_${t} SOURCES test_${t}.cpp LIBS crawl6_firmware_core crawl6_hal_sim)
   endif()
@@ -34,6 +34,12 @@ if(NOT CMAKE_CROSSCOMPILING)
                        $<IF:$<TARGET_EXISTS:crawl6_tables_builtin>,crawl6_tables_builtin,crawl6d_stand_only_tables>)
   target_compile_definitions(test_daemon PRIVATE CRAWL6D_PATH="$<TARGET_FILE:crawl6d>")
   add_dependencies(test_daemon crawl6d)
+  # The process-level part of the fault campaign: signals and kill -9 against crawl6d.
+  crawl6_add_test(test_daemon_signals SOURCES test_daemon_signals.cpp HOST_ONLY
+                  LIBS crawl6_firmware_config crawl6_firmware_control crawl6_json
+                       $<IF:$<TARGET_EXISTS:crawl6_tables_builtin>,crawl6_tables_builtin,crawl6d_stand_only_tables>)
+  target_compile_definitions(test_daemon_signals PRIVATE CRAWL6D_PATH="$<TARGET_FILE:crawl6d>")
+  add_dependencies(test_daemon_signals crawl6d)
   crawl6_add_test(test_service_unit SOURCES test_service_unit.cpp HOST_ONLY LIBS crawl6_firmware_config)
   target_compile_definitions(test_service_unit PRIVATE CRAWL6D_PATH="$<TARGET_FILE:crawl6d>"
                                                        CRAWL6CTL_PATH="$<TARGET_FILE:crawl6ctl>")
