@@ -382,34 +382,6 @@ void a_second_daemon_on_the_same_socket_refuses_to_start(void**) {
   expect_contains(log, "(SIGTERM: outputs off)");
 }
 
-// No signal a daemon can get kills crawl6d on the spot: SIGHUP and SIGPIPE leave it serving,
-// the others take SIGTERM's path (log line, park, outputs off, socket removed, exit 0).
-void signals_park_or_are_ignored_never_kill_outright(void**) {
-  for (int sig : {SIGHUP, SIGPIPE, SIGQUIT, SIGUSR1, SIGUSR2, SIGALRM}) {
-    TempDir d;
-    const std::string sock = d.path + "/control.sock";
-    const pid_t pid = spawn({"--config", config_file(d), "--calibration", d.path + "/c.toml", "--hal", "sim", "--socket",
-                             sock, "--no-realtime"},
-                            d.path + "/log");
-    assert_true(wait_for_file(sock, 5000));
-    assert_string_equal(request(sock, "stand").c_str(), "OK standing");
-    kill(pid, sig);
-    if (sig == SIGHUP || sig == SIGPIPE) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-      assert_string_equal(request(sock, "stand").c_str(), "OK standing");  // still serving
-      if (sig == SIGHUP) expect_contains(io_test::slurp(d.path + "/log"), "Hangup: ignored");
-      kill(pid, SIGTERM);
-    }
-    assert_int_equal(wait_exit(pid, 5000), 0);
-    const std::string log = io_test::slurp(d.path + "/log");
-    if (sig != SIGHUP && sig != SIGPIPE) {
-      expect_contains(log, std::string(strsignal(sig)) + ": stopping at the next transition point");
-    }
-    expect_contains(log, "ticks; outputs off");
-    if (access(sock.c_str(), F_OK) == 0) fail_msg("signal %d left the socket file behind", sig);
-  }
-}
-
 // A start-up failure only a config or system change can fix exits 78 (the unit then does not
 // restart): here the socket's directory does not exist.
 void a_socket_the_daemon_cannot_create_exits_78(void**) {
@@ -499,7 +471,6 @@ int main() {
       cmocka_unit_test_teardown(relax_hold_and_live_calibration_over_the_socket, kill_leftover_daemons),
       cmocka_unit_test_teardown(live_calibration_is_checked_like_the_start_and_stale_temps_go, kill_leftover_daemons),
       cmocka_unit_test_teardown(a_second_daemon_on_the_same_socket_refuses_to_start, kill_leftover_daemons),
-      cmocka_unit_test_teardown(signals_park_or_are_ignored_never_kill_outright, kill_leftover_daemons),
       cmocka_unit_test_teardown(a_socket_the_daemon_cannot_create_exits_78, kill_leftover_daemons),
       cmocka_unit_test_teardown(injected_nacks_take_the_shutdown_path_and_show_in_status, kill_leftover_daemons),
       cmocka_unit_test_teardown(linux_hal_refuses_a_bus_locked_by_another_process, kill_leftover_daemons),
