@@ -16,6 +16,7 @@
 #include "gait/kinematics.h"
 #include "gait/robot_description.h"
 #include "gait/statics.h"
+#include "tests/support/source_tree.h"
 
 using namespace crawl6::gait;
 using Eigen::Vector2d;
@@ -113,9 +114,8 @@ IkResult nested_fd_ik(const Kinematics& k, const std::array<Vector3d, kLegCount>
 }  // namespace
 
 int main(int argc, char** argv) {
-  const char* env = std::getenv("CRAWL6_SOURCE_DIR");
-  std::string path = argc > 1 ? argv[1]
-                              : std::string(env ? env : CRAWL6_SOURCE_DIR_DEFAULT) + "/gait/robots/reference.json";
+  std::string path =
+      argc > 1 ? argv[1] : crawl6::test::source_dir(CRAWL6_SOURCE_DIR_DEFAULT) + "/gait/robots/reference.json";
   RobotDescription d = load_robot_description(path);
   Kinematics k(d);
   std::printf("bench_kinematics: %s (hash %s)\n", path.c_str(), d.content_hash.c_str());

@@ -21,6 +21,7 @@
 #include "gait/search/path_eval.h"
 #include "gait/search/sample_eval.h"
 #include "gait/search/stance_solver.h"
+#include "tests/support/source_tree.h"
 
 using namespace crawl6::gait::search;
 using Clock = std::chrono::steady_clock;
@@ -87,8 +88,7 @@ uint64_t literal_alg2(const ConfigTable& t, const GaitSequence& g) {
 }  // namespace
 
 int main() {
-  const char* src = std::getenv("CRAWL6_SOURCE_DIR");
-  const std::string robot_path = std::string(src ? src : CRAWL6_SOURCE_DIR_DEFAULT) + "/gait/robots/reference.json";
+  const std::string robot_path = crawl6::test::source_dir(CRAWL6_SOURCE_DIR_DEFAULT) + "/gait/robots/reference.json";
   const crawl6::gait::RobotDescription robot = crawl6::gait::load_robot_description(robot_path);
   const crawl6::gait::Kinematics kin(robot);
   const GridDefinition grid = make_grid(robot, GridParams{});

@@ -33,6 +33,7 @@
 #include "host_sim/scenario.h"
 #include "host_sim/simulation.h"
 #include "tests/host_sim/step_fixture.h"
+#include "tests/support/source_tree.h"
 
 using namespace crawl6;
 
@@ -228,9 +229,8 @@ int main(int argc, char** argv) {
     }
   }
   try {
-    const char* src = std::getenv("CRAWL6_SOURCE_DIR");
-    const gait::RobotDescription robot =
-        gait::load_robot_description(std::string(src ? src : CRAWL6_SOURCE_DIR_DEFAULT) + "/gait/robots/reference.json");
+    const gait::RobotDescription robot = gait::load_robot_description(
+        crawl6::test::source_dir(CRAWL6_SOURCE_DIR_DEFAULT) + "/gait/robots/reference.json");
     const gait::Kinematics kin(robot);
     host_sim::MujocoErrorScope errors;
 

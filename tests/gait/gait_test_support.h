@@ -3,18 +3,15 @@
 
 #include <array>
 #include <cstdint>
-#include <cstdlib>
 #include <string>
 
 #include "gait/kinematics.h"
 #include "gait/robot_description.h"
+#include "tests/support/source_tree.h"
 
 namespace crawl6::gait::test {
 
-inline std::string reference_path() {
-  const char* dir = std::getenv("CRAWL6_SOURCE_DIR");
-  return std::string(dir ? dir : ".") + "/gait/robots/reference.json";
-}
+inline std::string reference_path() { return crawl6::test::source_dir() + "/gait/robots/reference.json"; }
 
 inline const RobotDescription& reference() {
   static const RobotDescription d = load_robot_description(reference_path());

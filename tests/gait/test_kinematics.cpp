@@ -10,14 +10,7 @@
 #include "gait/kinematics.h"
 #include "tests/gait/gait_test_support.h"
 
-// CMocka last (its fail() macro would clash with std::ios::fail()); its header has no extern "C".
-#include <stdarg.h>
-#include <stddef.h>
-#include <stdint.h>
-#include <setjmp.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "tests/support/test_helpers.h"  // last: CMocka's fail() macro clashes with std::ios::fail()
 
 using namespace crawl6::gait;
 using Eigen::Vector2d;
@@ -30,13 +23,6 @@ constexpr double kPi = 3.14159265358979323846;
 const Kinematics& kin() {
   static const Kinematics k(test::reference());
   return k;
-}
-
-void expect_near(double a, double b, double tol, const char* what) {
-  if (!(std::fabs(a - b) <= tol)) {
-    std::fprintf(stderr, "%s: %.12g vs %.12g (tol %.3g)\n", what, a, b, tol);
-    fail();
-  }
 }
 
 // Independent check of a leg pose: every link length and every rod point from the pose itself.
@@ -65,11 +51,11 @@ void standing_pose_puts_feet_at_design_positions(void** /*state*/) {
     // The file's design values (0.110026 m) and the rounded figure of the design note (0.110 m).
     assert_true((f - d.legs[leg].foot_centre_at_standing_pose_m).norm() < 1e-5);
     double sx = (leg == 0 || leg == 3) ? 1 : -1, sy = leg < 2 ? 1 : -1;
-    expect_near(f.x(), sx * 0.110, 5e-5, "x");
-    expect_near(f.y(), sy * 0.110, 5e-5, "y");
-    expect_near(f.z(), -0.130, 1e-5, "z");
-    assert_true(std::fabs(fk.legs[leg].rod_direction.z() - 1.0) < 1e-9);  // parallelograms: vertical
-    expect_near(f.z() - d.rod.foot_radius_m + d.standing_base_height_m, 0.0, 1e-5, "on the floor");
+    assert_near(f.x(), sx * 0.110, 5e-5);
+    assert_near(f.y(), sy * 0.110, 5e-5);
+    assert_near(f.z(), -0.130, 1e-5);
+    assert_near(fk.legs[leg].rod_direction.z(), 1.0, 1e-9);  // parallelograms: vertical
+    assert_near(f.z() - d.rod.foot_radius_m + d.standing_base_height_m, 0.0, 1e-5);
   }
 }
 
@@ -266,7 +252,7 @@ void ik_inverts_fk_from_home_and_from_a_neighbour(void** /*state*/) {
     assert_true(warm.report.converged && warm.assembly_ok && warm.within_limits());
     assert_true(warm.report.residual_m <= 1e-9);
     assert_true(warm.report.iterations <= 4);  // quadratic convergence needs the exact Jacobian
-    for (int i = 0; i < kServoCount; ++i) assert_true(std::fabs(warm.q_rad[i] - q[i]) < 1e-9);
+    for (int i = 0; i < kServoCount; ++i) assert_near(warm.q_rad[i], q[i], 1e-9);
     assert_true((warm.base.position_m - base.position_m).norm() < 1e-9);
     assert_true((warm.base.rotation - base.rotation).norm() < 1e-9);
     for (int i = 0; i < kLegCount; ++i) assert_true((warm.foot_centre_world_m(i) - feet[i]).norm() < 1e-9);
@@ -315,14 +301,14 @@ void ik_reports_limit_violations_without_clamping(void** /*state*/) {
   for (int i = 0; i < kLegCount; ++i) feet[i] = fk.legs[i].foot_centre_m + Vector3d(0, 0, 0.14);
   IkResult r = kin().solve_stance(feet);
   assert_true(r.report.converged);
-  expect_near(r.q_rad[0], 0.60, 1e-9, "q1 not clamped");
-  expect_near(r.q_rad[4], -0.85, 1e-9, "q5 not clamped");
+  assert_near(r.q_rad[0], 0.60, 1e-9);  // not clamped to the limit
+  assert_near(r.q_rad[4], -0.85, 1e-9);  // not clamped to the limit
   assert_int_equal(r.limit_violations.size(), 2);
   assert_int_equal(r.limit_violations[0].servo_number, 1);
-  expect_near(r.limit_violations[0].excess_rad, 0.60 - d.servos[0].max_angle_rad, 1e-9, "excess 1");
+  assert_near(r.limit_violations[0].excess_rad, 0.60 - d.servos[0].max_angle_rad, 1e-9);
   assert_int_equal(r.limit_violations[1].servo_number, 5);
-  expect_near(r.limit_violations[1].limit_rad, d.servos[4].min_angle_rad, 0, "limit 5");
-  expect_near(r.limit_violations[1].excess_rad, d.servos[4].min_angle_rad + 0.85, 1e-9, "excess 5");
+  assert_near(r.limit_violations[1].limit_rad, d.servos[4].min_angle_rad, 0);
+  assert_near(r.limit_violations[1].excess_rad, d.servos[4].min_angle_rad + 0.85, 1e-9);
   assert_false(r.feasible());
   std::string why = r.problem();
   assert_true(why.find("servo 1 above") != std::string::npos);
@@ -368,7 +354,7 @@ void solves_a_description_that_is_not_an_exact_parallelogram(void** /*state*/) {
     for (int i = 0; i < kLegCount; ++i) feet[i] = fk.legs[i].foot_centre_m + Vector3d(0, 0, 0.15);
     IkResult r = k.solve_stance(feet);
     assert_true(r.report.converged && r.assembly_ok);
-    for (int i = 0; i < kServoCount; ++i) assert_true(std::fabs(r.q_rad[i] - q[i]) < 1e-8);
+    for (int i = 0; i < kServoCount; ++i) assert_near(r.q_rad[i], q[i], 1e-8);
   }
   std::printf("rod 1 tilt with a 1 mm longer link: up to %.4f rad\n", max_tilt);
   assert_true(max_tilt > 1e-3);  // the rod really is no longer vertical
@@ -386,7 +372,7 @@ void ik_of_half_turned_stance_maps_servos(void** /*state*/) {
   IkResult b = kin().solve_stance(turned);
   assert_true(b.feasible());
   const int img[kServoCount] = {2, 3, 0, 1, 4, 5};
-  for (int i = 0; i < kServoCount; ++i) assert_true(std::fabs(b.q_rad[img[i]] - a.q_rad[i]) < 1e-9);
+  for (int i = 0; i < kServoCount; ++i) assert_near(b.q_rad[img[i]], a.q_rad[i], 1e-9);
   // x_W' = R_z x_W and f_B'(leg + 2) = R_z f_B(leg) give R' = R_z R R_z^T, p' = R_z p.
   assert_true((b.base.rotation - r * a.base.rotation * r.transpose()).norm() < 1e-9);
   assert_true((b.base.position_m - r * a.base.position_m).norm() < 1e-9);

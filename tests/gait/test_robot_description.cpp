@@ -2,7 +2,6 @@
 // files are rejected with messages naming the file and the field.
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <sstream>
@@ -12,25 +11,16 @@
 #include <nlohmann/json.hpp>
 
 #include "gait/robot_description.h"
+#include "tests/gait/gait_test_support.h"
 
-// CMocka last (its fail() macro would clash with std::ios::fail()); its header has no extern "C".
-#include <stdarg.h>
-#include <stddef.h>
-#include <stdint.h>
-#include <setjmp.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "tests/support/test_helpers.h"  // last: CMocka's fail() macro clashes with std::ios::fail()
 
 using crawl6::gait::RobotDescription;
 using nlohmann::json;
 
 namespace {
 
-std::string reference_path() {
-  const char* dir = std::getenv("CRAWL6_SOURCE_DIR");
-  return std::string(dir ? dir : ".") + "/gait/robots/reference.json";
-}
+using crawl6::gait::test::reference_path;
 
 json reference_json() {
   std::ifstream in(reference_path());
@@ -66,21 +56,21 @@ void loads_reference_design_numbers(void** /*state*/) {
   assert_string_equal(d.format.c_str(), "crawl6-robot-description");
   assert_int_equal(d.format_version, 1);
   assert_int_equal(d.content_hash.size(), 16);
-  assert_true(std::fabs(d.total_mass_kg() - 1.490) < 1e-9);
-  assert_true(std::fabs(d.servos[0].axis_point_m.x() - 0.088) < 1e-12);
+  assert_near(d.total_mass_kg(), 1.490, 1e-9);
+  assert_near(d.servos[0].axis_point_m.x(), 0.088, 1e-12);
   assert_true(d.servos[4].is_upper && d.servos[5].is_upper && !d.servos[3].is_upper);
   for (int i = 0; i < crawl6::gait::kServoCount; ++i) assert_int_equal(d.servos[i].pwm_channel, i);
-  assert_true(std::fabs(d.servos[4].min_angle_rad + 0.785398) < 1e-12);
+  assert_near(d.servos[4].min_angle_rad, -0.785398, 1e-12);
   // Leg 4 hangs from servos 4 and 1 and from upper servo 6.
   assert_int_equal(d.legs[3].servo_a_idx, 3);
   assert_int_equal(d.legs[3].servo_b_idx, 0);
   assert_int_equal(d.legs[3].servo_top_idx, 5);
   assert_int_equal(d.legs[3].links[crawl6::gait::kBLower].servo_idx, 0);
-  assert_true(std::fabs(d.legs[1].links[crawl6::gait::kTop].length_m - 0.1539479) < 1e-12);
-  assert_true(std::fabs(d.rod.length_m - 0.29) < 1e-12);
-  assert_true(std::fabs(d.rod.foot_radius_m - 0.01) < 1e-12);
-  assert_true(std::fabs(d.standing_pose_rad[5] + 0.2617993877991494) < 1e-15);
-  assert_true(std::fabs(d.min_clearance_m - 0.005) < 1e-12);
+  assert_near(d.legs[1].links[crawl6::gait::kTop].length_m, 0.1539479, 1e-12);
+  assert_near(d.rod.length_m, 0.29, 1e-12);
+  assert_near(d.rod.foot_radius_m, 0.01, 1e-12);
+  assert_near(d.standing_pose_rad[5], -0.2617993877991494, 1e-15);
+  assert_near(d.min_clearance_m, 0.005, 1e-12);
 }
 
 void hash_ignores_formatting_but_not_content(void** /*state*/) {

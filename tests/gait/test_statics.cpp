@@ -8,14 +8,7 @@
 #include "gait/statics.h"
 #include "tests/gait/gait_test_support.h"
 
-// CMocka last (its fail() macro would clash with std::ios::fail()); its header has no extern "C".
-#include <stdarg.h>
-#include <stddef.h>
-#include <stdint.h>
-#include <setjmp.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "tests/support/test_helpers.h"  // last: CMocka's fail() macro clashes with std::ios::fail()
 
 using namespace crawl6::gait;
 using Eigen::Vector2d;
@@ -71,7 +64,8 @@ void com_of_standing_pose_is_on_the_axis_and_moves_with_the_base(void** /*state*
   // The 180-degree symmetric design has its CoM on the z axis at the standing pose.
   Vector3d c = centre_of_mass_base_m(d, d.standing_pose_rad, kin().home_fk().legs);
   std::printf("standing-pose CoM in B: (%.2e, %.2e, %.5f) m\n", c.x(), c.y(), c.z());
-  assert_true(std::fabs(c.x()) < 1e-9 && std::fabs(c.y()) < 1e-9);
+  assert_near(c.x(), 0.0, 1e-9);
+  assert_near(c.y(), 0.0, 1e-9);
   assert_true(c.z() > -0.13 && c.z() < d.base.com_m.z());  // legs hang below the base
   IkResult s = kin().home();
   s.base.rotation = Eigen::AngleAxisd(0.3, Vector3d::UnitZ()).toRotationMatrix();
@@ -83,15 +77,15 @@ void closest_edge_margin_is_signed_distance(void** /*state*/) {
   std::array<Vector2d, 3> t = {Vector2d(0, 0), Vector2d(1, 0), Vector2d(0, 1)};
   std::array<Vector2d, 3> t_cw = {t[0], t[2], t[1]};
   for (const auto& tri : {t, t_cw}) {
-    assert_true(std::fabs(closest_edge_margin_m(Vector2d(0.25, 0.25), tri) - 0.25) < 1e-15);
-    assert_true(std::fabs(closest_edge_margin_m(Vector2d(0.1, 0.5), tri) - 0.1) < 1e-15);
-    assert_true(std::fabs(closest_edge_margin_m(Vector2d(-1, 0.5), tri) + 1.0) < 1e-15);
+    assert_near(closest_edge_margin_m(Vector2d(0.25, 0.25), tri), 0.25, 1e-15);
+    assert_near(closest_edge_margin_m(Vector2d(0.1, 0.5), tri), 0.1, 1e-15);
+    assert_near(closest_edge_margin_m(Vector2d(-1, 0.5), tri), -1.0, 1e-15);
     // Beyond a vertex: minus the distance to that vertex.
-    assert_true(std::fabs(closest_edge_margin_m(Vector2d(2, -1), tri) + std::sqrt(2.0)) < 1e-15);
-    assert_true(std::fabs(closest_edge_margin_m(Vector2d(1, 1), tri) + std::sqrt(0.5)) < 1e-15);
+    assert_near(closest_edge_margin_m(Vector2d(2, -1), tri), -std::sqrt(2.0), 1e-15);
+    assert_near(closest_edge_margin_m(Vector2d(1, 1), tri), -std::sqrt(0.5), 1e-15);
   }
   std::array<Vector2d, 3> flat = {Vector2d(0, 0), Vector2d(1, 0), Vector2d(2, 0)};
-  assert_true(std::fabs(closest_edge_margin_m(Vector2d(1, 0.5), flat) + 0.5) < 1e-15);
+  assert_near(closest_edge_margin_m(Vector2d(1, 0.5), flat), -0.5, 1e-15);
 }
 
 void support_triangles_follow_the_com(void** /*state*/) {
@@ -107,8 +101,8 @@ void support_triangles_follow_the_com(void** /*state*/) {
   assert_int_equal(r.sp[0].legs[0], 1);
   assert_int_equal(r.sp[0].legs[2], 3);
   // SP_2 = feet 3, 4, 1: closest edge is the diagonal 3-1 at distance |0.03 - 0.02| / sqrt 2.
-  assert_true(std::fabs(r.sp[1].margin_m - 0.01 / std::sqrt(2.0)) < 1e-15);
-  assert_true(std::fabs(r.sp[0].margin_m + 0.05 / std::sqrt(2.0)) < 1e-15);
+  assert_near(r.sp[1].margin_m, 0.01 / std::sqrt(2.0), 1e-15);
+  assert_near(r.sp[0].margin_m, -0.05 / std::sqrt(2.0), 1e-15);
 }
 
 void thesis_stance_stability_from_solved_ik(void** /*state*/) {
@@ -132,10 +126,10 @@ void thesis_stance_stability_from_solved_ik(void** /*state*/) {
 
 void segment_distance_cases(void** /*state*/) {
   Vector3d o(0, 0, 0), x(1, 0, 0);
-  assert_true(std::fabs(segment_distance_m(o, x, Vector3d(0.5, -1, 1), Vector3d(0.5, 1, 1)) - 1) < 1e-15);
-  assert_true(std::fabs(segment_distance_m(o, x, Vector3d(2, 0, 0), Vector3d(3, 0, 0)) - 1) < 1e-15);
-  assert_true(std::fabs(segment_distance_m(o, x, Vector3d(0, 2, 0), Vector3d(1, 2, 0)) - 2) < 1e-15);
-  assert_true(std::fabs(segment_distance_m(o, x, Vector3d(-1, -1, 0), Vector3d(-1, -1, 0)) - std::sqrt(2.0)) < 1e-15);
+  assert_near(segment_distance_m(o, x, Vector3d(0.5, -1, 1), Vector3d(0.5, 1, 1)), 1, 1e-15);
+  assert_near(segment_distance_m(o, x, Vector3d(2, 0, 0), Vector3d(3, 0, 0)), 1, 1e-15);
+  assert_near(segment_distance_m(o, x, Vector3d(0, 2, 0), Vector3d(1, 2, 0)), 2, 1e-15);
+  assert_near(segment_distance_m(o, x, Vector3d(-1, -1, 0), Vector3d(-1, -1, 0)), std::sqrt(2.0), 1e-15);
   assert_true(segment_distance_m(o, x, Vector3d(0.5, -1, 0), Vector3d(0.5, 1, 0)) < 1e-15);
 }
 

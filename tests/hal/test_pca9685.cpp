@@ -7,7 +7,7 @@
 #include "hal/sim/manual_clock.h"
 #include "hal/sim/pca9685_fake.h"
 #include "hal/sim/sim_i2c_bus.h"
-#include "tests/support/cmocka_cpp.h"
+#include "tests/support/test_helpers.h"
 
 using namespace crawl6::hal;
 using namespace crawl6::hal::pca9685;
@@ -77,7 +77,7 @@ void prescale_matches_the_datasheet_formula(void**) {
   std::uint8_t p = 0;
   assert_true(prescale_for(26.5e6, 50, &p, nullptr));  // trimmed oscillator
   assert_int_equal(p, 128);
-  assert_true(std::fabs(actual_freq_hz(25e6, 121) - 50.0288) < 1e-3);
+  assert_near(actual_freq_hz(25e6, 121), 50.0288, 1e-3);
 }
 
 void rejects_frequencies_outside_prescale_3_to_255(void**) {
@@ -106,7 +106,7 @@ void init_at_333hz_programs_prescale_17(void**) {
   Rig r(c);
   assert_int_equal(r.driver.init(), Status::ok);
   assert_int_equal(r.chip.prescale(), 17);
-  assert_true(std::fabs(r.driver.period_us() - 1e6 / (25e6 / (4096 * 18.0))) < 1e-9);
+  assert_near(r.driver.period_us(), 1e6 / (25e6 / (4096 * 18.0)), 1e-9);
 }
 
 void write_channels_is_one_auto_increment_burst(void**) {
@@ -134,7 +134,7 @@ void write_channels_is_one_auto_increment_burst(void**) {
       continue;
     }
     const double want = (205 + 20 * i) * r.driver.us_per_count();
-    assert_true(std::fabs(r.chip.pulse_us(i) - want) < 1e-9);
+    assert_near(r.chip.pulse_us(i), want, 1e-9);
   }
   assert_true(r.chip.full_off(6));  // untouched channels stay off
 }

@@ -4,10 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 #include <string>
-#include <unistd.h>
 
 #include "firmware/calibration_store.h"
 #include "gait/statics.h"
@@ -16,7 +13,7 @@
 #include "host_sim/simulation.h"
 #include "tests/host_sim/step_fixture.h"
 #include "tests/host_sim/host_sim_test_support.h"
-#include "tests/support/cmocka_cpp.h"
+#include "tests/support/test_helpers.h"
 
 namespace {
 
@@ -68,7 +65,7 @@ void servo_ignores_pulses_within_its_deadband_and_follows_larger_ones(void**) {
   b.send(0, 1500.0);
   servos.update(b.chip);
   const double first = servos.setpoint_rad(0);
-  assert_true(std::abs(first - b.sent_angle_rad(0)) < 1e-12);
+  assert_near(first, b.sent_angle_rad(0), 1e-12);
   // One count (4.88 us ~ 0.44 deg) is inside the 0.5 deg deadband: ignored.
   b.send(0, 1500.0 + b.driver.us_per_count());
   servos.update(b.chip);
@@ -77,7 +74,7 @@ void servo_ignores_pulses_within_its_deadband_and_follows_larger_ones(void**) {
   // Two counts (~0.88 deg) move it, to exactly what the pulse means.
   b.send(0, 1500.0 + 2 * b.driver.us_per_count());
   servos.update(b.chip);
-  assert_true(std::abs(servos.setpoint_rad(0) - b.sent_angle_rad(0)) < 1e-12);
+  assert_near(servos.setpoint_rad(0), b.sent_angle_rad(0), 1e-12);
   assert_true(servos.setpoint_rad(0) - first > 0.5 * kDeg);
 }
 
@@ -91,7 +88,7 @@ void servo_response_approaches_a_new_setpoint_as_a_first_order_lag(void**) {
   servos.update(b.chip);  // first pulse after start: the setpoint, the response still at the placement
   for (int i = 0; i < 10000; ++i) servos.step(1e-4);  // 50 time constants
   const double start = servos.setpoint_rad(0);
-  assert_true(std::abs(b.model.data()->ctrl[a] - start) < 1e-6);
+  assert_near(b.model.data()->ctrl[a], start, 1e-6);
   b.send(0, 1500.0 + 4 * b.driver.us_per_count());  // ~1.8 deg
   servos.update(b.chip);
   const double target = servos.setpoint_rad(0);
@@ -99,7 +96,7 @@ void servo_response_approaches_a_new_setpoint_as_a_first_order_lag(void**) {
   for (int i = 0; i < 200; ++i) servos.step(1e-4);  // one time constant: 1 - (1 - 1/200)^200 = 63.3%
   const double done = (b.model.data()->ctrl[a] - start) / (target - start);
   std::printf("after one time constant: %.4f of the step\n", done);
-  assert_true(std::abs(done - (1.0 - std::pow(1.0 - 1e-4 / 0.02, 200))) < 1e-9);
+  assert_near(done, 1.0 - std::pow(1.0 - 1e-4 / 0.02, 200), 1e-9);
   // Without a response time the ctrl is the setpoint at once.
   ServoBench c;
   c.cfg.response_time_s = 0.0;
@@ -118,7 +115,7 @@ void servo_side_offset_and_scale_shift_the_setpoint(void**) {
   b.send(2, 1700.0);
   servos.update(b.chip);
   const double want = 1.1 * b.sent_angle_rad(2) + 2.0 * kDeg;
-  assert_true(std::abs(servos.setpoint_rad(2) - want) < 1e-12);
+  assert_near(servos.setpoint_rad(2), want, 1e-12);
 }
 
 void no_pulses_make_the_servo_limp_and_pulses_restore_its_gain(void**) {
@@ -200,7 +197,7 @@ void friction_option_reaches_every_foot_contact(void**) {
   mj_step(model.model(), model.data());
   assert_int_equal(model.data()->ncon, 4);
   for (int c = 0; c < model.data()->ncon; ++c) {
-    assert_true(std::abs(model.data()->contact[c].friction[0] - 0.7) < 1e-12);
+    assert_near(model.data()->contact[c].friction[0], 0.7, 1e-12);
     assert_int_equal(model.data()->contact[c].dim, 3);
   }
 }
@@ -237,17 +234,17 @@ void default_gait_is_the_forward_crawl(void**) {
 
 void support_margin_is_the_hull_edge_distance_and_matches_the_statics_triangles(void**) {
   const Eigen::Vector2d square[4] = {{0.11, 0.11}, {-0.11, 0.11}, {-0.11, -0.11}, {0.11, -0.11}};
-  assert_true(std::abs(host_sim::support_margin_m({0, 0}, square, 4) - 0.11) < 1e-12);
-  assert_true(std::abs(host_sim::support_margin_m({0.10, 0.0}, square, 4) - 0.01) < 1e-12);
-  assert_true(std::abs(host_sim::support_margin_m({0.13, 0.0}, square, 4) + 0.02) < 1e-12);
+  assert_near(host_sim::support_margin_m({0, 0}, square, 4), 0.11, 1e-12);
+  assert_near(host_sim::support_margin_m({0.10, 0.0}, square, 4), 0.01, 1e-12);
+  assert_near(host_sim::support_margin_m({0.13, 0.0}, square, 4), -0.02, 1e-12);
   // Three feet: the same closest-edge margin as gait/statics.h, inside and outside, any order.
   const std::array<Eigen::Vector2d, 3> tri{Eigen::Vector2d(0.11, 0.11), Eigen::Vector2d(-0.11, -0.11),
                                            Eigen::Vector2d(0.11, -0.11)};
   const Eigen::Vector2d tri_rev[3] = {tri[2], tri[1], tri[0]};
   for (const Eigen::Vector2d& p : {Eigen::Vector2d(0.05, -0.02), Eigen::Vector2d(-0.03, 0.04), Eigen::Vector2d(0, 0)}) {
     const double want = gait::closest_edge_margin_m(p, tri);
-    assert_true(std::abs(host_sim::support_margin_m(p, tri.data(), 3) - want) < 1e-12);
-    assert_true(std::abs(host_sim::support_margin_m(p, tri_rev, 3) - want) < 1e-12);
+    assert_near(host_sim::support_margin_m(p, tri.data(), 3), want, 1e-12);
+    assert_near(host_sim::support_margin_m(p, tri_rev, 3), want, 1e-12);
   }
   // Collinear feet support nothing.
   const Eigen::Vector2d line[3] = {{0, 0}, {0.1, 0}, {0.2, 0}};
@@ -275,7 +272,7 @@ void standing_holds_with_all_feet_down_and_no_drift(void**) {
   assert_true(s.end_feet_touching >= 2);
   assert_true(end.outputs_live);
   assert_true(std::hypot(s.total_dx_m, s.total_dy_m) < 0.5e-3);
-  assert_true(std::abs(s.heading_change_rad) < 0.5 * kDeg);
+  assert_near(s.heading_change_rad, 0.0, 0.5 * kDeg);
   assert_true(s.max_tilt_rad < 0.5 * kDeg);
   assert_true(s.max_foot_slip_m < 0.5e-3);
   // PWM quantisation (0.44 deg/count) and gravity load: well under a degree.
@@ -390,11 +387,11 @@ void stop_mid_step_finishes_at_a_transition_point_with_all_feet_down(void**) {
   // The exit began at a transition point (phase k/4) after the stop, with a lifted foot before.
   const double phase4 = v[exit_at].phase * 4.0;
   std::printf("exit began at t %.2f s, phase %.4f\n", v[exit_at].t_s, v[exit_at].phase);
-  assert_true(std::abs(phase4 - std::round(phase4)) < 1e-9);
+  assert_near(phase4, std::round(phase4), 1e-9);
   assert_true(v[exit_at].t_s > sc.stop_at_s);
   assert_true(max_lift_m(sim) > 0.5 * fixture().lift_m);
   // Commanded pose at the exit = the transition keyframe, and the feet are down a moment later.
-  for (int k = 0; k < 6; ++k) assert_true(std::abs(v[exit_at].cmd_rad[k] - robot().standing_pose_rad[k]) < 1e-6);
+  for (int k = 0; k < 6; ++k) assert_near(v[exit_at].cmd_rad[k], robot().standing_pose_rad[k], 1e-6);
   assert_int_equal(v.back().feet_down, 4);
   assert_true(s.ended_all_feet_down);
   assert_string_equal(s.end_state.c_str(), "standing/hold");
@@ -452,13 +449,6 @@ void i2c_fault_triggers_the_shutdown_path(void**) {
   assert_true(sim.time_s() < 2.0);  // ended early on the fault
 }
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
-
 std::string run_to_csv(bool realtime, const std::string& path, std::uint64_t seed = 1) {
   host_sim::MujocoErrorScope errors;
   host_sim::SimulationConfig c = hil_config();
@@ -481,12 +471,12 @@ std::string run_to_csv(bool realtime, const std::string& path, std::uint64_t see
   host_sim::write_summary(s, path + ".summary");
   std::printf("realtime %d: %.2f s simulated in %.2f s wall\n", realtime ? 1 : 0, sim.time_s(), sim.wall_s());
   if (realtime) assert_true(sim.wall_s() >= 0.95 * sim.time_s());
-  return read_file(path) + read_file(path + ".summary");
+  return test::slurp(path) + test::slurp(path + ".summary");
 }
 
 void identical_runs_give_identical_csv_bytes_and_realtime_changes_nothing(void**) {
-  const std::string dir = "/tmp/crawl6_test_host_sim_" + std::to_string(::getpid());
-  host_sim::make_directories(dir);
+  const test::TempDir tmp;
+  const std::string dir = tmp.path();
   const std::string a = run_to_csv(false, dir + "/a.csv");
   const std::string b = run_to_csv(false, dir + "/b.csv");
   const std::string r = run_to_csv(true, dir + "/r.csv");
@@ -495,7 +485,6 @@ void identical_runs_give_identical_csv_bytes_and_realtime_changes_nothing(void**
   assert_true(a == b);
   assert_true(a == r);
   assert_true(a != other);  // the comparison can fail: another jitter seed, other bytes
-  std::system(("rm -rf '" + dir + "'").c_str());
 }
 
 }  // namespace

@@ -16,7 +16,7 @@
 #include "host_sim/scenario.h"
 #include "host_sim/simulation.h"
 #include "tests/host_sim/host_sim_test_support.h"
-#include "tests/support/cmocka_cpp.h"
+#include "tests/support/test_helpers.h"
 
 namespace {
 
@@ -65,7 +65,7 @@ void crawl_gait_moves_forward_without_falling(void**) {
   // About the commanded step (measured 105% at 10 s; the goal, >= 95% at 20 s, is a bench figure),
   // straight, and with the stance holding its shape.
   assert_true(s.cycles[0].dx_m > 0.85 * g->step_m[0] && s.cycles[0].dx_m < 1.2 * g->step_m[0]);
-  assert_true(std::abs(s.cycles[0].dy_m) < 0.2 * g->step_m[0]);
+  assert_near(s.cycles[0].dy_m, 0.0, 0.2 * g->step_m[0]);
   assert_true(s.max_foot_space_error_m < 5e-3);
   assert_true(s.ended_all_feet_down);
 }

@@ -2,11 +2,7 @@
 // the PNG writer's output has a valid signature, header and CRCs.
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
-#include <fstream>
-#include <sstream>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include <zlib.h>
@@ -14,18 +10,14 @@
 #include "host_sim/output.h"
 #include "host_sim/render.h"
 #include "tests/host_sim/host_sim_test_support.h"
-#include "tests/support/cmocka_cpp.h"
+#include "tests/support/test_helpers.h"
 
 namespace {
 
 using namespace crawl6;
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
+using test::slurp;
+using test::TempDir;
 
 std::uint32_t be32(const std::string& s, std::size_t at) {
   return (std::uint32_t(std::uint8_t(s[at])) << 24) | (std::uint32_t(std::uint8_t(s[at + 1])) << 16) |
@@ -60,7 +52,8 @@ void png_writer_round_trips_through_zlib_with_valid_crcs(void**) {
   const int w = 5, h = 3;
   std::vector<unsigned char> rgb(3 * w * h);
   for (std::size_t i = 0; i < rgb.size(); ++i) rgb[i] = static_cast<unsigned char>(i * 7);
-  const std::string path = "/tmp/crawl6_png_" + std::to_string(::getpid()) + ".png";
+  TempDir dir;
+  const std::string path = dir.file("rgb.png");
   host_sim::write_png_rgb(path, rgb.data(), w, h);
   int rw = 0, rh = 0;
   const std::string raw = decode_png(slurp(path), &rw, &rh);
@@ -70,14 +63,14 @@ void png_writer_round_trips_through_zlib_with_valid_crcs(void**) {
     assert_int_equal(raw[y * (3 * w + 1)], 0);
     assert_memory_equal(raw.data() + y * (3 * w + 1) + 1, rgb.data() + y * 3 * w, 3 * w);
   }
-  std::remove(path.c_str());
 }
 
 void renders_non_blank_top_and_side_views_headless(void**) {
   const gait::RobotDescription& robot = test::reference_robot();
   host_sim::MujocoErrorScope errors;
   host_sim::RobotModel model(robot, gait::mjcf::MjcfOptions{});
-  const std::string dir = "/tmp/crawl6_frames_" + std::to_string(::getpid());
+  const TempDir tmp;
+  const std::string dir = tmp.file("frames");
   host_sim::make_directories(dir);
   {
     host_sim::FrameRenderer renderer(model, 160, 120);
@@ -102,7 +95,6 @@ void renders_non_blank_top_and_side_views_headless(void**) {
     std::printf("%s view: %d distinct colours\n", view, distinct);
     assert_true(distinct > 5);
   }
-  std::system(("rm -rf '" + dir + "'").c_str());
 }
 
 }  // namespace

@@ -15,14 +15,14 @@
 
 #include "host_sim/viewer.h"
 #include "tests/host_sim/host_sim_test_support.h"
-#include "tests/support/source_tree.h"
-#include "tests/support/cmocka_cpp.h"
+#include "tests/support/test_helpers.h"
 
 namespace {
 
 using namespace crawl6;
 
 using test::slurp;
+using test::TempDir;
 
 host_sim::ViewerOptions window(int width_px, int height_px, double close_at_s = -1.0) {
   host_sim::ViewerOptions o;
@@ -39,13 +39,6 @@ int run(const std::string& cmd) {
   std::fflush(stdout);
   const int status = std::system(cmd.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-std::string temp_dir() {
-  char tmpl[] = "/tmp/crawl6_view_XXXXXX";
-  const char* d = ::mkdtemp(tmpl);
-  assert_non_null(d);
-  return d;
 }
 
 // A short stand that moves: a miscalibrated servo, seeded pulse jitter, then the e-stop (limp).
@@ -151,7 +144,8 @@ void space_pauses_without_catching_up_and_escape_closes(void**) {
 }
 
 void view_without_a_display_exits_2_naming_it_before_simulating(void**) {
-  const std::string d = temp_dir();
+  const TempDir tmp;
+  const std::string& d = tmp.path();
   const std::string cmd = std::string("env -u DISPLAY -u WAYLAND_DISPLAY ") + CRAWL6_SIM_EXE + " --view --stand --out " +
                           d + "/out > " + d + "/log 2>&1";
   assert_int_equal(run(cmd), 2);
@@ -161,11 +155,11 @@ void view_without_a_display_exits_2_naming_it_before_simulating(void**) {
   assert_true(log.find("--frames") != std::string::npos);
   assert_true(log.find("robot") == std::string::npos);  // no simulation started
   assert_int_equal(::access((d + "/out").c_str(), F_OK), -1);
-  run("rm -rf '" + d + "'");
 }
 
 void glfw_failure_reports_glfw_text(void**) {
-  const std::string d = temp_dir();
+  const TempDir tmp;
+  const std::string& d = tmp.path();
   // A display name no server answers: glfwInit fails with GLFW's own reason.
   const std::string cmd = std::string("DISPLAY=:4711 ") + CRAWL6_SIM_EXE + " --view --stand --out " + d + "/out > " + d +
                           "/log 2>&1";
@@ -174,11 +168,11 @@ void glfw_failure_reports_glfw_text(void**) {
   std::printf("%s", log.c_str());
   assert_true(log.find("GLFW error") != std::string::npos);
   assert_true(log.find(":4711") != std::string::npos);
-  run("rm -rf '" + d + "'");
 }
 
 void viewed_run_writes_the_same_csv_bytes_and_a_closed_one_a_prefix(void**) {
-  const std::string d = temp_dir();
+  const TempDir tmp;
+  const std::string& d = tmp.path();
   const std::string exe = CRAWL6_SIM_EXE;
   assert_int_equal(run(exe + kShortRun + " --out " + d + "/plain > /dev/null"), 0);
   // Closed after the run ended: the whole run was viewed.
@@ -197,7 +191,6 @@ void viewed_run_writes_the_same_csv_bytes_and_a_closed_one_a_prefix(void**) {
   assert_true(summary.find("run cut short by the viewer: window closed at t = 0.50 s") != std::string::npos);
   assert_true(cut.size() > 200 && cut.size() < plain.size());
   assert_true(plain.compare(0, cut.size(), cut) == 0);
-  run("rm -rf '" + d + "'");
 }
 
 }  // namespace

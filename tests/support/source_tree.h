@@ -8,9 +8,10 @@
 
 namespace crawl6::test {
 
-inline std::string source_dir() {
+// Benches also run by hand, outside CTest: they pass the source dir they were configured from.
+inline std::string source_dir(const char* fallback = ".") {
   const char* d = std::getenv("CRAWL6_SOURCE_DIR");
-  return d ? d : ".";
+  return d ? d : fallback;
 }
 
 // Whole file as bytes ("" when it cannot be read; the caller's assertion says what was expected).

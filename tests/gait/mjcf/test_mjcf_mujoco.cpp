@@ -15,7 +15,7 @@
 #include "gait/robot_description.h"
 #include "host_sim/mujoco_model.h"
 #include "tests/gait/gait_test_support.h"
-#include "tests/support/cmocka_cpp.h"
+#include "tests/support/test_helpers.h"
 
 using crawl6::gait::FkResult;
 using crawl6::gait::Kinematics;
@@ -176,22 +176,22 @@ void documented_names_exist_and_servo_qpos_is_the_servo_angle(void**) {
   assert_int_equal(m->nv, 6 + 6 + 4 * kLegCount);
   assert_int_equal(m->neq, 4 * kLegCount);
   assert_int_equal(m->jnt_type[id_of(m.get(), mjOBJ_JOINT, "base")], mjJNT_FREE);
-  assert_true(std::abs(m->opt.timestep - 1e-4) < 1e-15);
+  assert_near(m->opt.timestep, 1e-4, 1e-15);
   for (int k = 0; k < kServoCount; ++k) {
     const int j = id_of(m.get(), mjOBJ_JOINT, servo(k));
     const int a = id_of(m.get(), mjOBJ_ACTUATOR, servo(k));
     id_of(m.get(), mjOBJ_BODY, servo(k) + "_link");
     assert_int_equal(m->jnt_type[j], mjJNT_HINGE);
     // qpos0 = placement angle, so qpos reads as the servo angle.
-    assert_true(std::abs(m->qpos0[m->jnt_qposadr[j]] - robot().standing_pose_rad[k]) < 1e-12);
+    assert_near(m->qpos0[m->jnt_qposadr[j]], robot().standing_pose_rad[k], 1e-12);
     assert_true(m->jnt_limited[j]);
-    assert_true(std::abs(m->jnt_range[2 * j] - robot().servos[k].min_angle_rad) < 1e-12);
-    assert_true(std::abs(m->jnt_range[2 * j + 1] - robot().servos[k].max_angle_rad) < 1e-12);
+    assert_near(m->jnt_range[2 * j], robot().servos[k].min_angle_rad, 1e-12);
+    assert_near(m->jnt_range[2 * j + 1], robot().servos[k].max_angle_rad, 1e-12);
     assert_int_equal(m->actuator_trnid[2 * a], j);
-    assert_true(std::abs(m->actuator_gainprm[mjNGAIN * a] - 5000) < 1e-9);
+    assert_near(m->actuator_gainprm[mjNGAIN * a], 5000, 1e-9);
     assert_true(m->actuator_forcelimited[a]);
-    assert_true(std::abs(m->actuator_forcerange[2 * a] + 4) < 1e-12);
-    assert_true(std::abs(m->actuator_forcerange[2 * a + 1] - 4) < 1e-12);
+    assert_near(m->actuator_forcerange[2 * a], -4, 1e-12);
+    assert_near(m->actuator_forcerange[2 * a + 1], 4, 1e-12);
   }
   static const char* roles[] = {"a_upper", "a_lower", "b_upper", "b_lower", "top"};
   for (int i = 0; i < kLegCount; ++i) {
@@ -203,7 +203,7 @@ void documented_names_exist_and_servo_qpos_is_the_servo_angle(void**) {
     }
     id_of(m.get(), mjOBJ_SITE, foot(i));
     const int g = id_of(m.get(), mjOBJ_GEOM, foot(i));
-    assert_true(std::abs(m->geom_friction[3 * g] - 0.3) < 1e-12);
+    assert_near(m->geom_friction[3 * g], 0.3, 1e-12);
     for (int r = 0; r < 4; ++r) {
       id_of(m.get(), mjOBJ_TENDON, leg + "_" + roles[r]);
       id_of(m.get(), mjOBJ_EQUALITY, leg + "_" + roles[r]);
@@ -213,8 +213,8 @@ void documented_names_exist_and_servo_qpos_is_the_servo_angle(void**) {
   // Total mass as in the description (tendon bars lumped at their pins, nothing lost).
   double mass_kg = 0;
   for (int b = 0; b < m->nbody; ++b) mass_kg += m->body_mass[b];
-  assert_true(std::abs(mass_kg - robot().total_mass_kg()) < 1e-9);
-  assert_true(std::abs(mass_kg - 1.49) < 1e-6);
+  assert_near(mass_kg, robot().total_mass_kg(), 1e-9);
+  assert_near(mass_kg, 1.49, 1e-6);
 }
 
 // The host simulation's model (kSlides + contact pairs): sizes, names, mass, no broad-phase geoms.
@@ -240,7 +240,7 @@ void slide_model_sizes_names_and_mass(void**) {
   }
   double mass_kg = 0;
   for (int b = 0; b < m->nbody; ++b) mass_kg += m->body_mass[b];
-  assert_true(std::abs(mass_kg - robot().total_mass_kg()) < 1e-9);
+  assert_near(mass_kg, robot().total_mass_kg(), 1e-9);
   // Without the visual geoms the physics is the same to the bit (0.2 s standing on the floor).
   o.visual_geoms = false;
   const ModelPtr lean = load(o);
@@ -315,7 +315,7 @@ void model_placed_at_an_fk_pose_holds_it(void**) {
   o.placement = placement_from_fk(q, kinematics().forward(q));
   const ModelPtr m = load(o);
   for (int k = 0; k < kServoCount; ++k) {
-    assert_true(std::abs(m->qpos0[m->jnt_qposadr[id_of(m.get(), mjOBJ_JOINT, servo(k))]] - q[k]) < 1e-12);
+    assert_near(m->qpos0[m->jnt_qposadr[id_of(m.get(), mjOBJ_JOINT, servo(k))]], q[k], 1e-12);
   }
   const DataPtr d(mj_makeData(m.get()));
   mj_forward(m.get(), d.get());
@@ -336,7 +336,7 @@ void check_free_base_stands(const MjcfOptions& o, const char* label) {
   mj_resetDataKeyframe(m.get(), d.get(), id_of(m.get(), mjOBJ_KEY, "placement"));
   for (int i = 0; i < m->nq; ++i) assert_true(d->qpos[i] == m->qpos0[i]);
   for (int k = 0; k < kServoCount; ++k) {
-    assert_true(std::abs(d->ctrl[id_of(m.get(), mjOBJ_ACTUATOR, servo(k))] - robot().standing_pose_rad[k]) < 1e-15);
+    assert_near(d->ctrl[id_of(m.get(), mjOBJ_ACTUATOR, servo(k))], robot().standing_pose_rad[k], 1e-15);
   }
   const int n = static_cast<int>(std::lround(0.5 / m->opt.timestep));
   for (int i = 0; i < n; ++i) mj_step(m.get(), d.get());
@@ -344,9 +344,10 @@ void check_free_base_stands(const MjcfOptions& o, const char* label) {
   const double* pose = d->qpos + base_q;  // x y z, quaternion w x y z
   std::printf("free base after 0.5 s: xyz %.6f %.6f %.6f m, quat w %.8f, %d contacts\n", pose[0], pose[1], pose[2],
               pose[3], d->ncon);
-  assert_true(std::abs(pose[0]) < 1e-4 && std::abs(pose[1]) < 1e-4);
+  assert_near(pose[0], 0.0, 1e-4);
+  assert_near(pose[1], 0.0, 1e-4);
   // Sinks only by the contact softness (tens of um).
-  assert_true(std::abs(pose[2] - robot().standing_base_height_m) < 2e-4);
+  assert_near(pose[2], robot().standing_base_height_m, 2e-4);
   assert_true(pose[3] > std::cos(0.5 * 1e-3));  // tilted / yawed by less than 1 mrad
   assert_int_equal(d->ncon, kLegCount);
   const int floor = id_of(m.get(), mjOBJ_GEOM, "floor");

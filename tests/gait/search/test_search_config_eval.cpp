@@ -10,13 +10,7 @@
 #include "gait/search/progress.h"
 #include "search_fixtures.h"
 
-#include <stdarg.h>
-#include <stddef.h>
-#include <stdint.h>
-#include <setjmp.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "tests/support/test_helpers.h"  // last: CMocka's fail() macro clashes with std::ios::fail()
 
 using namespace crawl6::gait::search;
 using namespace crawl6::gait::search::testing;
@@ -42,7 +36,7 @@ void every_configuration_evaluated_from_a_neighbour(void**) {
     assert_true(r.has(kEvaluated));
     // The synthetic solver stores foot 2's x: the record sits at its own index.
     const auto feet = t.id.grid.feet_xy_m(grid_coords(I, 4));
-    assert_true(std::fabs(r.motor_rad[0] - static_cast<float>(feet[1].x)) < 1e-6f);
+    assert_near(r.motor_rad[0], static_cast<float>(feet[1].x), 1e-6f);
     assert_int_equal(r.has(kFeasible), r.has(kWithinLimits));
     if (r.motor_rad[5] < 0) {
       ++cold;

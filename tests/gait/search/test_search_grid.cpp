@@ -10,28 +10,14 @@
 #include "gait/robot_description.h"
 #include "gait/search/grid.h"
 #include "search_fixtures.h"
+#include "tests/gait/gait_test_support.h"
 
-#include <stdarg.h>
-#include <stddef.h>
-#include <stdint.h>
-#include <setjmp.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "tests/support/test_helpers.h"  // last: CMocka's fail() macro clashes with std::ios::fail()
 
 using namespace crawl6::gait::search;
 using crawl6::gait::search::testing::brute_force_transitions;
 
 namespace {
-
-std::string reference_path() {
-  const char* dir = std::getenv("CRAWL6_SOURCE_DIR");
-  return std::string(dir ? dir : ".") + "/gait/robots/reference.json";
-}
-
-void near(double a, double b, double tol = 1e-9) {
-  if (std::fabs(a - b) > tol) fail_msg("%.12f != %.12f", a, b);
-}
 
 template <typename Fn>
 void expect_invalid(Fn&& fn, const char* needle) {
@@ -45,25 +31,25 @@ void expect_invalid(Fn&& fn, const char* needle) {
 }
 
 void reference_robot_gives_table_3_3_grid(void**) {
-  const auto robot = crawl6::gait::load_robot_description(reference_path());
+  const auto robot = crawl6::gait::test::reference();
   const GridDefinition g = make_grid(robot, GridParams{});
   assert_int_equal(g.n, 9);
   // The reference feet stand at +-0.110026 m, so the derived grid is Table 3.3 within 0.1 mm.
-  near(g.average_width_m, 0.22, 1e-4);
-  near(g.spacing_m, 0.015, 1e-4);
-  near(g.foot1_xy_m.x, 0.11, 1e-4);
-  near(g.foot1_xy_m.y, 0.11, 1e-4);
+  assert_near(g.average_width_m, 0.22, 1e-4);
+  assert_near(g.spacing_m, 0.015, 1e-4);
+  assert_near(g.foot1_xy_m.x, 0.11, 1e-4);
+  assert_near(g.foot1_xy_m.y, 0.11, 1e-4);
   // Table 3.3: x2 in [-0.17, -0.05], y2 in [0.05, 0.17]; x3, y3 in [-0.17, -0.05];
   // x4 in [0.05, 0.17], y4 in [-0.17, -0.05].
   const auto lo = g.feet_xy_m(GridCoords{0, 0, 0, 0, 0, 0});
   const auto hi = g.feet_xy_m(GridCoords{8, 8, 8, 8, 8, 8});
-  near(lo[1].x, -0.17, 1e-4); near(hi[1].x, -0.05, 1e-4);
-  near(lo[1].y, 0.05, 1e-4);  near(hi[1].y, 0.17, 1e-4);
-  near(lo[2].x, -0.17, 1e-4); near(hi[2].x, -0.05, 1e-4);
-  near(lo[2].y, -0.17, 1e-4); near(hi[2].y, -0.05, 1e-4);
-  near(lo[3].x, 0.05, 1e-4);  near(hi[3].x, 0.17, 1e-4);
-  near(lo[3].y, -0.17, 1e-4); near(hi[3].y, -0.05, 1e-4);
-  near(lo[0].x, hi[0].x, 1e-12);  // foot 1 never moves
+  assert_near(lo[1].x, -0.17, 1e-4); assert_near(hi[1].x, -0.05, 1e-4);
+  assert_near(lo[1].y, 0.05, 1e-4);  assert_near(hi[1].y, 0.17, 1e-4);
+  assert_near(lo[2].x, -0.17, 1e-4); assert_near(hi[2].x, -0.05, 1e-4);
+  assert_near(lo[2].y, -0.17, 1e-4); assert_near(hi[2].y, -0.05, 1e-4);
+  assert_near(lo[3].x, 0.05, 1e-4);  assert_near(hi[3].x, 0.17, 1e-4);
+  assert_near(lo[3].y, -0.17, 1e-4); assert_near(hi[3].y, -0.05, 1e-4);
+  assert_near(lo[0].x, hi[0].x, 1e-12);  // foot 1 never moves
   assert_int_equal(g.config_count(), 531441);
 }
 
@@ -74,13 +60,13 @@ void grid_scales_with_another_geometry_and_n(void**) {
   GridParams p;
   p.n = 5;
   const GridDefinition g = make_grid(feet, p);
-  near(g.average_width_m, w);
-  near(g.spacing_m, 0.18 / 4);
-  near(g.grid_centre_m(3).x, -w / 2);
-  near(g.grid_centre_m(3).y, -w / 2);
-  near(g.grid_centre_m(4).x, w / 2);
+  assert_near(g.average_width_m, w, 1e-9);
+  assert_near(g.spacing_m, 0.18 / 4, 1e-9);
+  assert_near(g.grid_centre_m(3).x, -w / 2, 1e-9);
+  assert_near(g.grid_centre_m(3).y, -w / 2, 1e-9);
+  assert_near(g.grid_centre_m(4).x, w / 2, 1e-9);
   p.range_m = 0.08;
-  near(make_grid(feet, p).spacing_m, 0.02);
+  assert_near(make_grid(feet, p).spacing_m, 0.02, 1e-9);
 }
 
 void bad_grid_parameters_are_rejected_by_name(void**) {

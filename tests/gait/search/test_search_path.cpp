@@ -4,21 +4,15 @@
 // phase; lift-off slides: their path, their samples (foot down, not tipping) and the slide chooser
 // lifting a foot with the CoM inside its triangle where the plain lift had it outside.
 #include <cmath>
-#include <cstdlib>
 #include <string>
 
 #include "gait/kinematics.h"
 #include "gait/robot_description.h"
 #include "gait/search/path_eval.h"
 #include "gait/statics.h"
+#include "tests/gait/gait_test_support.h"
 
-#include <stdarg.h>
-#include <stddef.h>
-#include <stdint.h>
-#include <setjmp.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "tests/support/test_helpers.h"  // last: CMocka's fail() macro clashes with std::ios::fail()
 
 using namespace crawl6::gait::search;
 
@@ -34,15 +28,8 @@ std::array<Vec2, kFeet> grid_feet(const GridCoords& c) {
 }
 
 const crawl6::gait::Kinematics& kin() {
-  static const crawl6::gait::Kinematics k([] {
-    const char* dir = std::getenv("CRAWL6_SOURCE_DIR");
-    return crawl6::gait::load_robot_description(std::string(dir ? dir : ".") + "/gait/robots/reference.json");
-  }());
+  static const crawl6::gait::Kinematics k(crawl6::gait::test::reference());
   return k;
-}
-
-void near(double a, double b, double tol = 1e-12) {
-  if (std::fabs(a - b) > tol) fail_msg("%.12f != %.12f", a, b);
 }
 
 PathOptions quick() {
@@ -52,9 +39,9 @@ PathOptions quick() {
 }
 
 void swing_path_follows_eq_3_4_with_smoothing(void**) {
-  near(smooth_time(0.0), 0.0);
-  near(smooth_time(0.5), 0.5);
-  near(smooth_time(1.0), 1.0);
+  assert_near(smooth_time(0.0), 0.0, 1e-12);
+  assert_near(smooth_time(0.5), 0.5, 1e-12);
+  assert_near(smooth_time(1.0), 1.0, 1e-12);
   // eq. 3.5 starts and ends each part with zero speed.
   assert_true(smooth_time(0.01) < 0.001);
   assert_true(1.0 - smooth_time(0.99) < 0.001);
@@ -63,25 +50,25 @@ void swing_path_follows_eq_3_4_with_smoothing(void**) {
   m.lift_height_m = 0.03;
   const Vec2 p{-0.08, 0.1};
   Vec3 q = m.swing_point(p, 0.0);
-  near(q.x, p.x); near(q.y, p.y); near(q.z, 0.0);
+  assert_near(q.x, p.x, 1e-12); assert_near(q.y, p.y, 1e-12); assert_near(q.z, 0.0, 1e-12);
   q = m.swing_point(p, 1.0 / 6);  // half way up, straight up
-  near(q.x, p.x); near(q.z, 0.015);
+  assert_near(q.x, p.x, 1e-12); assert_near(q.z, 0.015, 1e-12);
   q = m.swing_point(p, 1.0 / 3);
-  near(q.z, 0.03);
+  assert_near(q.z, 0.03, 1e-12);
   q = m.swing_point(p, 0.5);  // half way across at full height
-  near(q.x, p.x + 0.03); near(q.y, p.y - 0.0075); near(q.z, 0.03);
+  assert_near(q.x, p.x + 0.03, 1e-12); assert_near(q.y, p.y - 0.0075, 1e-12); assert_near(q.z, 0.03, 1e-12);
   q = m.swing_point(p, 1.0);
-  near(q.x, p.x + 0.06); near(q.y, p.y - 0.015); near(q.z, 0.0);
+  assert_near(q.x, p.x + 0.06, 1e-12); assert_near(q.y, p.y - 0.015, 1e-12); assert_near(q.z, 0.0, 1e-12);
   // Spinning: the traverse keeps the radius, the landing point is the start turned by beta.
   CycleMotion s;
   s.spin = true;
   s.beta_rad = kPi / 8;
   const Vec2 l = s.land(p);
-  near(std::hypot(l.x, l.y), std::hypot(p.x, p.y));
-  near(std::atan2(l.y, l.x) - std::atan2(p.y, p.x), kPi / 8);
+  assert_near(std::hypot(l.x, l.y), std::hypot(p.x, p.y), 1e-12);
+  assert_near(std::atan2(l.y, l.x) - std::atan2(p.y, p.x), kPi / 8, 1e-12);
   for (double u = 0.34; u < 0.66; u += 0.05) {
     q = s.swing_point(p, u);
-    near(std::hypot(q.x, q.y), std::hypot(p.x, p.y));
+    assert_near(std::hypot(q.x, q.y), std::hypot(p.x, p.y), 1e-12);
   }
 }
 
@@ -92,29 +79,29 @@ void lift_slide_moves_on_the_floor_then_lifts_and_fades_out(void**) {
   m.lift_slide_m[2] = {0.01, -0.02};
   const Vec2 p{-0.08, 0.1};
   // Other legs (and no leg) keep the thesis path.
-  near(m.swing_point(p, 1.0 / 6, 1).z, 0.015);
-  near(m.swing_point(p, 1.0 / 6).x, p.x);
+  assert_near(m.swing_point(p, 1.0 / 6, 1).z, 0.015, 1e-12);
+  assert_near(m.swing_point(p, 1.0 / 6).x, p.x, 1e-12);
   assert_false(m.sliding(1.0 / 12, 1));
   // Leg 2 slides on the floor to the slide's end in the first half of the lift part ...
   Vec3 q = m.swing_point(p, 1.0 / 12, 2);
-  near(q.x, p.x + 0.005); near(q.y, p.y - 0.01); near(q.z, 0.0);
+  assert_near(q.x, p.x + 0.005, 1e-12); assert_near(q.y, p.y - 0.01, 1e-12); assert_near(q.z, 0.0, 1e-12);
   q = m.swing_point(p, 1.0 / 6, 2);
-  near(q.x, p.x + 0.01); near(q.y, p.y - 0.02); near(q.z, 0.0);
+  assert_near(q.x, p.x + 0.01, 1e-12); assert_near(q.y, p.y - 0.02, 1e-12); assert_near(q.z, 0.0, 1e-12);
   assert_false(m.sliding(0.0, 2));
   assert_true(m.sliding(1.0 / 12, 2));
   assert_true(m.sliding(1.0 / 6, 2));
   assert_false(m.sliding(1.0 / 6 + 1e-9, 2));
   // ... rises straight up from there, and the traverse blends the offset out to the same landing.
   q = m.swing_point(p, 1.0 / 4, 2);
-  near(q.x, p.x + 0.01); near(q.z, 0.015);
+  assert_near(q.x, p.x + 0.01, 1e-12); assert_near(q.z, 0.015, 1e-12);
   q = m.swing_point(p, 1.0 / 3, 2);
-  near(q.x, p.x + 0.01); near(q.y, p.y - 0.02); near(q.z, 0.03);
+  assert_near(q.x, p.x + 0.01, 1e-12); assert_near(q.y, p.y - 0.02, 1e-12); assert_near(q.z, 0.03, 1e-12);
   q = m.swing_point(p, 0.5, 2);
-  near(q.x, p.x + 0.03 + 0.005); near(q.y, p.y - 0.01); near(q.z, 0.03);
+  assert_near(q.x, p.x + 0.03 + 0.005, 1e-12); assert_near(q.y, p.y - 0.01, 1e-12); assert_near(q.z, 0.03, 1e-12);
   q = m.swing_point(p, 2.0 / 3, 2);
-  near(q.x, p.x + 0.06); near(q.y, p.y);
+  assert_near(q.x, p.x + 0.06, 1e-12); assert_near(q.y, p.y, 1e-12);
   q = m.swing_point(p, 1.0, 2);
-  near(q.x, p.x + 0.06); near(q.y, p.y); near(q.z, 0.0);
+  assert_near(q.x, p.x + 0.06, 1e-12); assert_near(q.y, p.y, 1e-12); assert_near(q.z, 0.0, 1e-12);
 }
 
 // The anticlockwise spin of tables/selection.json before lift-off slides (refine_spin, objective
@@ -151,7 +138,7 @@ void lift_slides_carry_the_com_into_the_triangle_before_lifting(void**) {
   // transition_margins judges the lift where the slide ends; the cycle stays feasible, the slide
   // samples are on the floor and neither fail nor count as tipping.
   const TransitionMargins with = transition_margins(kin(), ccw_feet(), ccw, slid);
-  near(with.lift_m, worst, 1e-9);
+  assert_near(with.lift_m, worst, 1e-9);
   const PathResult r = evaluate_cycle(kin(), ccw_feet(), ccw, slid, quick());
   if (!r.feasible) fail_msg("infeasible: %s", r.failure.c_str());
   assert_true(r.closure_error_rad < 1e-9);
@@ -160,7 +147,7 @@ void lift_slides_carry_the_com_into_the_triangle_before_lifting(void**) {
     if (!s.sliding) continue;
     ++sliding;
     assert_false(s.tipping);
-    near(s.swing_foot_m.z, 0.0);
+    assert_near(s.swing_foot_m.z, 0.0, 1e-12);
   }
   assert_true(sliding >= 3 * 2);  // three feet slide, >= 2 samples each at 5 per part
   // The same cycle without slides lifts foot 1 at -3.2 mm: its first lift sample tips.
@@ -192,7 +179,7 @@ void known_crawl_cycle_is_feasible_and_closes(void**) {
   assert_true(r.avg_margin_m > 0.005 && r.avg_margin_m < 0.02);
   assert_false(r.meets_avg_margin);
   // Periodic joint trajectory: the last sample repeats the first.
-  for (int j = 0; j < 6; ++j) near(r.samples.front().q_rad[j], r.samples.back().q_rad[j], 1e-9);
+  for (int j = 0; j < 6; ++j) assert_near(r.samples.front().q_rad[j], r.samples.back().q_rad[j], 1e-9);
 }
 
 void clockwise_spin_closes_its_cycle(void**) {
@@ -204,7 +191,7 @@ void clockwise_spin_closes_its_cycle(void**) {
   const PathResult r = evaluate_cycle(kin(), feet, GaitSequence{1, 4, 3, 2}, m, quick());
   if (!r.feasible) fail_msg("infeasible: %s", r.failure.c_str());
   assert_true(r.closure_error_rad < 1e-9);
-  for (int j = 0; j < 6; ++j) near(r.samples.front().q_rad[j], r.samples.back().q_rad[j], 1e-9);
+  for (int j = 0; j < 6; ++j) assert_near(r.samples.front().q_rad[j], r.samples.back().q_rad[j], 1e-9);
 }
 
 void failures_name_the_step_and_phase(void**) {

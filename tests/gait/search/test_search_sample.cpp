@@ -8,13 +8,7 @@
 #include "gait/search/sample_eval.h"
 #include "search_fixtures.h"
 
-#include <stdarg.h>
-#include <stddef.h>
-#include <stdint.h>
-#include <setjmp.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "tests/support/test_helpers.h"  // last: CMocka's fail() macro clashes with std::ios::fail()
 
 using namespace crawl6::gait::search;
 using namespace crawl6::gait::search::testing;
@@ -102,7 +96,7 @@ void planted_gait_is_the_only_feasible_sample(void**) {
       assert_int_equal(c.step.mx, 2);
       assert_int_equal(c.step.my, 0);
       assert_int_equal(c.best_initial, I0);
-      assert_true(std::fabs(c.best_margin_m - 0.01f) < 1e-7f);  // smallest of the four
+      assert_near(c.best_margin_m, 0.01f, 1e-7f);  // smallest of the four
     }
   }
   assert_int_equal(feasible, 1);

@@ -7,7 +7,6 @@
 // thesis's transition criterion (CoM at TP_k in SP of the next foot to lift) becomes "CoM at
 // touch-down in SP of the foot that just landed" -- the reverse fails where the forward tips.
 #include <cmath>
-#include <cstdlib>
 #include <string>
 
 #include "gait/kinematics.h"
@@ -16,14 +15,9 @@
 #include "gait/search/path_eval.h"
 #include "gait/search/stance_solver.h"
 #include "gait/statics.h"
+#include "tests/gait/gait_test_support.h"
 
-#include <stdarg.h>
-#include <stddef.h>
-#include <stdint.h>
-#include <setjmp.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "tests/support/test_helpers.h"  // last: CMocka's fail() macro clashes with std::ios::fail()
 
 using namespace crawl6::gait::search;
 using crawl6::gait::IkResult;
@@ -33,10 +27,7 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 const crawl6::gait::Kinematics& kin() {
-  static const crawl6::gait::Kinematics k([] {
-    const char* dir = std::getenv("CRAWL6_SOURCE_DIR");
-    return crawl6::gait::load_robot_description(std::string(dir ? dir : ".") + "/gait/robots/reference.json");
-  }());
+  static const crawl6::gait::Kinematics k(crawl6::gait::test::reference());
   return k;
 }
 
@@ -66,7 +57,8 @@ void positive_beta_turns_anticlockwise_seen_from_above(void**) {
   m.beta_rad = kPi / 2;
   m.centre_m = {0.01, -0.02};
   const Vec2 l = m.land({0.11, -0.02});  // on +x of the centre -> on +y of it
-  assert_true(std::fabs(l.x - 0.01) < 1e-12 && std::fabs(l.y - 0.08) < 1e-12);
+  assert_near(l.x, 0.01, 1e-12);
+  assert_near(l.y, 0.08, 1e-12);
   // The whole stance turned by +beta: the base yaws by +beta about +z (z up), same motor angles.
   const std::array<Vec2, kFeet> home{{{0.11, 0.11}, {-0.11, 0.11}, {-0.11, -0.11}, {0.11, -0.11}}};
   std::array<Vec2, kFeet> t = home;
@@ -74,8 +66,8 @@ void positive_beta_turns_anticlockwise_seen_from_above(void**) {
   for (Vec2& f : t) f = m.land(f);
   const IkResult a = stance(home), b = stance(t);
   assert_true(a.feasible() && b.feasible());
-  assert_true(std::fabs(yaw_rad(b) - yaw_rad(a) - 0.2) < 1e-9);
-  for (int j = 0; j < 6; ++j) assert_true(std::fabs(a.q_rad[j] - b.q_rad[j]) < 1e-9);
+  assert_near(yaw_rad(b) - yaw_rad(a), 0.2, 1e-9);
+  for (int j = 0; j < 6; ++j) assert_near(a.q_rad[j], b.q_rad[j], 1e-9);
 }
 
 // The chirality behind the asymmetry: turning foot 1 of the home stance by +-22.5 deg about the
@@ -93,7 +85,8 @@ void turning_one_foot_keeps_the_com_near_its_diagonal_and_yaws_the_base_asymmetr
     assert_true(r.feasible());
     const auto st = crawl6::gait::stability(kin().description(), r);
     // SP2 and SP4 share the diagonal 1-3: their margins are the CoM's distance to it.
-    assert_true(std::fabs(st.sp[1].margin_m) < 0.002 && std::fabs(st.sp[3].margin_m) < 0.002);
+    assert_near(st.sp[1].margin_m, 0.0, 0.002);
+    assert_near(st.sp[3].margin_m, 0.0, 0.002);
     assert_true(std::fabs(st.sp[0].margin_m) > 0.01);  // while it is far from the diagonal 2-4
     yaw[i] = yaw_rad(r);
   }
@@ -134,7 +127,7 @@ void time_reversed_clockwise_spin_is_the_same_motion_anticlockwise(void**) {
     // Between transitions the same foot is in the air: same support triangle, same margin.
     if (i % per_step != 0) {
       assert_int_equal(a.swing_foot, b.swing_foot);
-      assert_true(std::fabs(a.margin_m - b.margin_m) < 1e-9);
+      assert_near(a.margin_m, b.margin_m, 1e-9);
       assert_int_equal(a.tipping, b.tipping);
     }
   }
@@ -215,17 +208,17 @@ void refined_anticlockwise_spin_is_feasible_and_reports_its_worst_margin(void**)
   assert_true(r.best.motion.spin && r.best.motion.beta_rad > 0);
   const TransitionMargins tm = transition_margins(kin(), r.best.initial_feet_m, ccw, r.best.motion);
   assert_true(tm.feasible);
-  assert_true(std::fabs(tm.lift_m - r.best.transition_margin_m) < 1e-6);
-  assert_true(std::fabs(tm.touchdown_m - r.touchdown_margin_m) < 1e-12);
+  assert_near(tm.lift_m, r.best.transition_margin_m, 1e-6);
+  assert_near(tm.touchdown_m, r.touchdown_margin_m, 1e-12);
   // The objective was evaluated at ro.samples_per_part; re-simulated at that density it is the
   // minimum over the samples and both margins at each transition.
   PathOptions o = quick();
   o.samples_per_part = ro.samples_per_part;
   const PathResult p = evaluate_cycle(kin(), r.best.initial_feet_m, ccw, r.best.motion, o);
-  assert_true(std::fabs(std::min({p.min_margin_m, tm.lift_m, tm.touchdown_m}) - r.worst_margin_m) < 1e-12);
+  assert_near(std::min({p.min_margin_m, tm.lift_m, tm.touchdown_m}), r.worst_margin_m, 1e-12);
   // Better than the grid's best clockwise spin, which tips by 46 mm.
   assert_true(r.worst_margin_m > -0.02);
-  for (int j = 0; j < 6; ++j) assert_true(std::fabs(r.best.samples.front().q_rad[j] - r.best.samples.back().q_rad[j]) < 1e-9);
+  for (int j = 0; j < 6; ++j) assert_near(r.best.samples.front().q_rad[j], r.best.samples.back().q_rad[j], 1e-9);
 }
 
 }  // namespace

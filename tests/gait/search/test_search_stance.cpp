@@ -3,33 +3,21 @@
 // 1e-6 m, and a known feasible crawl ([1,3,4,2], a = (0.06, 0) m) reproduced at its four
 // transition configurations.
 #include <cmath>
-#include <cstdlib>
 #include <string>
 
 #include "gait/kinematics.h"
 #include "gait/robot_description.h"
 #include "gait/search/config_eval.h"
 #include "gait/search/stance_solver.h"
+#include "tests/gait/gait_test_support.h"
 
-#include <stdarg.h>
-#include <stddef.h>
-#include <stdint.h>
-#include <setjmp.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "tests/support/test_helpers.h"  // last: CMocka's fail() macro clashes with std::ios::fail()
 
 using namespace crawl6::gait::search;
 
 namespace {
 
-const crawl6::gait::RobotDescription& robot() {
-  static const crawl6::gait::RobotDescription d = [] {
-    const char* dir = std::getenv("CRAWL6_SOURCE_DIR");
-    return crawl6::gait::load_robot_description(std::string(dir ? dir : ".") + "/gait/robots/reference.json");
-  }();
-  return d;
-}
+const crawl6::gait::RobotDescription& robot() { return crawl6::gait::test::reference(); }
 
 const crawl6::gait::Kinematics& kin() {
   static const crawl6::gait::Kinematics k(robot());
@@ -45,11 +33,11 @@ void standing_configuration_solves_to_the_standing_pose(void**) {
   assert_true(r.has(kIkOk) && r.has(kWithinLimits) && r.has(kClearanceOk));
   assert_int_equal(r.limit_mask, 0);
   assert_int_equal(r.branch, 0);
-  for (int j = 0; j < 6; ++j) assert_true(std::fabs(r.motor_rad[j] - robot().standing_pose_rad[j]) < 1e-4);
+  for (int j = 0; j < 6; ++j) assert_near(r.motor_rad[j], robot().standing_pose_rad[j], 1e-4);
   assert_true(r.ik_residual_m < 1e-6f);
   // The masses are 180-degree symmetric, so the CoM sits where the diagonals cross: on the long
   // diagonal of every support triangle.
-  for (int f = 0; f < 4; ++f) assert_true(std::fabs(r.margin_m[f]) < 1e-3f);
+  for (int f = 0; f < 4; ++f) assert_near(r.margin_m[f], 0.0, 1e-3f);
 }
 
 void small_grid_solves_exactly(void**) {

@@ -4,40 +4,23 @@
 #include <unistd.h>
 
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <fstream>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
 #include "gait/search/config_table.h"
 #include "search_fixtures.h"
 
-#include <stdarg.h>
-#include <stddef.h>
-#include <stdint.h>
-#include <setjmp.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "tests/support/test_helpers.h"  // last: CMocka's fail() macro clashes with std::ios::fail()
 
 using namespace crawl6::gait::search;
 using crawl6::gait::search::testing::synthetic_table;
 
 namespace {
 
-std::string temp_path(const char* name) {
-  const char* dir = std::getenv("TMPDIR");
-  return std::string(dir ? dir : "/tmp") + "/crawl6_test_" + std::to_string(::getpid()) + "_" + name;
-}
-
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using crawl6::test::slurp;
+using crawl6::test::TempDir;
 
 void write_bytes(const std::string& path, const std::string& bytes) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
@@ -59,7 +42,8 @@ void expect_load_error(const std::string& path, const LoadOptions& opt, const ch
 
 void table_round_trips_and_rewrites_the_same_bytes(void**) {
   const ConfigTable t = synthetic_table(4, 7);
-  const std::string a = temp_path("a.bin"), b = temp_path("b.bin");
+  TempDir dir;
+  const std::string a = dir.file("a.bin"), b = dir.file("b.bin");
   save_table(t, a);
   LoadOptions opt;
   opt.expect_robot_hash = t.id.robot_hash;
@@ -71,17 +55,16 @@ void table_round_trips_and_rewrites_the_same_bytes(void**) {
   assert_int_equal(u.records.size(), t.records.size());
   assert_memory_equal(u.records.data(), t.records.data(), t.records.size() * sizeof(ConfigRecord));
   save_table(u, b);
-  assert_true(read_bytes(a) == read_bytes(b));
+  assert_true(slurp(a) == slurp(b));
   // No temporary file is left beside the target.
   assert_int_equal(::access((a + ".tmp." + std::to_string(::getpid())).c_str(), F_OK), -1);
-  std::remove(a.c_str());
-  std::remove(b.c_str());
 }
 
 void truncated_file_is_rejected(void**) {
-  const std::string p = temp_path("trunc.bin");
+  TempDir dir;
+  const std::string p = dir.file("trunc.bin");
   save_table(synthetic_table(3, 1), p);
-  const std::string bytes = read_bytes(p);
+  const std::string bytes = slurp(p);
   write_bytes(p, bytes.substr(0, bytes.size() - 1));
   expect_load_error(p, {}, "truncated");
   write_bytes(p, bytes.substr(0, 100));
@@ -95,9 +78,10 @@ void truncated_file_is_rejected(void**) {
 }
 
 void other_format_version_is_rejected(void**) {
-  const std::string p = temp_path("ver.bin");
+  TempDir dir;
+  const std::string p = dir.file("ver.bin");
   save_table(synthetic_table(3, 2), p);
-  std::string bytes = read_bytes(p);
+  std::string bytes = slurp(p);
   const uint32_t v = kConfigFileVersion + 1;
   std::memcpy(&bytes[8], &v, sizeof v);
   write_bytes(p, bytes);
@@ -105,11 +89,11 @@ void other_format_version_is_rejected(void**) {
   bytes[0] = 'X';
   write_bytes(p, bytes);
   expect_load_error(p, {}, "bad magic");
-  std::remove(p.c_str());
 }
 
 void table_for_another_robot_or_grid_is_rejected(void**) {
-  const std::string p = temp_path("robot.bin");
+  TempDir dir;
+  const std::string p = dir.file("robot.bin");
   const ConfigTable t = synthetic_table(3, 3);
   save_table(t, p);
   LoadOptions opt;
@@ -120,21 +104,21 @@ void table_for_another_robot_or_grid_is_rejected(void**) {
   LoadOptions g;
   g.expect_grid = &other;
   expect_load_error(p, g, "grid differs");
-  std::remove(p.c_str());
 }
 
 void corrupt_byte_fails_the_checksum(void**) {
-  const std::string p = temp_path("corrupt.bin");
+  TempDir dir;
+  const std::string p = dir.file("corrupt.bin");
   save_table(synthetic_table(3, 4), p);
-  std::string bytes = read_bytes(p);
+  std::string bytes = slurp(p);
   bytes[bytes.size() / 2] ^= 0x10;
   write_bytes(p, bytes);
   expect_load_error(p, {}, "checksum mismatch");
-  std::remove(p.c_str());
 }
 
 void partial_table_loads_only_when_allowed(void**) {
-  const std::string p = temp_path("partial.bin");
+  TempDir dir;
+  const std::string p = dir.file("partial.bin");
   ConfigTable t = synthetic_table(3, 5);
   t.chunk_done[4] = 0;
   save_table(t, p);
@@ -144,7 +128,6 @@ void partial_table_loads_only_when_allowed(void**) {
   const ConfigTable u = load_table(p, opt);
   assert_false(u.complete());
   assert_int_equal(u.chunk_done[4], 0);
-  std::remove(p.c_str());
 }
 
 void save_to_a_missing_directory_names_the_path(void**) {

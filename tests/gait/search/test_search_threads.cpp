@@ -2,7 +2,6 @@
 // crashes on the first std::thread, so the other search tests run single-threaded there): table
 // bytes, an interrupted two-thread run resumed, sample counts, real-IK records, path ranking.
 #include <atomic>
-#include <cstdlib>
 #include <string>
 
 #include "gait/kinematics.h"
@@ -12,14 +11,9 @@
 #include "gait/search/sample_eval.h"
 #include "gait/search/stance_solver.h"
 #include "search_fixtures.h"
+#include "tests/gait/gait_test_support.h"
 
-#include <stdarg.h>
-#include <stddef.h>
-#include <stdint.h>
-#include <setjmp.h>
-extern "C" {
-#include <cmocka.h>
-}
+#include "tests/support/test_helpers.h"  // last: CMocka's fail() macro clashes with std::ios::fail()
 
 using namespace crawl6::gait::search;
 using namespace crawl6::gait::search::testing;
@@ -27,10 +21,7 @@ using namespace crawl6::gait::search::testing;
 namespace {
 
 const crawl6::gait::Kinematics& kin() {
-  static const crawl6::gait::Kinematics k([] {
-    const char* dir = std::getenv("CRAWL6_SOURCE_DIR");
-    return crawl6::gait::load_robot_description(std::string(dir ? dir : ".") + "/gait/robots/reference.json");
-  }());
+  static const crawl6::gait::Kinematics k(crawl6::gait::test::reference());
   return k;
 }
 

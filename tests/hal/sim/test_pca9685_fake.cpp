@@ -3,7 +3,7 @@
 
 #include "hal/sim/manual_clock.h"
 #include "hal/sim/pca9685_fake.h"
-#include "tests/support/cmocka_cpp.h"
+#include "tests/support/test_helpers.h"
 
 using namespace crawl6::hal;
 using namespace crawl6::hal::pca9685;
@@ -90,11 +90,11 @@ void reports_pulse_width_from_registers_and_prescale(void**) {
   w(f, MODE1, {0x20});
   w(f, led_on_l(0), {0x00, 0x00, 0x33, 0x01});  // 307 counts
   const double period_us = 1e6 / (25e6 / (4096.0 * 122));
-  assert_true(std::fabs(f.pulse_us(0) - 307 * period_us / 4096) < 1e-9);
+  assert_near(f.pulse_us(0), 307 * period_us / 4096, 1e-9);
   w(f, led_on_l(1), {0x00, 0x0F, 0x10, 0x00});  // ON 3840, OFF 16: wraps around the period
-  assert_true(std::fabs(f.pulse_us(1) - 272 * period_us / 4096) < 1e-9);
+  assert_near(f.pulse_us(1), 272 * period_us / 4096, 1e-9);
   w(f, led_on_l(2), {0x00, 0x10, 0x00, 0x00});  // full on
-  assert_true(std::fabs(f.pulse_us(2) - period_us) < 1e-9);
+  assert_near(f.pulse_us(2), period_us, 1e-9);
   w(f, led_on_l(3), {0x00, 0x10, 0x00, 0x10});  // full on and full off: off wins
   assert_true(f.pulse_us(3) == 0.0);
   w(f, MODE1, {0x30});
