@@ -18,6 +18,10 @@ if(CMAKE_CROSSCOMPILING AND TARGET crawl6d AND TARGET crawl6ctl)
   # make deploy against fake ssh/scp and a throwaway root (tests/packaging/test_deploy.sh).
   add_test(NAME deb_deploy_installs_over_fake_ssh_and_stops_on_each_failure
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/test_deploy.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+  # Both run `make deb`, whose cross step runs ninja in this build directory: one at a time.
+  set_tests_properties(deb_package_installs_into_a_throwaway_root
+                       deb_deploy_installs_over_fake_ssh_and_stops_on_each_failure
+                       PROPERTIES RESOURCE_LOCK crawl6_armhf_build_dir)
 endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tools/CMakeLists.txt)
   add_subdirectory(tools)

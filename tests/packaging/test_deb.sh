@@ -1,7 +1,7 @@
 #!/bin/sh
-# Builds the armhf package from the cross build, inspects it (dpkg-deb, lintian), and installs,
-# removes and purges it in a throwaway root so the maintainer scripts run for real (user, groups,
-# state dir, unit enable state, conffiles).
+# Builds the armhf package with `make deb` in a copy of the source tree (use_source_copy in common.sh),
+# inspects it (dpkg-deb, lintian), and installs, removes and purges it in a throwaway root so the
+# maintainer scripts run for real (user, groups, state dir, unit enable state, conffiles).
 # usage: test_deb.sh SOURCE_DIR ARMHF_BUILD_DIR
 set -eu
 src=$1
@@ -9,22 +9,33 @@ build=$2
 . "$src/tests/packaging/common.sh"
 
 export SOURCE_DATE_EPOCH=1765000000
-deb=$(sh "$src/tools/deb/build-deb.sh" "$build" "$work/out" 0.0.0-test)
-[ -f "$deb" ] || fail "no package built"
+use_source_copy
+version=$(make_version)
+(cd "$tree" && make deb) > "$work/make.out" 2>&1 || { cat "$work/make.out" >&2; fail "make deb failed"; }
+cat "$work/make.out"
+# README: the package is build/deb/crawl6_0.1.0+git<commits>.<hash>_armhf.deb, its path printed.
+[ "$(tail -n 1 "$work/make.out")" = "build/deb/crawl6_${version}_armhf.deb" ] ||
+  fail "make deb did not print build/deb/crawl6_${version}_armhf.deb"
+deb="$tree/build/deb/crawl6_${version}_armhf.deb"
+[ -f "$deb" ] || fail "no package at $deb"
 # Reproducible: a second build from the same binaries (a moment later) gives the same bytes.
-again=$(sh "$src/tools/deb/build-deb.sh" "$build" "$work/again" 0.0.0-test)
+again=$(sh "$src/tools/deb/build-deb.sh" "$build" "$work/again" "$version")
 cmp -s "$deb" "$again" || fail "two builds from the same binaries differ: $deb $again"
-[ "$(basename "$deb")" = crawl6_0.0.0-test_armhf.deb ] || fail "package file name $(basename "$deb")"
+# A version with a Debian revision has changelog.Debian.gz (policy 12.7), a native one changelog.gz.
+revision=$(sh "$src/tools/deb/build-deb.sh" "$build" "$work/revision" 0.0.0-test)
+[ "$(basename "$revision")" = crawl6_0.0.0-test_armhf.deb ] || fail "package file name $(basename "$revision")"
+dpkg-deb -f "$revision" Version | grep -qx 0.0.0-test || fail "version of $revision"
+dpkg-deb -c "$revision" | grep -q ' ./usr/share/doc/crawl6/changelog.Debian.gz$' || fail "0.0.0-test: no changelog.Debian.gz"
 
 info=$(dpkg-deb -I "$deb")
 echo "$info" | grep -q '^ Package: crawl6$' || fail "package name"
-echo "$info" | grep -q '^ Version: 0.0.0-test$' || fail "version"
+echo "$info" | grep -qxF " Version: $version" || fail "version"
 echo "$info" | grep -q '^ Architecture: armhf$' || fail "architecture"
 for s in postinst prerm postrm conffiles md5sums; do echo "$info" | grep -q " $s" || fail "control member $s missing"; done
 # Depends must name the package of every library the binaries link (readelf -d NEEDED).
 depends=$(dpkg-deb -f "$deb" Depends)
 echo "Depends: $depends"
-stage="$work/out/stage"
+stage="$tree/build/deb/stage"
 for lib in $(for b in "$stage/usr/sbin/crawl6d" "$stage/usr/bin/crawl6ctl"; do readelf -d "$b"; done |
              sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p' | sort -u); do
   case $lib in
@@ -42,7 +53,7 @@ case ", $depends," in *", systemd,"*) ;; *) fail "Depends lacks systemd (systemd
 contents=$(dpkg-deb -c "$deb")
 for f in ./usr/sbin/crawl6d ./usr/bin/crawl6ctl ./lib/systemd/system/crawl6.service \
          ./etc/crawl6/crawl6d.toml ./usr/lib/sysusers.d/crawl6.conf ./lib/udev/rules.d/60-crawl6.rules \
-         ./usr/share/doc/crawl6/copyright ./usr/share/doc/crawl6/changelog.Debian.gz ./usr/share/doc/crawl6/README.md \
+         ./usr/share/doc/crawl6/copyright ./usr/share/doc/crawl6/changelog.gz ./usr/share/doc/crawl6/README.md \
          ./usr/share/man/man8/crawl6d.8.gz ./usr/share/man/man1/crawl6ctl.1.gz; do
   echo "$contents" | grep -q " $f\$" || fail "$f not in package"
 done

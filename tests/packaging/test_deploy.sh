@@ -1,20 +1,17 @@
 #!/bin/sh
 # make deploy without a robot: fake ssh/scp record each command and run the remote side against a
 # throwaway root (the package really installs there, maintainer scripts included; systemctl and
-# the remote dpkg --print-architecture are recorders). Checks the happy path through the Makefile
-# and that each failing step (no HOST, unreachable host, wrong architecture, copy, install,
+# the remote dpkg --print-architecture are recorders). Checks the happy path through `make deploy`
+# as the README writes it (in a copy of the source tree: use_source_copy in common.sh) and that each failing step (no HOST, unreachable host, wrong architecture, copy, install,
 # restart) stops with a clear message, a non-zero exit and no restart.
 # usage: test_deploy.sh SOURCE_DIR ARMHF_BUILD_DIR
 set -eu
 src=$1
 build=$2
 . "$src/tests/packaging/common.sh"
-# Run under `make test`, the outer make's flags and command-line variables (HOST=...) would leak in.
-unset MAKEFLAGS MFLAGS MAKELEVEL
-
-version=0.0.0-test
-deb=$(sh "$src/tools/deb/build-deb.sh" "$build" "$work/build/deb" $version)
-[ "$deb" = "$work/build/deb/crawl6_${version}_armhf.deb" ] || fail "package at $deb, not where make deploy looks"
+use_source_copy
+version=$(make_version)
+deb="$tree/build/deb/crawl6_${version}_armhf.deb"
 
 # --- fakes. FAKE_* (exported per case) steer them; every call is appended to $FAKE_LOG.
 bin="$work/bin"
@@ -116,16 +113,16 @@ expect_failure() {
   [ ! -e "$FAKE_ROOT/usr/sbin/crawl6d" ] || fail "$1: the package got installed"
 }
 
-# Happy path through the Makefile (-o deb: use the package built above, do not cross-build).
+# Happy path: make deploy, which builds the package (make deb) first.
 new_case ok
-make -s -C "$src" -o deb deploy BUILD="$work/build" VERSION=$version HOST=$FAKE_HOST \
-  SSH="$bin/ssh" SCP="$bin/scp" > "$case_dir/out" 2> "$case_dir/err" < /dev/null ||
-  { cat "$case_dir/err" >&2; fail "make deploy exited $?"; }
+(cd "$tree" && make deploy HOST=$FAKE_HOST SSH="$bin/ssh" SCP="$bin/scp") \
+  > "$case_dir/out" 2> "$case_dir/err" < /dev/null || { status=$?; cat "$case_dir/err" >&2; fail "make deploy exited $status"; }
+[ -f "$deb" ] || fail "make deploy built no $deb"
 remote=/tmp/crawl6_${version}_armhf.deb
 cmp -s "$deb" "$FAKE_ROOT$remote" || fail "package not copied to $FAKE_HOST:$remote"
 apt="apt-get install -y --reinstall --allow-downgrades -o Dpkg::Options::=--force-confdef -o Dpkg::Options::=--force-confold $remote"
 expected="ssh $FAKE_HOST dpkg --print-architecture
-scp $deb $FAKE_HOST:$remote
+scp build/deb/crawl6_${version}_armhf.deb $FAKE_HOST:$remote
 ssh $FAKE_HOST sudo sh -c '$apt || exit 10; systemctl restart crawl6.service || exit 11'
 sudo sh -c $apt || exit 10; systemctl restart crawl6.service || exit 11
 $apt
@@ -149,10 +146,10 @@ edited=$(cat "$conf")
 repack="$work/repack"
 dpkg-deb -R "$deb" "$repack"
 echo "# new default" >> "$repack/etc/crawl6/crawl6d.toml"
-sed -i 's/^Version: .*/Version: 0.0.1-test/' "$repack/DEBIAN/control"
+sed -i "s/^Version: .*/Version: $version.1/" "$repack/DEBIAN/control"
 (cd "$repack" && md5sum etc/crawl6/crawl6d.toml > md5.new && grep -v ' etc/crawl6/crawl6d.toml$' DEBIAN/md5sums >> md5.new &&
   LC_ALL=C sort -k2 md5.new > DEBIAN/md5sums && rm md5.new)
-upgrade="$work/build/deb/crawl6_0.0.1-test_armhf.deb"
+upgrade="$tree/build/deb/crawl6_$version.1_armhf.deb"
 dpkg-deb --root-owner-group -b "$repack" "$upgrade" >/dev/null
 : > "$FAKE_LOG"
 deploy $FAKE_HOST "$upgrade" || { cat "$case_dir/err" >&2; fail "upgrade with an edited config failed"; }
@@ -168,7 +165,7 @@ deploy $FAKE_HOST "$deb" || { cat "$case_dir/err" >&2; fail "deploying an older 
 # make deploy without HOST= must not fall back to the Makefile's HOST (the host build directory).
 new_case nohost
 status=0
-make -s -C "$src" -o deb deploy BUILD="$work/build" VERSION=$version SSH="$bin/ssh" SCP="$bin/scp" \
+make -s -C "$tree" -o deb deploy SSH="$bin/ssh" SCP="$bin/scp" \
   > "$case_dir/out" 2> "$case_dir/err" < /dev/null || status=$?
 [ "$status" -ne 0 ] && grep -q 'deploy: set HOST' "$case_dir/err" || fail "make deploy without HOST: exit $status"
 [ ! -s "$FAKE_LOG" ] || fail "make deploy without HOST ran: $(cat "$FAKE_LOG")"

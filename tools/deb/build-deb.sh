@@ -11,13 +11,16 @@ out=$2
 version=$3
 here=$(cd "$(dirname "$0")" && pwd)
 src=$(cd "$here/../.." && pwd)
-stage="$out/stage"
 triple=arm-linux-gnueabihf
 maintainer=${DEB_MAINTAINER:-"crawl6 maintainers <maintainers@users.noreply.crawl6.example>"}
 # Outside a git checkout: now (lintian rejects files dated before 1975).
 SOURCE_DATE_EPOCH=${SOURCE_DATE_EPOCH:-$(git -C "$src" log -1 --format=%ct 2>/dev/null || date +%s)}
 export SOURCE_DATE_EPOCH
 
+mkdir -p "$out"
+# Absolute: dpkg-shlibdeps runs in a scratch directory, where a relative OUT_DIR (make's default
+# BUILD=build) would name nothing.
+stage="$(cd "$out" && pwd)/stage"
 rm -rf "$stage" "$out/debug"
 mkdir -p "$stage" "$out/debug"
 DESTDIR="$stage" cmake --install "$build" --prefix /usr >/dev/null
