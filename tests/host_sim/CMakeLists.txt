@@ -17,24 +17,27 @@ if(TARGET crawl6_host_sim_render)
                   LIBS crawl6_host_sim_render)
 endif()
 # The crawl6-sim command line: --video turns the --frames into MP4s when ffmpeg exists (a short
-# stand; skipped, and says so, without ffmpeg).
+# stand; without ffmpeg it says so and exits 77, which CTest reports as skipped).
 if(TARGET crawl6-sim)
   if(TARGET crawl6_host_sim_render)
     add_test(NAME crawl6_sim_video_assembles_the_frames_with_ffmpeg
-             COMMAND sh -c "command -v ffmpeg >/dev/null || { echo 'ffmpeg missing: skipped'; exit 0; }; d=$(mktemp -d) && $<TARGET_FILE:crawl6-sim> --stand --stand-time 0.2 --frames $d/f --video --no-plots --out $d/o && test -s $d/f/top.mp4 && test -s $d/f/side.mp4 && ffprobe -v error -count_frames -show_entries stream=nb_read_frames -of csv=p=0 $d/f/top.mp4 | grep -qv '^0$'; rc=$?; rm -rf $d; exit $rc")
+             COMMAND sh -c "command -v ffmpeg >/dev/null || { echo 'ffmpeg missing: skipped'; exit 77; }; d=$(mktemp -d) && $<TARGET_FILE:crawl6-sim> --stand --stand-time 0.2 --frames $d/f --video --no-plots --out $d/o && test -s $d/f/top.mp4 && test -s $d/f/side.mp4 && ffprobe -v error -count_frames -show_entries stream=nb_read_frames -of csv=p=0 $d/f/top.mp4 | grep -qv '^0$'; rc=$?; rm -rf $d; exit $rc")
     set_tests_properties(crawl6_sim_video_assembles_the_frames_with_ffmpeg PROPERTIES LABELS "mujoco;no-asan"
-                         ENVIRONMENT "CRAWL6_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+                         ENVIRONMENT "CRAWL6_SOURCE_DIR=${PROJECT_SOURCE_DIR}" SKIP_RETURN_CODE 77)
   endif()
 endif()
 # --view: the GLFW window under Xvfb (xvfb-run -a gives the test its own display; Mesa's llvmpipe
 # draws): robot in the picture, pacing, pause, Esc, scripted close, no-display and GLFW errors, same CSV bytes
 # with and without the window. Mesa keeps allocations LeakSanitizer reports: no-asan.
+# -noreset: by default Xvfb resets when its last client leaves (each case closes its window), and
+# under parallel load the next case then sometimes could not open the display. -e: Xvfb's own
+# messages go to the test's log.
 find_program(CRAWL6_XVFB_RUN xvfb-run)
 find_package(Threads REQUIRED)  # the pause test closes the window from a second thread
 if(TARGET crawl6-sim AND TARGET crawl6_host_sim_view)
   if(CRAWL6_XVFB_RUN)
     crawl6_add_test(test_host_sim_view HOST_ONLY LABELS "mujoco;no-asan" SOURCES test_host_sim_view.cpp
-                    LIBS crawl6_host_sim_view glfw Threads::Threads RUN_WITH ${CRAWL6_XVFB_RUN} -a)
+                    LIBS crawl6_host_sim_view glfw Threads::Threads RUN_WITH ${CRAWL6_XVFB_RUN} -a -e /dev/stderr -s "-noreset -screen 0 1280x1024x24")
     target_compile_definitions(test_host_sim_view PRIVATE CRAWL6_SIM_EXE="$<TARGET_FILE:crawl6-sim>")
     add_dependencies(test_host_sim_view crawl6-sim)
   else()
