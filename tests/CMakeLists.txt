@@ -1,6 +1,7 @@
 # Tests mirror the source tree: tests/hal/... tests hal/..., and so on.
 add_subdirectory(hal)
 add_subdirectory(firmware)
+add_subdirectory(tables)
 add_subdirectory(gait)
 add_subdirectory(bench)
 
@@ -23,8 +24,8 @@ if(CMAKE_CROSSCOMPILING AND TARGET crawl6d AND TARGET crawl6ctl)
                        deb_deploy_installs_over_fake_ssh_and_stops_on_each_failure
                        PROPERTIES RESOURCE_LOCK crawl6_armhf_build_dir)
 endif()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tools/CMakeLists.txt)
-  add_subdirectory(tools)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tools/ctl/CMakeLists.txt)
+  add_subdirectory(tools/ctl)
 endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/host_sim/CMakeLists.txt)
   add_subdirectory(host_sim)
