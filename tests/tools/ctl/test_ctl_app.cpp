@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <functional>
@@ -325,15 +326,36 @@ static void calib_check_reports_a_servo_that_never_arrives(void**) {
   assert_contains(r.err, "calib check: servo 1 did not reach 10 deg within 0.2 s (commanded 0 deg)");
 }
 
-// The real raw-terminal loop on a pseudo-terminal: keys typed ahead are read, decoded and sent.
-static void interactive_mode_jogs_with_arrow_keys_on_a_pty(void**) {
-  Fixture f;
+// A pseudo-terminal pair, or -1 and the reason (a container without /dev/pts, say).
+static int open_pty(int* slave, std::string* why) {
   const int master = ::posix_openpt(O_RDWR | O_NOCTTY);
-  assert_true(master >= 0);
-  assert_int_equal(::grantpt(master), 0);
-  assert_int_equal(::unlockpt(master), 0);
-  const int slave = ::open(::ptsname(master), O_RDWR | O_NOCTTY);
-  assert_true(slave >= 0);
+  if (master < 0) {
+    *why = std::string("posix_openpt: ") + std::strerror(errno);
+    return -1;
+  }
+  const char* name = nullptr;
+  if (::grantpt(master) != 0 || ::unlockpt(master) != 0 || !(name = ::ptsname(master))) {
+    *why = std::string("grantpt/unlockpt/ptsname: ") + std::strerror(errno);
+  } else if ((*slave = ::open(name, O_RDWR | O_NOCTTY)) < 0) {
+    *why = std::string("open ") + name + ": " + std::strerror(errno);
+  } else {
+    return master;
+  }
+  ::close(master);
+  return -1;
+}
+
+// The real raw-terminal loop on a pseudo-terminal: keys typed ahead are read, decoded and sent.
+// Without a pty there is no terminal to test: the case says so and is skipped, not failed.
+static void interactive_mode_jogs_with_arrow_keys_on_a_pty(void**) {
+  int slave = -1;
+  std::string why;
+  const int master = open_pty(&slave, &why);
+  if (master < 0) {
+    print_message("no pseudo-terminal can be opened here (%s): skipped\n", why.c_str());
+    skip();
+  }
+  Fixture f;  // after the skip: CMocka leaves a case by longjmp, past destructors
   // Up, Right, '+', Down, 'z', 'r' twice (relax, then hold: the toggle follows status), quit.
   const std::string keys = "\x1b[A\x1b[C+\x1b[Bzrrq";
   assert_int_equal(::write(master, keys.data(), keys.size()), static_cast<ssize_t>(keys.size()));
