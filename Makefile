@@ -92,7 +92,7 @@ ROBOT ?= gait/robots/reference.json
 tables: build
 	@mkdir -p $(BUILD)/tables
 	$(HOSTDIR)/tools/gait/crawl6-gait configs --robot $(ROBOT) --out $(BUILD)/tables/configs.bin
-	$(HOSTDIR)/tools/tablegen/crawl6-tablegen select --robot $(ROBOT) --configs $(BUILD)/tables/configs.bin --out tables/selection.json
+	$(HOSTDIR)/tools/tablegen/crawl6-tablegen select --robot $(ROBOT) --configs $(BUILD)/tables/configs.bin --requests tables/gaits.json --out tables/selection.json
 	$(HOSTDIR)/tools/tablegen/crawl6-tablegen generate --robot $(ROBOT) --selection tables/selection.json --out tables/generated/builtin_tables.cpp
 	cmake --build $(HOSTDIR) -j $(JOBS)
 

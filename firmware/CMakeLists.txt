@@ -5,9 +5,10 @@
 add_library(crawl6_firmware_map STATIC servo_map.cpp)
 target_link_libraries(crawl6_firmware_map PUBLIC crawl6_hal_core)
 
-# --- core: the 50 Hz real-time core (loop, interpolation, state machine, deadband, output, safety) ---
+# --- core: the 50 Hz real-time core (loop, state machine, deadband, output, safety; the table
+# interpolation it plays with is tables/interpolate.h of crawl6_tables) ---
 add_library(crawl6_firmware_core STATIC
-  interpolate.cpp timing_stats.cpp loop.cpp deadband.cpp controller.cpp output_stage.cpp safety.cpp rt_core.cpp
+  timing_stats.cpp loop.cpp deadband.cpp controller.cpp output_stage.cpp safety.cpp rt_core.cpp
   calibration_limits.cpp)
 target_include_directories(crawl6_firmware_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crawl6_firmware_core PUBLIC crawl6_firmware_map crawl6_tables crawl6_hal_core)
@@ -33,10 +34,9 @@ target_link_libraries(crawl6_firmware_daemon PUBLIC crawl6_firmware_core crawl6_
   crawl6_firmware_control Threads::Threads)
 
 # crawl6d's gait tables: the generated set (target crawl6_tables_builtin, defining
-# crawl6::tables::builtin_table_set() of builtin_tables.h) when tables/ provides it, else the
-# stand-only set below. tables/ is configured after firmware/, hence the generator expression.
-add_library(crawl6d_stand_only_tables STATIC stand_only_tables.cpp)
-target_link_libraries(crawl6d_stand_only_tables PUBLIC crawl6_tables)
+# crawl6::tables::builtin_table_set() of tables/builtin_tables.h) when tables/ provides it, else
+# tables/'s stand-only set (crawl6d_stand_only_tables). tables/ is configured after firmware/,
+# hence the generator expression.
 
 # The daemon: the one composition root, the only firmware file that sees hal/linux and hal/sim.
 add_executable(crawl6d crawl6d_main.cpp)

@@ -15,6 +15,10 @@ constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
 
 using tables::kJoints;
 using tables::kTransitionPoints;
+// Table playback (tables/interpolate.h).
+using tables::JointSample;
+using tables::slew_toward;
+using tables::wrap_phase;
 
 constexpr double kProgressEps = 1e-12;
 // Time constant of a runtime period change: the phase rate eases to the new value instead of

@@ -12,8 +12,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "firmware/interpolate.h"
 #include "tables/gait_table.h"
+#include "tables/interpolate.h"
 
 namespace crawl6::firmware {
 

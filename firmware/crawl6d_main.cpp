@@ -24,14 +24,13 @@
 #include <thread>
 #include <vector>
 
-#include "firmware/builtin_tables.h"
 #include "firmware/calibration_limits.h"
 #include "firmware/calibration_store.h"
 #include "firmware/command_handler.h"
 #include "firmware/config.h"
-#include "firmware/core_config.h"
 #include "firmware/control_protocol.h"
 #include "firmware/control_socket.h"
+#include "firmware/core_config.h"
 #include "firmware/loop.h"
 #include "firmware/output_stage.h"
 #include "firmware/rt_core.h"
@@ -45,6 +44,7 @@
 #include "hal/sim/pca9685_fake.h"
 #include "hal/sim/sim_gpio.h"
 #include "hal/sim/sim_i2c_bus.h"
+#include "tables/builtin_tables.h"
 
 namespace fw = crawl6::firmware;
 namespace ctl = crawl6::firmware::control;

@@ -12,10 +12,10 @@
 
 #include <CLI/CLI.hpp>
 
-#include "firmware/builtin_tables.h"
 #include "host_sim/output.h"
 #include "host_sim/scenario.h"
 #include "host_sim/simulation.h"
+#include "tables/builtin_tables.h"
 #ifdef CRAWL6_SIM_FRAMES
 #include "host_sim/render.h"
 #endif

@@ -82,8 +82,14 @@ bool check_sequence(const std::string& where, const PoseSequence* seq, const Pos
     }
     if (!check_inside(limits, seq->poses[i], where + ": pose " + std::to_string(i), why)) return false;
   }
-  if (!same_pose(seq->poses[0], from)) return fail(why, where + ": first pose does not match the pose it starts from");
-  if (!same_pose(seq->poses[seq->pose_count - 1], to)) return fail(why, where + ": last pose does not match the pose it ends at");
+  const std::string order = seq->reversed ? " (reversed: stored pose " + std::to_string(seq->pose_count - 1) + ")" : "";
+  if (!same_pose(sequence_pose(*seq, 0), from)) {
+    return fail(why, where + ": first pose" + order + " does not match the pose it starts from");
+  }
+  const std::string last = seq->reversed ? " (reversed: stored pose 0)" : "";
+  if (!same_pose(sequence_pose(*seq, seq->pose_count - 1), to)) {
+    return fail(why, where + ": last pose" + last + " does not match the pose it ends at");
+  }
   return true;
 }
 

@@ -27,7 +27,15 @@ struct PoseSequence {
   const Pose* poses;
   std::size_t pose_count;  // >= 2
   double segment_s;        // > 0, time between consecutive poses
+  // Played from poses[pose_count - 1] back to poses[0]: an exit that retraces a stored route
+  // (usually the entry) shares its poses instead of storing a reversed copy.
+  bool reversed = false;
 };
+
+// Pose i of s in playing order (honours s.reversed); i < s.pose_count.
+inline const Pose& sequence_pose(const PoseSequence& s, std::size_t i) {
+  return s.poses[s.reversed ? s.pose_count - 1 - i : i];
+}
 
 // One periodic gait. Keyframe k sits at phase k / keyframe_count; phase 1 wraps to keyframe 0.
 struct GaitTable {
@@ -71,7 +79,8 @@ struct TableSet {
 
 // Start-up check of a table set: finite angles, period ranges, keyframe counts, ascending
 // transition points, hashes of 16 hex digits that agree, entry/exit sequences that start and
-// end on the poses they join (within 1e-9 rad), ordered joint limits that hold the stand pose,
+// end on the poses they join in playing order (within 1e-9 rad; reversed ones start on their
+// last stored pose), ordered joint limits that hold the stand pose,
 // every keyframe and every entry/exit pose. On failure *why names gait and field,
 // e.g. "gait 'crawl_forward': min_period_s (3) must be <= default_period_s (2)".
 bool validate(const TableSet& set, std::string* why);

@@ -29,9 +29,9 @@
 #include <string>
 #include <vector>
 
-#include "firmware/builtin_tables.h"
 #include "host_sim/scenario.h"
 #include "host_sim/simulation.h"
+#include "tables/builtin_tables.h"
 #include "tests/host_sim/step_fixture.h"
 
 using namespace crawl6;

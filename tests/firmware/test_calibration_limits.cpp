@@ -3,9 +3,9 @@
 #include <cstring>
 #include <string>
 
-#include "firmware/builtin_tables.h"
 #include "firmware/calibration_limits.h"
 #include "firmware/calibration_store.h"
+#include "tables/builtin_tables.h"
 #include "tests/firmware/core_fixture.h"
 #include "tests/firmware/core_rig.h"
 #include "tests/support/cmocka_cpp.h"  // last: its fail() macro clashes with member names

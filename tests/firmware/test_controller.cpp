@@ -104,7 +104,7 @@ static void walking_plays_entry_then_the_table_at_the_requested_period(void**) {
   for (int i = 1; i <= 150; ++i) {
     b.c.step(kDt);
     const double phase = i * kDt / 4.0;
-    assert_true(std::fabs(b.c.phase() - firmware::wrap_phase(phase)) < 1e-9);
+    assert_true(std::fabs(b.c.phase() - tables::wrap_phase(phase)) < 1e-9);
     for (int j = 0; j < 6; ++j) {
       // The table interpolant, within its accuracy of the exact curve (24 keyframes).
       assert_true(std::fabs(b.c.angle_rad()[j] - test::wave_angle_rad(j, phase)) < 1e-3);
@@ -306,7 +306,7 @@ static void set_period_eases_the_phase_rate_without_a_jump(void**) {
   double worst_rate_change = 0;
   for (int i = 0; i < 300; ++i) {  // 6 s = 12 time constants
     b.c.step(kDt);
-    const double step = firmware::wrap_phase(b.c.phase() - prev_phase);
+    const double step = tables::wrap_phase(b.c.phase() - prev_phase);
     assert_true(step <= prev_step + 1e-12 && step >= kDt / 10.0 - 1e-12);
     assert_true(prev_step - step <= 0.04 * (kDt / 2.0) + 1e-12);
     for (int j = 0; j < 6; ++j) worst_rate_change = std::fmax(worst_rate_change, std::fabs(b.c.rate_rad_s()[j] - prev_rate[j]));

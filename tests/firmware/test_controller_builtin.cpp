@@ -6,9 +6,11 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <string>
+#include <vector>
 
-#include "firmware/builtin_tables.h"
 #include "firmware/controller.h"
+#include "tables/builtin_tables.h"
 #include "tests/support/cmocka_cpp.h"  // last: its fail() macro clashes with member names
 
 using namespace crawl6;
@@ -32,7 +34,7 @@ double tp_phase(const tables::GaitTable& g, std::size_t k) {
 }
 
 // Phase distance walked forward from `from` to `to`.
-double ahead(double from, double to) { return firmware::wrap_phase(to - from + 1e-12) - 1e-12; }
+double ahead(double from, double to) { return tables::wrap_phase(to - from + 1e-12) - 1e-12; }
 
 // The transition point a stop at `phase` must end on: the first at or after it with an exit.
 std::size_t expected_stop(const tables::GaitTable& g, double phase) {
@@ -95,8 +97,8 @@ void for_each_stop_moment(F f, bool halfway = true) {
     const tables::GaitTable& g = *set().gaits[gi];
     for (std::size_t k = 0; k < tables::kTransitionPoints; ++k) {
       const double next = tp_phase(g, (k + 1) % tables::kTransitionPoints);
-      f(static_cast<int>(gi), firmware::wrap_phase(tp_phase(g, k) + 0.01));
-      if (halfway) f(static_cast<int>(gi), firmware::wrap_phase(tp_phase(g, k) + 0.5 * ahead(tp_phase(g, k), next)));
+      f(static_cast<int>(gi), tables::wrap_phase(tp_phase(g, k) + 0.01));
+      if (halfway) f(static_cast<int>(gi), tables::wrap_phase(tp_phase(g, k) + 0.5 * ahead(tp_phase(g, k), next)));
     }
   }
 }
@@ -159,11 +161,74 @@ static void a_switch_leaves_through_an_exit_and_enters_the_new_gait_from_the_sta
   }, false);
 }
 
+// The tables store an exit that retraces the entry as the entry's poses marked reversed. Played
+// against the same tables with that exit as an explicit reversed copy, the robot moves the same:
+// every commanded angle of a walk and a stop through that exit agrees bit for bit.
+static void a_reversed_exit_plays_exactly_as_its_stored_reversed_copy(void**) {
+  std::size_t reversed = 0;
+  for (std::size_t gi = 0; gi < set().gait_count; ++gi) {
+    const tables::GaitTable& g = *set().gaits[gi];
+    for (std::size_t k = 0; k < tables::kTransitionPoints; ++k) {
+      if (g.exit[k] == nullptr || !g.exit[k]->reversed) continue;
+      ++reversed;
+      const tables::PoseSequence& rev = *g.exit[k];
+      std::vector<tables::Pose> copy;
+      for (std::size_t i = 0; i < rev.pose_count; ++i) copy.push_back(tables::sequence_pose(rev, i));
+      assert_true(copy.front().angle_rad[0] == rev.poses[rev.pose_count - 1].angle_rad[0]);
+      const tables::PoseSequence explicit_copy{rev.name, copy.data(), copy.size(), rev.segment_s};
+      tables::GaitTable g2 = g;
+      g2.exit[k] = &explicit_copy;
+      std::vector<const tables::GaitTable*> gaits(set().gaits, set().gaits + set().gait_count);
+      gaits[gi] = &g2;
+      tables::TableSet set2 = set();
+      set2.gaits = gaits.data();
+      std::string why;
+      if (!tables::validate(set2, &why)) fail_msg("copy: %s", why.c_str());
+      Controller a{set(), firmware::ControllerConfig{}}, b{set2, firmware::ControllerConfig{}};
+      char err[firmware::kErrorChars] = {};
+      const auto both = [&](const Command& cmd) {
+        if (!a.apply(cmd, err, sizeof err) || !b.apply(cmd, err, sizeof err)) fail_msg("%s: %s", g.name, err);
+      };
+      std::size_t ticks = 0, exit_ticks = 0;
+      const auto step_both = [&] {
+        a.step(kDt);
+        b.step(kDt);
+        ++ticks;
+        if (a.stage() == Stage::exit && a.gait_index() == static_cast<int>(gi) && exit_ticks++ == 0 &&
+            std::fabs(a.phase() - tp_phase(g, k)) > 1e-12)
+          fail_msg("%s: left at phase %.6f, not through exit %zu", g.name, a.phase(), k);
+        for (std::size_t j = 0; j < tables::kJoints; ++j) {
+          if (a.angle_rad()[j] != b.angle_rad()[j]) {
+            fail_msg("%s exit %zu, tick %zu, servo %zu: reversed %.17g, copy %.17g", g.name, k, ticks, j + 1,
+                     a.angle_rad()[j], b.angle_rad()[j]);
+          }
+        }
+      };
+      both(Command::simple(CommandKind::off));
+      both(Command::simple(CommandKind::stand));
+      while (a.stage() != Stage::hold && ticks < 2000) step_both();
+      both(Command::walk(g.name, g.default_period_s));
+      while (a.stage() != Stage::cycle && ticks < 20000) step_both();
+      // Stop just past the transition point before k: the stop then ends on k and leaves by exit[k].
+      const std::size_t before = (k + tables::kTransitionPoints - 1) % tables::kTransitionPoints;
+      const double stop_at = tables::wrap_phase(tp_phase(g, before) + 0.01);
+      const double start = a.phase();
+      while (ahead(start, a.phase()) < ahead(start, stop_at) && ticks < 40000) step_both();
+      both(Command::simple(CommandKind::stop));
+      while (a.state() != State::standing && ticks < 80000) step_both();
+      assert_true(a.state() == State::standing && b.state() == State::standing);
+      assert_true(exit_ticks > 0);  // it did leave through exit[k]
+    }
+  }
+  print_message("%zu reversed exits played as their copies\n", reversed);
+}
+
 int main() {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(stop_anywhere_ends_on_the_next_transition_point_with_an_exit),
       cmocka_unit_test(sigterm_parks_on_the_next_transition_point_with_an_exit),
       cmocka_unit_test(a_switch_leaves_through_an_exit_and_enters_the_new_gait_from_the_stand_pose),
+      cmocka_unit_test(a_reversed_exit_plays_exactly_as_its_stored_reversed_copy),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -18,10 +18,10 @@
 #include <thread>
 #include <vector>
 
-#include "firmware/builtin_tables.h"
 #include "firmware/calibration_store.h"
 #include "firmware/control_protocol.h"
 #include "gait/robot_description.h"
+#include "tables/builtin_tables.h"
 #include "tests/firmware/io_test_support.h"
 
 using io_test::Client;

@@ -104,9 +104,35 @@ static void every_pose_must_lie_inside_the_robot_joint_limits(void**) {
   expect_refused(f.set, "gait 'wave' exit[0]: pose 1: servo 6 angle -0.7 rad is outside");
 }
 
+// An exit may be the entry's poses played backwards (reversed): it must then start where the entry
+// ends and end where it starts; the same poses played forward do not join.
+static void a_reversed_sequence_must_join_in_playing_order(void**) {
+  test::WaveFixture f;
+  const tables::PoseSequence exit0{"wave_exit0", f.entry_poses, 3, 0.5, true};
+  f.wave.exit[0] = &exit0;
+  std::string why;
+  if (!tables::validate(f.set, &why)) fail_msg("refused: %s", why.c_str());
+  tables::PoseSequence forward = exit0;
+  forward.reversed = false;
+  f.wave.exit[0] = &forward;
+  expect_refused(f.set, "gait 'wave' exit[0]: first pose does not match the pose it starts from");
+  // A reversed exit from transition point 2 would start on the entry's last pose, keyframe 0.
+  const tables::PoseSequence exit2{"wave_exit2", f.entry_poses, 3, 0.5, true};
+  f.wave.exit[0] = &exit0;
+  f.wave.exit[2] = &exit2;
+  expect_refused(f.set, "gait 'wave' exit[2]: first pose (reversed: stored pose 2) does not match the pose it starts from");
+  f.wave.exit[2] = nullptr;
+  tables::Pose poses[3] = {f.entry_poses[0], f.entry_poses[1], f.entry_poses[2]};
+  poses[0].angle_rad[1] += 1e-6;  // played last: must be the stand pose
+  const tables::PoseSequence off{"wave_exit0", poses, 3, 0.5, true};
+  f.wave.exit[0] = &off;
+  expect_refused(f.set, "gait 'wave' exit[0]: last pose (reversed: stored pose 0) does not match the pose it ends at");
+}
+
 int main() {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(the_fixture_is_valid_and_gaits_are_found_by_name),
+      cmocka_unit_test(a_reversed_sequence_must_join_in_playing_order),
       cmocka_unit_test(period_ranges_must_be_ordered),
       cmocka_unit_test(transition_points_must_ascend_within_the_keyframes),
       cmocka_unit_test(hashes_must_be_sixteen_hex_digits_and_agree),

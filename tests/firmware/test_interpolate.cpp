@@ -1,26 +1,26 @@
-// Tests of firmware/interpolate: exact at keyframes, C1 everywhere, accuracy order, sequences.
+// Tests of tables/interpolate: exact at keyframes, C1 everywhere, accuracy order, sequences.
 #include <cmath>
 
-#include "firmware/interpolate.h"
+#include "tables/interpolate.h"
 #include "tests/firmware/core_fixture.h"
 #include "tests/support/cmocka_cpp.h"  // last: its fail() macro clashes with member names
 
 using namespace crawl6;
-using firmware::JointSample;
+using tables::JointSample;
 
 static void passes_through_every_keyframe_exactly(void**) {
   test::WaveFixture f;
   JointSample s;
   for (std::size_t k = 0; k < test::kWaveKeyframes; ++k) {
-    firmware::sample_gait(f.wave, static_cast<double>(k) / test::kWaveKeyframes, &s);
+    tables::sample_gait(f.wave, static_cast<double>(k) / test::kWaveKeyframes, &s);
     for (std::size_t j = 0; j < tables::kJoints; ++j) {
       assert_true(std::fabs(s.angle_rad[j] - f.keyframes[k].angle_rad[j]) < 1e-15);
     }
   }
   // Phase 1 and -1 wrap to keyframe 0.
-  firmware::sample_gait(f.wave, 1.0, &s);
+  tables::sample_gait(f.wave, 1.0, &s);
   assert_true(std::fabs(s.angle_rad[0] - f.keyframes[0].angle_rad[0]) < 1e-15);
-  firmware::sample_gait(f.wave, -1.0, &s);
+  tables::sample_gait(f.wave, -1.0, &s);
   assert_true(std::fabs(s.angle_rad[3] - f.keyframes[0].angle_rad[3]) < 1e-15);
 }
 
@@ -30,8 +30,8 @@ static void value_and_slope_are_continuous_across_keyframes_and_the_wrap(void**)
   JointSample left, right;
   for (std::size_t k = 0; k <= test::kWaveKeyframes; ++k) {
     const double ph = static_cast<double>(k) / test::kWaveKeyframes;
-    firmware::sample_gait(f.wave, ph - eps, &left);
-    firmware::sample_gait(f.wave, ph + eps, &right);
+    tables::sample_gait(f.wave, ph - eps, &left);
+    tables::sample_gait(f.wave, ph + eps, &right);
     for (std::size_t j = 0; j < tables::kJoints; ++j) {
       assert_true(std::fabs(left.angle_rad[j] - right.angle_rad[j]) < 1e-8);
       // A kink would show as an O(1) jump in slope; C1 leaves O(eps * curvature).
@@ -45,9 +45,9 @@ static void rate_is_the_derivative_of_the_angle(void**) {
   JointSample a, b, m;
   const double h = 1e-6;
   for (double ph = 0.013; ph < 1.0; ph += 0.07) {
-    firmware::sample_gait(f.wave, ph - h, &a);
-    firmware::sample_gait(f.wave, ph + h, &b);
-    firmware::sample_gait(f.wave, ph, &m);
+    tables::sample_gait(f.wave, ph - h, &a);
+    tables::sample_gait(f.wave, ph + h, &b);
+    tables::sample_gait(f.wave, ph, &m);
     for (std::size_t j = 0; j < tables::kJoints; ++j) {
       const double fd = (b.angle_rad[j] - a.angle_rad[j]) / (2 * h);
       assert_true(std::fabs(fd - m.rate[j]) < 1e-6);
@@ -65,7 +65,7 @@ static double max_error_rad(std::size_t n) {
   JointSample s;
   for (int i = 0; i < 5000; ++i) {
     const double ph = i / 5000.0;
-    firmware::sample_periodic(kf, n, ph, &s);
+    tables::sample_periodic(kf, n, ph, &s);
     for (std::size_t j = 0; j < tables::kJoints; ++j) {
       worst = std::fmax(worst, std::fabs(s.angle_rad[j] - test::wave_angle_rad(j, ph)));
     }
@@ -88,35 +88,35 @@ static void error_shrinks_with_the_cube_of_the_keyframe_spacing(void**) {
 static void sequence_starts_and_ends_on_its_poses_at_rest(void**) {
   test::WaveFixture f;
   JointSample s;
-  const double dur = firmware::sequence_duration_s(f.entry);
+  const double dur = tables::sequence_duration_s(f.entry);
   assert_true(std::fabs(dur - 1.0) < 1e-15);
-  firmware::sample_sequence(f.entry, 0.0, &s);
+  tables::sample_sequence(f.entry, 0.0, &s);
   for (std::size_t j = 0; j < tables::kJoints; ++j) {
     assert_true(s.angle_rad[j] == f.entry_poses[0].angle_rad[j]);
     assert_true(s.rate[j] == 0.0);
   }
-  firmware::sample_sequence(f.entry, dur, &s);
+  tables::sample_sequence(f.entry, dur, &s);
   for (std::size_t j = 0; j < tables::kJoints; ++j) {
     assert_true(std::fabs(s.angle_rad[j] - f.entry_poses[2].angle_rad[j]) < 1e-15);
     assert_true(std::fabs(s.rate[j]) < 1e-15);
   }
   // Middle pose exact, slope continuous across it; clamped beyond the ends.
-  firmware::sample_sequence(f.entry, 0.5, &s);
+  tables::sample_sequence(f.entry, 0.5, &s);
   assert_true(std::fabs(s.angle_rad[2] - f.entry_poses[1].angle_rad[2]) < 1e-15);
   JointSample l, r;
-  firmware::sample_sequence(f.entry, 0.5 - 1e-9, &l);
-  firmware::sample_sequence(f.entry, 0.5 + 1e-9, &r);
+  tables::sample_sequence(f.entry, 0.5 - 1e-9, &l);
+  tables::sample_sequence(f.entry, 0.5 + 1e-9, &r);
   assert_true(std::fabs(l.rate[4] - r.rate[4]) < 1e-5);
-  firmware::sample_sequence(f.entry, 7.0, &s);
+  tables::sample_sequence(f.entry, 7.0, &s);
   assert_true(std::fabs(s.angle_rad[1] - f.entry_poses[2].angle_rad[1]) < 1e-15);
-  firmware::sample_sequence(f.entry, -3.0, &s);
+  tables::sample_sequence(f.entry, -3.0, &s);
   assert_true(s.angle_rad[1] == f.entry_poses[0].angle_rad[1]);
 }
 
 static void sequence_end_tangents_are_the_given_rates(void**) {
   test::WaveFixture f;
   double start[6], end[6];
-  firmware::gait_rate_at_keyframe(f.wave, 0, end);
+  tables::gait_rate_at_keyframe(f.wave, 0, end);
   for (int j = 0; j < 6; ++j) {
     start[j] = 0.1 * j;
     // Rate of the exact curve at phase 0 over the 2 s default period; a central difference over
@@ -124,10 +124,10 @@ static void sequence_end_tangents_are_the_given_rates(void**) {
     assert_true(std::fabs(end[j] - test::wave_rate_per_cycle(j, 0.0) / 2.0) < 0.012 * 0.63);
   }
   JointSample s;
-  const double dur = firmware::sequence_duration_s(f.entry);
-  firmware::sample_sequence(f.entry, 0.0, &s, start, end);
+  const double dur = tables::sequence_duration_s(f.entry);
+  tables::sample_sequence(f.entry, 0.0, &s, start, end);
   for (int j = 0; j < 6; ++j) assert_true(std::fabs(s.rate[j] - start[j]) < 1e-12);
-  firmware::sample_sequence(f.entry, dur, &s, start, end);
+  tables::sample_sequence(f.entry, dur, &s, start, end);
   for (int j = 0; j < 6; ++j) {
     assert_true(std::fabs(s.rate[j] - end[j]) < 1e-12);
     assert_true(std::fabs(s.angle_rad[j] - f.entry_poses[2].angle_rad[j]) < 1e-15);  // poses still exact
@@ -137,18 +137,51 @@ static void sequence_end_tangents_are_the_given_rates(void**) {
 static void max_rate_matches_the_exact_curve(void**) {
   test::WaveFixture f;
   const double exact = test::kWaveAmpRad * 2 * test::kPi;
-  const double got = firmware::max_rate_per_cycle(f.wave);
+  const double got = tables::max_rate_per_cycle(f.wave);
   assert_true(std::fabs(got - exact) / exact < 0.02);
 }
 
 static void slew_moves_at_most_one_step_per_call(void**) {
   double cur[3] = {0.0, 1.0, 0.5};
   const double tgt[3] = {1.0, 0.0, 0.52};
-  assert_false(firmware::slew_toward(cur, tgt, 0.1, 3));
+  assert_false(tables::slew_toward(cur, tgt, 0.1, 3));
   assert_true(std::fabs(cur[0] - 0.1) < 1e-15 && std::fabs(cur[1] - 0.9) < 1e-15 && cur[2] == 0.52);
-  for (int i = 0; i < 20; ++i) firmware::slew_toward(cur, tgt, 0.1, 3);
-  assert_true(firmware::slew_toward(cur, tgt, 0.1, 3));
+  for (int i = 0; i < 20; ++i) tables::slew_toward(cur, tgt, 0.1, 3);
+  assert_true(tables::slew_toward(cur, tgt, 0.1, 3));
   assert_true(cur[0] == 1.0 && cur[1] == 0.0);
+}
+
+// A reversed sequence (poses stored once, played last to first) gives the same angles and rates,
+// bit for bit, as the stored reversed copy, at any time and with either end's rate given.
+static void a_reversed_sequence_samples_bit_for_bit_as_its_reversed_copy(void**) {
+  test::WaveFixture f;
+  constexpr std::size_t kPoses = 7;
+  tables::Pose copy[kPoses];
+  for (std::size_t i = 0; i < kPoses; ++i) copy[i] = f.keyframes[kPoses - 1 - i];
+  const tables::PoseSequence stored{"copy", copy, kPoses, 0.3};
+  const tables::PoseSequence reversed{"reversed", f.keyframes, kPoses, 0.3, true};
+  double start_rate[tables::kJoints], end_rate[tables::kJoints];
+  for (std::size_t j = 0; j < tables::kJoints; ++j) {
+    start_rate[j] = 0.1 * static_cast<double>(j) - 0.2;
+    end_rate[j] = -0.05 * static_cast<double>(j) + 0.1;
+  }
+  const double dur = tables::sequence_duration_s(reversed);
+  assert_true(dur == tables::sequence_duration_s(stored));
+  for (int i = -3; i <= 603; ++i) {  // a little before the start and past the end too
+    const double t = dur * i / 600.0;
+    for (int rates = 0; rates < 2; ++rates) {
+      JointSample a, b;
+      tables::sample_sequence(reversed, t, &a, rates ? start_rate : nullptr, rates ? end_rate : nullptr);
+      tables::sample_sequence(stored, t, &b, rates ? start_rate : nullptr, rates ? end_rate : nullptr);
+      for (std::size_t j = 0; j < tables::kJoints; ++j) {
+        if (a.angle_rad[j] != b.angle_rad[j] || a.rate[j] != b.rate[j]) {
+          fail_msg("t %.6f joint %zu: reversed %.17g (%.17g), copy %.17g (%.17g)", t, j, a.angle_rad[j], a.rate[j],
+                   b.angle_rad[j], b.rate[j]);
+        }
+      }
+    }
+  }
+  for (std::size_t i = 0; i < kPoses; ++i) assert_true(&tables::sequence_pose(reversed, i) == &f.keyframes[kPoses - 1 - i]);
 }
 
 int main() {
@@ -161,6 +194,7 @@ int main() {
       cmocka_unit_test(sequence_end_tangents_are_the_given_rates),
       cmocka_unit_test(max_rate_matches_the_exact_curve),
       cmocka_unit_test(slew_moves_at_most_one_step_per_call),
+      cmocka_unit_test(a_reversed_sequence_samples_bit_for_bit_as_its_reversed_copy),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -9,8 +9,8 @@
 #include <string>
 
 #include "firmware/controller.h"
-#include "firmware/interpolate.h"
 #include "tables/gait_table.h"
+#include "tables/interpolate.h"
 #include "tests/fuzz/fuzz_check.h"
 
 using namespace crawl6;
@@ -129,17 +129,17 @@ void check_finite(const double* a, const std::string& what) {
 }
 
 void check_sampling(const tables::GaitTable& g) {
-  firmware::JointSample s;
+  tables::JointSample s;
   for (double phase : {0.0, 0.125, 0.25, 0.5, 0.999999, 1.0, -0.3, 7.75}) {
-    firmware::sample_gait(g, phase, &s);
+    tables::sample_gait(g, phase, &s);
     check_finite(s.angle_rad, std::string("sample_gait ") + g.name);
   }
   const PoseSequence* seqs[kSequences] = {g.entry, g.exit[0], g.exit[1], g.exit[2], g.exit[3]};
   for (const PoseSequence* q : seqs) {
     if (!q) continue;
-    const double d = firmware::sequence_duration_s(*q);
+    const double d = tables::sequence_duration_s(*q);
     for (double t : {0.0, 0.37 * d, d, d + 1}) {
-      firmware::sample_sequence(*q, t, &s);
+      tables::sample_sequence(*q, t, &s);
       check_finite(s.angle_rad, std::string("sample_sequence of ") + g.name);
     }
   }

@@ -11,10 +11,10 @@
 
 #include <array>
 
-#include "firmware/builtin_tables.h"
 #include "gait/kinematics.h"
 #include "host_sim/scenario.h"
 #include "host_sim/simulation.h"
+#include "tables/builtin_tables.h"
 #include "tests/host_sim/host_sim_test_support.h"
 #include "tests/support/cmocka_cpp.h"
 

@@ -2,8 +2,11 @@
 if(CMAKE_CROSSCOMPILING)
   return()
 endif()
-add_library(crawl6_tablegen STATIC tablegen.cpp)
+add_library(crawl6_tablegen STATIC
+  search_driver.cpp selection_json.cpp routes_grid.cpp routes_direct.cpp routes_play.cpp keyframes.cpp generate.cpp
+  emit_cpp.cpp)
 target_include_directories(crawl6_tablegen PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(crawl6_tablegen PUBLIC crawl6_gait_search crawl6_firmware_core crawl6_tables PRIVATE crawl6_json)
+# tables/ only: the format and the daemon's own interpolation, not the firmware.
+target_link_libraries(crawl6_tablegen PUBLIC crawl6_gait_search crawl6_tables PRIVATE crawl6_json)
 add_executable(crawl6-tablegen crawl6_tablegen.cpp)
 target_link_libraries(crawl6-tablegen PRIVATE crawl6_tablegen crawl6_cli11)

@@ -41,13 +41,14 @@ void write_file(const std::string& path, const std::string& text) {
 
 int main(int argc, char** argv) {
   CLI::App app{"crawl6-tablegen: turn gait-search results into the daemon's compiled-in gait tables.\n"
-               "  select:   run the path/spin search on a configuration table (crawl6-gait configs) and\n"
-               "            record the chosen gaits in a selection file (tables/selection.json)\n"
+               "  select:   run the path/spin search for the gaits of a requests file (tables/gaits.json) on a\n"
+               "            configuration table (crawl6-gait configs) and record the chosen gaits in a\n"
+               "            selection file (tables/selection.json)\n"
                "  generate: rebuild every trajectory from the selection and the robot description and write\n"
                "            the C++ table source (tables/generated/builtin_tables.cpp); --check compares instead"};
   app.require_subcommand(1);
-  std::string robot = "gait/robots/reference.json", configs, selection = "tables/selection.json",
-              out = "tables/generated/builtin_tables.cpp";
+  std::string robot = "gait/robots/reference.json", configs, requests = "tables/gaits.json",
+              selection = "tables/selection.json", out = "tables/generated/builtin_tables.cpp";
   int k = 50, threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   bool check = false;
   tg::GenerateOptions gopt;
@@ -55,6 +56,8 @@ int main(int argc, char** argv) {
   CLI::App* sel = app.add_subcommand("select", "search the gaits and write the selection file");
   sel->add_option("--robot", robot, "robot description JSON")->check(CLI::ExistingFile)->capture_default_str();
   sel->add_option("--configs", configs, "configuration table from `crawl6-gait configs`")->required()->check(CLI::ExistingFile);
+  sel->add_option("--requests", requests, "gait requests file: the gaits to search for")
+      ->check(CLI::ExistingFile)->capture_default_str();
   sel->add_option("--out", selection, "selection file to write")->capture_default_str();
   sel->add_option("--k", k, "candidates simulated per gait")->check(CLI::Range(1, 10000))->capture_default_str();
   sel->add_option("--threads", threads, "threads")->check(CLI::Range(1, 64));
@@ -77,8 +80,9 @@ int main(int argc, char** argv) {
       crawl6::gait::search::LoadOptions lo;
       lo.expect_robot_hash = d.content_hash;
       const crawl6::gait::search::ConfigTable table = crawl6::gait::search::load_table(configs, lo);
+      const std::vector<tg::GaitRequest> wanted = tg::requests_from_json(read_file(requests), requests);
       std::vector<std::string> notes;
-      const tg::Selection s = tg::select_gaits(kin, table, tg::default_requests(), k, threads, gopt, &notes);
+      const tg::Selection s = tg::select_gaits(kin, table, wanted, k, threads, gopt, &notes);
       for (const auto& n : notes) std::cerr << "crawl6-tablegen: " << n << "\n";
       for (const auto& g : s.gaits)
         std::cerr << "  " << g.name << ": average margin " << g.avg_margin_m * 1e3 << " mm, min " << g.min_margin_m * 1e3

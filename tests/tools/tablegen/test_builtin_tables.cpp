@@ -3,7 +3,7 @@
 // belong to the reference description is test_daemon's builtin_tables_are_for_the_reference_robot.)
 #include <string>
 
-#include "firmware/builtin_tables.h"
+#include "tables/builtin_tables.h"
 #include "tests/support/cmocka_cpp.h"
 
 namespace {
@@ -23,10 +23,10 @@ void every_gait_starts_from_the_stand_pose_and_can_stop(void**) {
   for (std::size_t g = 0; g < set.gait_count; ++g) {
     const crawl6::tables::GaitTable& t = *set.gaits[g];
     assert_non_null(t.entry);
-    for (int j = 0; j < 6; ++j) assert_true(t.entry->poses[0].angle_rad[j] == set.stand.angle_rad[j]);
+    for (int j = 0; j < 6; ++j) assert_true(sequence_pose(*t.entry, 0).angle_rad[j] == set.stand.angle_rad[j]);
     assert_non_null(t.exit[0]);  // the exit from the entry's transition point always exists
     const crawl6::tables::PoseSequence& ex = *t.exit[0];
-    for (int j = 0; j < 6; ++j) assert_true(ex.poses[ex.pose_count - 1].angle_rad[j] == set.stand.angle_rad[j]);
+    for (int j = 0; j < 6; ++j) assert_true(sequence_pose(ex, ex.pose_count - 1).angle_rad[j] == set.stand.angle_rad[j]);
   }
 }
 

@@ -1,14 +1,11 @@
 // Cubic Hermite interpolation of gait tables; allocation-free, safe for the 50 Hz tick.
-#include "firmware/interpolate.h"
+#include "tables/interpolate.h"
 
 #include <algorithm>
 #include <cmath>
 
-namespace crawl6::firmware {
+namespace crawl6::tables {
 namespace {
-
-using tables::kJoints;
-using tables::Pose;
 
 // Hermite basis on u in [0,1] for values p0,p1 and tangents m0,m1 (per unit u).
 inline void hermite(double p0, double p1, double m0, double m1, double u, double* value, double* deriv) {
@@ -47,21 +44,25 @@ void sample_periodic(const Pose* keyframes, std::size_t n, double phase, JointSa
   }
 }
 
-void sample_sequence(const tables::PoseSequence& s, double t_s, JointSample* out, const double* start_rate,
+void sample_sequence(const PoseSequence& s, double t_s, JointSample* out, const double* start_rate,
                      const double* end_rate) {
   const std::size_t last = s.pose_count - 1;
   const double x = std::clamp(t_s / s.segment_s, 0.0, static_cast<double>(last));
   std::size_t k = static_cast<std::size_t>(x);
   if (k >= last) k = last - 1;
   const double u = x - static_cast<double>(k);
-  const Pose& p0 = s.poses[k];
-  const Pose& p1 = s.poses[k + 1];
+  // The same k and u as for a stored copy, only the poses looked up in playing order: a reversed
+  // sequence samples bit for bit like its reversed copy.
+  const Pose& p0 = sequence_pose(s, k);
+  const Pose& p1 = sequence_pose(s, k + 1);
+  const Pose* pm = (k == 0) ? nullptr : &sequence_pose(s, k - 1);
+  const Pose* p2 = (k + 1 == last) ? nullptr : &sequence_pose(s, k + 2);
   for (std::size_t j = 0; j < kJoints; ++j) {
     // Tangents per unit u: interior central differences, ends from the given rates.
     const double m0 = (k == 0) ? (start_rate ? start_rate[j] * s.segment_s : 0.0)
-                               : 0.5 * (p1.angle_rad[j] - s.poses[k - 1].angle_rad[j]);
+                               : 0.5 * (p1.angle_rad[j] - pm->angle_rad[j]);
     const double m1 = (k + 1 == last) ? (end_rate ? end_rate[j] * s.segment_s : 0.0)
-                                      : 0.5 * (s.poses[k + 2].angle_rad[j] - p0.angle_rad[j]);
+                                      : 0.5 * (p2->angle_rad[j] - p0.angle_rad[j]);
     double v, d;
     hermite(p0.angle_rad[j], p1.angle_rad[j], m0, m1, u, &v, &d);
     out->angle_rad[j] = v;
@@ -69,13 +70,13 @@ void sample_sequence(const tables::PoseSequence& s, double t_s, JointSample* out
   }
 }
 
-void gait_rate_at_keyframe(const tables::GaitTable& g, std::size_t k, double* rate_rad_s) {
+void gait_rate_at_keyframe(const GaitTable& g, std::size_t k, double* rate_rad_s) {
   JointSample js;
   sample_gait(g, static_cast<double>(k) / static_cast<double>(g.keyframe_count), &js);
   for (std::size_t j = 0; j < kJoints; ++j) rate_rad_s[j] = js.rate[j] / g.default_period_s;
 }
 
-double max_rate_per_cycle(const tables::GaitTable& g) {
+double max_rate_per_cycle(const GaitTable& g) {
   constexpr int kSamplesPerSegment = 8;
   const std::size_t samples = g.keyframe_count * kSamplesPerSegment;
   double worst = 0.0;
@@ -104,4 +105,4 @@ bool slew_toward(double* current, const double* target, double max_step, std::si
   return arrived;
 }
 
-}  // namespace crawl6::firmware
+}  // namespace crawl6::tables

@@ -2,7 +2,7 @@
 // joint limits of gait/robots/reference.json and no gaits, so the daemon can still stand, jog,
 // set and calibrate. Replaced by the generated set (target crawl6_tables_builtin) when it
 // exists; tests/firmware/test_daemon.cpp checks pose, limits and hash against the description.
-#include "firmware/builtin_tables.h"
+#include "tables/builtin_tables.h"
 
 namespace crawl6::tables {
 

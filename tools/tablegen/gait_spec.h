@@ -1,0 +1,101 @@
+// What tablegen's stages exchange: the requests `select` searches for, the gait specs it records in
+// the selection file, and the generation parameters. Frames: W = floor frame of the grid (z up,
+// floor z = 0), the home stance's base above its origin.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "gait/search/grid.h"
+#include "gait/search/path_eval.h"
+
+namespace crawl6::tools::tablegen {
+
+namespace search = crawl6::gait::search;
+
+constexpr double kPi = 3.14159265358979323846;
+
+// One foot move of an entry/exit route: foot (1..4) lifts and lands at to_m (W, home base above
+// the origin).
+struct FootMove {
+  int foot = 0;
+  search::Vec2 to_m{};
+};
+using Route = std::vector<FootMove>;
+
+// What defines one gait of the set (one entry of the selection file).
+struct GaitSpec {
+  std::string name;          // command-line name, [a-z0-9_]+
+  std::string description;   // one line
+  bool spin = false;
+  search::GaitSequence sequence{};
+  search::Vec2 step_m{};     // crawling: body displacement per cycle (W)
+  double beta_rad = 0.0;     // spinning: rotation per step about spin_centre_m
+  search::Vec2 spin_centre_m{};
+  std::array<search::Vec2, search::kFeet> initial_feet_m{};  // transition point 0, foot 1 first (W)
+  double lift_height_m = 0.03;
+  // Lift-off slide per foot (search::CycleMotion::lift_slide_m), W; zero = straight up.
+  std::array<search::Vec2, search::kFeet> lift_slide_m{};
+  double default_period_s = 20.0;
+  double min_period_s = 8.0;
+  double max_period_s = 60.0;
+  // routes[k]: home stance -> transition point k (moved rigidly so foot 1 is where it is at home:
+  // motor angles do not change under a rigid move on a flat floor). Entry = routes[0]; the exit
+  // from transition point k = routes[k] played backwards. Empty = none found (the daemon then walks
+  // on to the next transition point that has an exit). Grid routes where the layout is on the
+  // grid, else direct_route (spins, and grid layouts the grid routes cannot reach).
+  std::array<Route, 4> routes;
+  // From the search, for the record (not needed to regenerate).
+  double avg_margin_m = 0.0;
+  double min_margin_m = 0.0;
+};
+
+// How the swing feet of the gait move (input of search::evaluate_cycle).
+inline search::CycleMotion motion_of(const GaitSpec& g) {
+  search::CycleMotion m;
+  m.spin = g.spin;
+  m.step_m = g.step_m;
+  m.beta_rad = g.beta_rad;
+  m.centre_m = g.spin_centre_m;
+  m.lift_height_m = g.lift_height_m;
+  m.lift_slide_m = g.lift_slide_m;
+  return m;
+}
+
+struct Selection {
+  int format_version = 1;
+  std::string robot_hash;
+  // Contact points of the home stance on the grid (its centre configuration). The design's
+  // standing feet are rounded to 1 um, so this stance's IK differs from the standing pose by a
+  // few micro-radians; routes start here so that they end exactly on the gaits' stances.
+  std::array<search::Vec2, search::kFeet> home_feet_m{};
+  std::vector<GaitSpec> gaits;
+};
+
+// What `select` searches for: a name and the gait/step (or spin direction) to look at. The shipped
+// set is tables/gaits.json (requests_from_json).
+struct GaitRequest {
+  std::string name, description;
+  bool spin = false;
+  std::string sequence;        // "1342"
+  search::StepVector step{};   // crawling, grid steps
+  double beta_deg = 0.0;       // spinning, per step (sign = direction)
+  bool lift_slides = false;    // spinning: slide feet before lifting (search::choose_lift_slides)
+};
+
+// Generation parameters. Changing any of them changes the search hash of the output.
+struct GenerateOptions {
+  int dense_samples_per_part = 120;   // IK samples per third of a step: the "dense" trajectory
+  double max_interp_error_deg = 0.01; // keyframe spacing must keep the daemon within this
+  double move_duration_s = 5.0;       // one foot move of an entry/exit sequence at time scale 1
+  double min_sequence_margin_m = 0.0; // entry/exit: CoM never outside the support triangle
+  double route_edge_margin_m = 0.0005; // entry/exit routes: margin at each lift-off and touch-down
+  // Spins: a foot whose lift-off margin is below the target slides up to max_lift_slide_m first
+  // (search::choose_lift_slides). 4 mm / 35 mm turned the anticlockwise spin most in crawl6-sim
+  // of the targets and limits tried (docs/measurements.md).
+  double lift_slide_target_m = 0.004;
+  double max_lift_slide_m = 0.035;
+};
+
+}  // namespace crawl6::tools::tablegen

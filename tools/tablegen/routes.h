@@ -1,0 +1,49 @@
+// Entry/exit route planning: single foot moves from the home stance to a gait's transition point,
+// each statically stable, on the configuration grid (routes_grid.cpp) or off it (routes_direct.cpp),
+// and their replay as sequences of IK poses (routes_play.cpp).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "gait/kinematics.h"
+#include "gait/search/config_table.h"
+#include "gait/search/grid.h"
+#include "tools/tablegen/gait_spec.h"
+#include "tools/tablegen/keyframes.h"
+
+namespace crawl6::tools::tablegen {
+
+// Fewest foot moves on the configuration grid from the home configuration (grid centre) to
+// `target` (grid index): every intermediate configuration feasible, the CoM inside the support
+// triangle of the moving foot by edge_margin_m at lift-off and touch-down (the home configuration,
+// whose CoM lies on both diagonals by symmetry, only needs >= 0), and every swing verified by IK
+// sampling with margin >= swing_margin_m. Empty route + *failure when there is none.
+Route grid_route(const gait::Kinematics& kin, const search::ConfigTable& t, uint32_t target, double lift_height_m,
+                 int samples_per_part, double edge_margin_m, double swing_margin_m, std::string* failure);
+
+// Off the grid (spins, or a grid target without a grid route): from the home stance `home_feet_m`
+// to `target_feet_m`, placed rigidly with the least foot travel, by the fewest single foot moves
+// among places per foot {home, target, half way, 15 mm beside home or the target}: each stance
+// feasible, the CoM inside the support triangle of the moving foot by edge_margin_m at lift-off
+// and touch-down (at home >= 0), every swing verified by IK sampling with margin >= swing_margin_m.
+// Empty + *failure when there is none.
+Route direct_route(const gait::Kinematics& kin, const std::array<search::Vec2, search::kFeet>& home_feet_m,
+                   const std::array<search::Vec2, search::kFeet>& target_feet_m, double lift_height_m,
+                   int samples_per_part, double edge_margin_m, double swing_margin_m, std::string* failure);
+
+// The stance of four contact points on the floor (IK), or throws naming `what`.
+gait::IkResult stance_of(const gait::Kinematics& kin, const std::array<search::Vec2, search::kFeet>& feet_m,
+                         const std::string& what);
+
+// Grid index of a four-feet layout moved rigidly so that foot 1 sits at the grid's foot 1, or
+// kNoConfig when it does not land on grid points.
+uint32_t layout_index(const search::GridDefinition& g, const std::array<search::Vec2, search::kFeet>& feet_m);
+
+// Plays a route from `start` (uniform-time samples; every IK sample feasible, clear of self-collision,
+// and the CoM inside the support triangle of the lifted foot by min_margin_m).
+GeneratedSequence play_route(const gait::Kinematics& kin, const gait::IkResult& start, const Route& route,
+                             double lift_height_m, int samples_per_part, double min_margin_m, std::string* failure);
+
+}  // namespace crawl6::tools::tablegen

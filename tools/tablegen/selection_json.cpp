@@ -1,0 +1,247 @@
+// tablegen's JSON files: the selection file (written by select, read by generate) and the gait
+// requests file; every bad field is refused with the file and the field's path.
+#include "tools/tablegen/selection_json.h"
+
+#include <cmath>
+#include <set>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+namespace crawl6::tools::tablegen {
+
+using nlohmann::json;
+
+namespace {
+
+json gait_to_json(const GaitSpec& g) {
+  json feet = json::array();
+  for (const auto& f : g.initial_feet_m) feet.push_back({f.x, f.y});
+  json j = {{"name", g.name},
+            {"description", g.description},
+            {"kind", g.spin ? "spin" : "crawl"},
+            {"sequence", search::gait_name(g.sequence)},
+            {"initial_feet_m", feet},
+            {"lift_height_m", g.lift_height_m},
+            {"period_s", {{"default", g.default_period_s}, {"min", g.min_period_s}, {"max", g.max_period_s}}},
+            {"search", {{"avg_margin_m", g.avg_margin_m}, {"min_margin_m", g.min_margin_m}}}};
+  const search::CycleMotion motion = motion_of(g);
+  if (motion.slides(0) || motion.slides(1) || motion.slides(2) || motion.slides(3)) {  // written only when used, so gaits without slides keep their entries
+    json sl = json::array();
+    for (const auto& d : g.lift_slide_m) sl.push_back({d.x, d.y});
+    j["lift_slide_m"] = sl;
+  }
+  j["routes"] = json::array();
+  for (const Route& r : g.routes) {
+    json moves = json::array();
+    for (const FootMove& mv : r) moves.push_back({{"foot", mv.foot}, {"to_m", {mv.to_m.x, mv.to_m.y}}});
+    j["routes"].push_back(moves);
+  }
+  if (g.spin) {
+    j["beta_rad"] = g.beta_rad;
+    j["centre_m"] = {g.spin_centre_m.x, g.spin_centre_m.y};
+  } else
+    j["step_m"] = {g.step_m.x, g.step_m.y};
+  return j;
+}
+
+double number(const json& j, const std::string& key, const std::string& where) {
+  if (!j.contains(key) || !j[key].is_number()) throw std::runtime_error(where + "." + key + ": missing or not a number");
+  const double v = j[key].get<double>();
+  if (!std::isfinite(v)) throw std::runtime_error(where + "." + key + ": not finite");
+  return v;
+}
+
+std::string text(const json& j, const std::string& key, const std::string& where) {
+  if (!j.contains(key) || !j[key].is_string()) throw std::runtime_error(where + "." + key + ": missing or not a string");
+  return j[key].get<std::string>();
+}
+
+// `p` as an [x, y] pair of numbers in m; `error` names the key and what it must be.
+search::Vec2 xy(const json& p, const std::string& error) {
+  if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number()) throw std::runtime_error(error);
+  return {p[0].get<double>(), p[1].get<double>()};
+}
+
+search::Vec2 xy(const json& j, const std::string& key, const std::string& error) {
+  if (!j.contains(key)) throw std::runtime_error(error);
+  return xy(j[key], error);
+}
+
+// `key` of `j` as four [x, y] feet, foot 1 first; `prefix` is the error's "<file>: " or "<where>.".
+std::array<search::Vec2, search::kFeet> feet_xy(const json& j, const std::string& key, const std::string& prefix) {
+  if (!j.contains(key) || !j[key].is_array() || j[key].size() != search::kFeet)
+    throw std::runtime_error(prefix + key + ": four [x, y] pairs");
+  std::array<search::Vec2, search::kFeet> feet{};
+  for (std::size_t f = 0; f < feet.size(); ++f)
+    feet[f] = xy(j[key][f], prefix + key + "[" + std::to_string(f) + "]: [x, y] in m");
+  return feet;
+}
+
+json parse(const std::string& text_in, const std::string& source) {
+  try {
+    return json::parse(text_in);
+  } catch (const json::exception& e) {
+    throw std::runtime_error(source + ": not JSON: " + e.what());
+  }
+}
+
+// `format`, `version` 1 and a non-empty `gaits` list: what both files start with.
+void check_header(const json& j, const std::string& format, const std::string& source) {
+  if (!j.is_object() || j.value("format", "") != format)
+    throw std::runtime_error(source + ": format: expected \"" + format + "\"");
+  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != 1)
+    throw std::runtime_error(source + ": version: only version 1 is understood");
+  if (!j.contains("gaits") || !j["gaits"].is_array() || j["gaits"].empty())
+    throw std::runtime_error(source + ": gaits: missing or empty");
+}
+
+bool valid_name(const std::string& name) {
+  return !name.empty() && name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_") == std::string::npos;
+}
+
+// The keys a requests file's gait may have; anything else is a typo the file's author should hear of.
+void only_known_keys(const json& e, const std::set<std::string>& known, const std::string& where) {
+  for (auto it = e.begin(); it != e.end(); ++it)
+    if (!known.count(it.key())) throw std::runtime_error(where + "." + it.key() + ": unknown key");
+}
+
+GaitRequest request_from_json(const json& e, const std::string& w) {
+  if (!e.is_object()) throw std::runtime_error(w + ": an object {name, description, kind, sequence, ...}");
+  GaitRequest r;
+  r.name = text(e, "name", w);
+  if (!valid_name(r.name)) throw std::runtime_error(w + ".name: use [a-z0-9_]+, got \"" + r.name + "\"");
+  r.description = text(e, "description", w);
+  const std::string kind = text(e, "kind", w);
+  if (kind != "crawl" && kind != "spin") throw std::runtime_error(w + ".kind: crawl or spin, got \"" + kind + "\"");
+  r.spin = kind == "spin";
+  r.sequence = text(e, "sequence", w);
+  search::GaitSequence seq{};
+  try {
+    seq = search::parse_gait(r.sequence);
+  } catch (const std::invalid_argument& ex) {
+    throw std::runtime_error(w + ".sequence: " + ex.what());
+  }
+  if (!r.spin) {
+    only_known_keys(e, {"name", "description", "kind", "sequence", "step", "note"}, w);
+    const std::string sw = w + ".step: [mx, my] in grid steps, integers, not both 0";
+    if (!e.contains("step") || !e["step"].is_array() || e["step"].size() != 2 || !e["step"][0].is_number_integer() ||
+        !e["step"][1].is_number_integer())
+      throw std::runtime_error(sw);
+    r.step = {e["step"][0].get<int>(), e["step"][1].get<int>()};
+    if (r.step.mx == 0 && r.step.my == 0) throw std::runtime_error(sw);
+    return r;
+  }
+  only_known_keys(e, {"name", "description", "kind", "sequence", "beta_deg", "lift_slides", "note"}, w);
+  r.beta_deg = number(e, "beta_deg", w);
+  if (r.beta_deg == 0.0 || std::fabs(r.beta_deg) > 45.0) throw std::runtime_error(w + ".beta_deg: must be in (0, 45] in magnitude");
+  // The grid's turning sense of a spin sequence (search::refine_spin): the sign must agree.
+  if ((seq[1] == 2) != (r.beta_deg > 0))
+    throw std::runtime_error(w + ".beta_deg: sequence 1234 turns anticlockwise (beta_deg > 0), 1432 clockwise (< 0)");
+  if (e.contains("lift_slides")) {
+    if (!e["lift_slides"].is_boolean()) throw std::runtime_error(w + ".lift_slides: true or false");
+    r.lift_slides = e["lift_slides"].get<bool>();
+  }
+  return r;
+}
+
+}  // namespace
+
+std::string selection_to_json(const Selection& s) {
+  json j = {{"format", "crawl6 gait selection"}, {"version", s.format_version}, {"robot_hash", s.robot_hash}};
+  j["home_feet_m"] = json::array();
+  for (const auto& f : s.home_feet_m) j["home_feet_m"].push_back({f.x, f.y});
+  j["gaits"] = json::array();
+  for (const auto& g : s.gaits) j["gaits"].push_back(gait_to_json(g));
+  return j.dump(1) + "\n";
+}
+
+Selection selection_from_json(const std::string& text_in, const std::string& source) {
+  const json j = parse(text_in, source);
+  check_header(j, "crawl6 gait selection", source);
+  Selection s;
+  s.robot_hash = text(j, "robot_hash", source);
+  s.home_feet_m = feet_xy(j, "home_feet_m", source + ": ");
+  for (std::size_t i = 0; i < j["gaits"].size(); ++i) {
+    const json& e = j["gaits"][i];
+    const std::string w = source + ": gaits[" + std::to_string(i) + "]";
+    GaitSpec g;
+    g.name = text(e, "name", w);
+    if (!valid_name(g.name))
+      throw std::runtime_error(w + ".name: use [a-z0-9_]+, got \"" + g.name + "\"");
+    g.description = text(e, "description", w);
+    const std::string kind = text(e, "kind", w);
+    if (kind != "crawl" && kind != "spin") throw std::runtime_error(w + ".kind: crawl or spin, got \"" + kind + "\"");
+    g.spin = kind == "spin";
+    try {
+      g.sequence = search::parse_gait(text(e, "sequence", w));
+    } catch (const std::invalid_argument& ex) {
+      throw std::runtime_error(w + ".sequence: " + ex.what());
+    }
+    g.initial_feet_m = feet_xy(e, "initial_feet_m", w + ".");
+    if (g.spin) {
+      g.beta_rad = number(e, "beta_rad", w);
+      if (g.beta_rad == 0.0 || std::fabs(g.beta_rad) > kPi / 4) throw std::runtime_error(w + ".beta_rad: must be in (0, pi/4] in magnitude");
+      g.spin_centre_m = xy(e, "centre_m", w + ".centre_m: [x, y] rotation centre in m");
+    } else {
+      g.step_m = xy(e, "step_m", w + ".step_m: [x, y] in m");
+    }
+    g.lift_height_m = number(e, "lift_height_m", w);
+    if (!(g.lift_height_m > 0.0 && g.lift_height_m <= 0.1)) throw std::runtime_error(w + ".lift_height_m: must be in (0, 0.1]");
+    if (e.contains("lift_slide_m")) {
+      g.lift_slide_m = feet_xy(e, "lift_slide_m", w + ".");
+      for (int f = 0; f < search::kFeet; ++f)
+        if (std::hypot(g.lift_slide_m[f].x, g.lift_slide_m[f].y) > 0.05)
+          throw std::runtime_error(w + ".lift_slide_m[" + std::to_string(f) + "]: a lift-off slide longer than 0.05 m");
+    }
+    if (!e.contains("period_s") || !e["period_s"].is_object()) throw std::runtime_error(w + ".period_s: missing");
+    g.default_period_s = number(e["period_s"], "default", w + ".period_s");
+    g.min_period_s = number(e["period_s"], "min", w + ".period_s");
+    g.max_period_s = number(e["period_s"], "max", w + ".period_s");
+    if (!(g.min_period_s > 0 && g.min_period_s <= g.default_period_s && g.default_period_s <= g.max_period_s))
+      throw std::runtime_error(w + ".period_s: need 0 < min <= default <= max");
+    if (e.contains("search")) {
+      g.avg_margin_m = e["search"].value("avg_margin_m", 0.0);
+      g.min_margin_m = e["search"].value("min_margin_m", 0.0);
+    }
+    if (!e.contains("routes") || !e["routes"].is_array() || e["routes"].size() != 4)
+      throw std::runtime_error(w + ".routes: four lists of foot moves (home -> transition point k)");
+    for (int k = 0; k < 4; ++k) {
+      const json& r = e["routes"][k];
+      const std::string rw = w + ".routes[" + std::to_string(k) + "]";
+      if (!r.is_array()) throw std::runtime_error(rw + ": a list of {foot, to_m}");
+      for (std::size_t m = 0; m < r.size(); ++m) {
+        const std::string mw = rw + "[" + std::to_string(m) + "]";
+        FootMove mv;
+        if (!r[m].contains("foot") || !r[m]["foot"].is_number_integer() || r[m]["foot"].get<int>() < 1 || r[m]["foot"].get<int>() > 4)
+          throw std::runtime_error(mw + ".foot: 1..4");
+        mv.foot = r[m]["foot"].get<int>();
+        if (!r[m].contains("to_m") || !r[m]["to_m"].is_array() || r[m]["to_m"].size() != 2)
+          throw std::runtime_error(mw + ".to_m: [x, y] in m");
+        mv.to_m = {r[m]["to_m"][0].get<double>(), r[m]["to_m"][1].get<double>()};
+        g.routes[k].push_back(mv);
+      }
+    }
+    if (g.routes[0].empty()) throw std::runtime_error(w + ".routes[0]: the entry route must not be empty");
+    for (const auto& other : s.gaits)
+      if (other.name == g.name) throw std::runtime_error(w + ".name: \"" + g.name + "\" appears twice");
+    s.gaits.push_back(g);
+  }
+  return s;
+}
+
+std::vector<GaitRequest> requests_from_json(const std::string& text_in, const std::string& source) {
+  const json j = parse(text_in, source);
+  check_header(j, "crawl6 gait requests", source);
+  std::vector<GaitRequest> out;
+  for (std::size_t i = 0; i < j["gaits"].size(); ++i) {
+    const std::string w = source + ": gaits[" + std::to_string(i) + "]";
+    GaitRequest r = request_from_json(j["gaits"][i], w);
+    for (const GaitRequest& other : out)
+      if (other.name == r.name) throw std::runtime_error(w + ".name: \"" + r.name + "\" appears twice");
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+}  // namespace crawl6::tools::tablegen
