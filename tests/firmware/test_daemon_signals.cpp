@@ -17,7 +17,7 @@
 #include <utility>
 #include <vector>
 
-#include "firmware/builtin_tables.h"
+#include "tables/builtin_tables.h"
 #include "tests/firmware/daemon_test_support.h"
 
 using namespace daemon_test;
