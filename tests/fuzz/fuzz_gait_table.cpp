@@ -208,6 +208,22 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::uint8_t head = in.ConsumeIntegral<std::uint8_t>();
   set.robot_hash = head == 0 ? "0123" : kHash;
   read_pose(in, &set.stand);
+  // The description's joint limits: wide (every decoded angle inside) unless the input asks
+  // for its own, so most inputs get past them to the sequences and playback.
+  if (head == 3) {
+    Pose lo{}, hi{};
+    read_pose(in, &lo);
+    read_pose(in, &hi);
+    for (std::size_t j = 0; j < tables::kJoints; ++j) {
+      set.limits.min_angle_rad[j] = lo.angle_rad[j];
+      set.limits.max_angle_rad[j] = hi.angle_rad[j];
+    }
+  } else {
+    for (std::size_t j = 0; j < tables::kJoints; ++j) {
+      set.limits.min_angle_rad[j] = -7.0;
+      set.limits.max_angle_rad[j] = 7.0;
+    }
+  }
   set.gait_count = in.ConsumeIntegralInRange<std::size_t>(0, kMaxGaits);
   for (std::size_t i = 0; i < set.gait_count; ++i) {
     read_gait(in, store.gaits[i], set.stand);
