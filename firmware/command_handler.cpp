@@ -31,7 +31,7 @@ std::string strip_kind(const char* msg) {
 
 }  // namespace
 
-void StatusCache::update(const StatusSnapshot& s) {
+void StatusCache::update(const CoreStatus& s) {
   std::lock_guard<std::mutex> lock(mutex_);
   latest_ = s;
   if (s.fault_reason[0] != '\0' && last_reason_ != s.fault_reason) {
@@ -43,7 +43,7 @@ void StatusCache::update(const StatusSnapshot& s) {
   }
 }
 
-StatusSnapshot StatusCache::latest() {
+CoreStatus StatusCache::latest() {
   std::lock_guard<std::mutex> lock(mutex_);
   return latest_;
 }
@@ -72,7 +72,7 @@ control::Reply CoreCommandHandler::run(const Post& post, const std::string& ok_t
   const std::int64_t tick_before = cache_.latest().tick;
   if (!post(&seq, err, sizeof err)) return {false, strip_kind(err)};
   const std::int64_t deadline = monotonic_ns() + reply_timeout_ns_;
-  Reply r;
+  CoreReply r;
   while (monotonic_ns() < deadline) {
     while (core_.take_reply(&r)) {
       if (r.seq != seq) continue;  // a reply to an earlier request that timed out
@@ -105,25 +105,25 @@ control::Reply CoreCommandHandler::execute(const control::Command& c) {
   using K = control::CommandKind;
   switch (c.kind) {
     case K::status: return {true, status_json()};
-    case K::off: return confirmed_off(run(Command::simple(CommandKind::off), "outputs off"));
-    case K::reset: return confirmed_off(run(Command::simple(CommandKind::reset), "fault cleared, outputs off"));
-    case K::stand: return run(Command::simple(CommandKind::stand), "standing");
+    case K::off: return confirmed_off(run(CoreCommand::simple(CommandKind::off), "outputs off"));
+    case K::reset: return confirmed_off(run(CoreCommand::simple(CommandKind::reset), "fault cleared, outputs off"));
+    case K::stand: return run(CoreCommand::simple(CommandKind::stand), "standing");
     case K::stop:
-      return run(Command::simple(CommandKind::stop), "stopping at the next transition point with an exit");
+      return run(CoreCommand::simple(CommandKind::stop), "stopping at the next transition point with an exit");
     case K::period:
-      return run(Command::set_period(*c.period_s),
+      return run(CoreCommand::set_period(*c.period_s),
                  "period " + control::format_value(*c.period_s) + " s (eased in over ~0.5 s, phase kept)");
     case K::relax:
-      return run(Command::relax(c.servo),
+      return run(CoreCommand::relax(c.servo),
                  "servo " + std::to_string(c.servo) + " relaxed (channel full off; hold " + std::to_string(c.servo) +
                      " drives it again)");
     case K::hold: {
       const double deg = cache_.latest().commanded_angle_rad[c.servo - 1] * kDegPerRad;
-      return run(Command::hold(c.servo),
+      return run(CoreCommand::hold(c.servo),
                  "servo " + std::to_string(c.servo) + " holds " + control::format_value(deg) + " deg");
     }
     case K::walk: {
-      const Command w = Command::walk(c.gait.c_str(), c.period_s.value_or(0.0), c.cycles.value_or(0));
+      const CoreCommand w = CoreCommand::walk(c.gait.c_str(), c.period_s.value_or(0.0), c.cycles.value_or(0));
       std::string what = "walking " + c.gait;
       if (c.period_s) what += " period " + control::format_value(*c.period_s) + " s";
       what += c.cycles ? " for " + std::to_string(*c.cycles) + " cycles" : " until stop";
@@ -132,7 +132,7 @@ control::Reply CoreCommandHandler::execute(const control::Command& c) {
     case K::jog: {
       // Resolved by the controller against its jog target, so quick repeats add up; the
       // reply names the target it took.
-      control::Reply r = run(Command::jog_by(c.servo, c.angle_deg / kDegPerRad), "");
+      control::Reply r = run(CoreCommand::jog_by(c.servo, c.angle_deg / kDegPerRad), "");
       if (r.ok) {
         const double to_deg = cache_.latest().target_angle_rad[c.servo - 1] * kDegPerRad;
         r.text = "servo " + std::to_string(c.servo) + " to " + control::format_value(to_deg) + " deg";
@@ -154,7 +154,7 @@ control::Reply CoreCommandHandler::execute(const control::Command& c) {
                            control::format_value(cal.min_pulse_us) + ", " + control::format_value(cal.max_pulse_us) +
                            "] us, whole counts)"};
       }
-      return run(Command::jog(c.servo, target_rad),
+      return run(CoreCommand::jog(c.servo, target_rad),
                  "servo " + std::to_string(c.servo) + " to " + control::format_value(c.angle_deg) + " deg");
     }
     case K::calib_zero: return calib_zero(c.servo);
@@ -184,7 +184,7 @@ control::Reply CoreCommandHandler::execute(const control::Command& c) {
 // "outputs off" only once the chip has been read back dark (RtCore retries every tick).
 control::Reply CoreCommandHandler::confirmed_off(control::Reply r) {
   if (!r.ok) return r;
-  const StatusSnapshot s = cache_.latest();
+  const CoreStatus s = cache_.latest();
   if (!s.outputs_live) return r;
   return {false, "asked, but the PCA9685 has not confirmed every channel off (" + std::to_string(s.bus_failures) +
                      " failed bus transfers so far); retrying every tick: cut servo power if status keeps outputs_on"};
@@ -193,7 +193,7 @@ control::Reply CoreCommandHandler::confirmed_off(control::Reply r) {
 // Calibration edits go to the running core (RtCore::post_calibration decides whether they
 // can apply without moving a servo at once); active_ follows only what the core took.
 control::Reply CoreCommandHandler::calib_zero(int servo) {
-  const StatusSnapshot s = cache_.latest();
+  const CoreStatus s = cache_.latest();
   if (!s.outputs_live) return {false, "outputs are off: stand, then jog the servo to its mechanical zero first"};
   if (s.relaxed[servo - 1]) {
     return {false, "servo " + std::to_string(servo) + " is relaxed, its pulse is off: hold " + std::to_string(servo) +
@@ -225,7 +225,7 @@ control::Reply CoreCommandHandler::apply_calibration(const CalibrationSet& next,
   return r;
 }
 
-control::Reply CoreCommandHandler::run(const Command& c, const std::string& ok_text) {
+control::Reply CoreCommandHandler::run(const CoreCommand& c, const std::string& ok_text) {
   return run([&](std::uint32_t* seq, char* err, std::size_t n) { return core_.post(c, seq, err, n); }, ok_text);
 }
 
@@ -237,7 +237,7 @@ void CoreCommandHandler::wait_for_snapshot_after(std::int64_t tick_before) {
 }
 
 std::string CoreCommandHandler::status_json() {
-  const StatusSnapshot s = cache_.latest();
+  const CoreStatus s = cache_.latest();
   control::StatusSnapshot o;
   o.state = to_string(s.state);
   o.stage = to_string(s.stage);

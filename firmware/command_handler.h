@@ -20,13 +20,13 @@ namespace crawl6::firmware {
 class StatusCache {
  public:
   static constexpr std::size_t kFaultHistory = 16;
-  void update(const StatusSnapshot& s);
-  StatusSnapshot latest();
+  void update(const CoreStatus& s);
+  CoreStatus latest();
   std::vector<std::string> faults();
 
  private:
   std::mutex mutex_;
-  StatusSnapshot latest_;
+  CoreStatus latest_;
   std::string last_reason_;
   std::vector<std::string> faults_;
 };
@@ -52,7 +52,7 @@ class CoreCommandHandler final : public control::CommandHandler {
   control::Reply confirmed_off(control::Reply r);
   control::Reply calib_zero(int servo);
   control::Reply apply_calibration(const CalibrationSet& next, const std::string& ok_text);
-  control::Reply run(const Command& c, const std::string& ok_text);
+  control::Reply run(const CoreCommand& c, const std::string& ok_text);
   template <typename Post>
   control::Reply run(const Post& post, const std::string& ok_text);
   void wait_for_snapshot_after(std::int64_t tick_before);

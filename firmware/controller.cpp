@@ -91,14 +91,14 @@ const char* to_string(CommandKind k) {
   return "?";
 }
 
-Command Command::simple(CommandKind k) {
-  Command c;
+CoreCommand CoreCommand::simple(CommandKind k) {
+  CoreCommand c;
   c.kind = k;
   return c;
 }
 
-Command Command::walk(const char* gait, double period_s, std::int64_t cycles) {
-  Command c;
+CoreCommand CoreCommand::walk(const char* gait, double period_s, std::int64_t cycles) {
+  CoreCommand c;
   c.kind = CommandKind::walk;
   std::snprintf(c.gait, sizeof c.gait, "%s", gait ? gait : "");
   c.period_s = period_s;
@@ -106,35 +106,35 @@ Command Command::walk(const char* gait, double period_s, std::int64_t cycles) {
   return c;
 }
 
-Command Command::jog(int servo, double angle_rad) {
-  Command c;
+CoreCommand CoreCommand::jog(int servo, double angle_rad) {
+  CoreCommand c;
   c.kind = CommandKind::jog;
   c.servo = servo;
   c.angle_rad = angle_rad;
   return c;
 }
 
-Command Command::jog_by(int servo, double step_rad) {
-  Command c = jog(servo, step_rad);
+CoreCommand CoreCommand::jog_by(int servo, double step_rad) {
+  CoreCommand c = jog(servo, step_rad);
   c.relative = true;
   return c;
 }
 
-Command Command::set_period(double period_s) {
-  Command c;
+CoreCommand CoreCommand::set_period(double period_s) {
+  CoreCommand c;
   c.kind = CommandKind::set_period;
   c.period_s = period_s;
   return c;
 }
 
-Command Command::relax(int servo) {
-  Command c = simple(CommandKind::relax);
+CoreCommand CoreCommand::relax(int servo) {
+  CoreCommand c = simple(CommandKind::relax);
   c.servo = servo;
   return c;
 }
 
-Command Command::hold(int servo) {
-  Command c = relax(servo);
+CoreCommand CoreCommand::hold(int servo) {
+  CoreCommand c = relax(servo);
   c.kind = CommandKind::hold;
   return c;
 }
@@ -161,7 +161,7 @@ Controller::Controller(const tables::TableSet& tables, const ControllerConfig& c
   std::copy(cmd_, cmd_ + kJoints, target_);
 }
 
-bool Controller::check(const Command& c, char* err, std::size_t n) const {
+bool Controller::check(const CoreCommand& c, char* err, std::size_t n) const {
   switch (c.kind) {
     case CommandKind::walk: {
       if (std::memchr(c.gait, '\0', sizeof c.gait) == nullptr) return reject(err, n, "walk: gait name too long");
@@ -221,7 +221,7 @@ double Controller::slew_needed_rad_per_s(int gait, double period_s) const {
   return std::max(max_rate_cycle_[gait] / period_s, max_rate_seq_[gait] * gt.default_period_s / period_s);
 }
 
-bool Controller::resolve_jog(const Command& c, double* angle_rad, char* err, std::size_t n) const {
+bool Controller::resolve_jog(const CoreCommand& c, double* angle_rad, char* err, std::size_t n) const {
   const std::size_t j = static_cast<std::size_t>(c.servo - 1);
   double a = c.angle_rad;
   if (c.relative) a += state_ == State::jog ? target_[j] : cmd_[j];
@@ -237,7 +237,7 @@ bool Controller::resolve_jog(const Command& c, double* angle_rad, char* err, std
   return true;
 }
 
-bool Controller::apply(const Command& c, char* err, std::size_t n) {
+bool Controller::apply(const CoreCommand& c, char* err, std::size_t n) {
   if (!check(c, err, n)) return false;
   if (state_ == State::fault && c.kind != CommandKind::off && c.kind != CommandKind::reset) {
     return reject(err, n, "%s: not allowed in state fault (send reset or off first)", to_string(c.kind));
@@ -256,7 +256,7 @@ bool Controller::apply(const Command& c, char* err, std::size_t n) {
   return reject(err, n, "unknown command");
 }
 
-bool Controller::apply_off(const Command& c, char* err, std::size_t n) {
+bool Controller::apply_off(const CoreCommand& c, char* err, std::size_t n) {
   if (c.kind == CommandKind::reset && state_ != State::fault) {
     return reject(err, n, "reset: only allowed in state fault (state is %s)", to_string(state_));
   }
@@ -277,7 +277,7 @@ bool Controller::apply_stand(char* err, std::size_t n) {
   return true;
 }
 
-bool Controller::apply_walk(const Command& c, char* err, std::size_t n) {
+bool Controller::apply_walk(const CoreCommand& c, char* err, std::size_t n) {
   const int gi = tables::find_gait(tables_, c.gait);
   const double period = (c.period_s == 0.0) ? tables_.gaits[gi]->default_period_s : c.period_s;
   if (state_ == State::standing) {
@@ -309,7 +309,7 @@ bool Controller::apply_stop(char* err, std::size_t n) {
   return reject(err, n, "stop: not allowed in state %s (nothing is walking)", to_string(state_));
 }
 
-bool Controller::apply_jog(const Command& c, char* err, std::size_t n) {
+bool Controller::apply_jog(const CoreCommand& c, char* err, std::size_t n) {
   double angle_rad = 0.0;
   if (!resolve_jog(c, &angle_rad, err, n)) return false;
   if (state_ != State::standing && state_ != State::jog) {
@@ -326,7 +326,7 @@ bool Controller::apply_jog(const Command& c, char* err, std::size_t n) {
   return true;
 }
 
-bool Controller::apply_relax(const Command& c, char* err, std::size_t n) {
+bool Controller::apply_relax(const CoreCommand& c, char* err, std::size_t n) {
   if (state_ != State::jog && !(state_ == State::standing && stage_ == Stage::hold)) {
     return reject(err, n, "relax: not allowed in state %s%s (only standing still or jogging)", to_string(state_),
                   state_ == State::standing ? " while ramping" : "");
@@ -340,7 +340,7 @@ bool Controller::apply_relax(const Command& c, char* err, std::size_t n) {
   return true;
 }
 
-bool Controller::apply_hold(const Command& c, char* err, std::size_t n) {
+bool Controller::apply_hold(const CoreCommand& c, char* err, std::size_t n) {
   if (state_ != State::jog && state_ != State::standing) {
     return reject(err, n, "hold: not allowed in state %s (no servo is relaxed)", to_string(state_));
   }
@@ -348,7 +348,7 @@ bool Controller::apply_hold(const Command& c, char* err, std::size_t n) {
   return true;
 }
 
-bool Controller::apply_set_period(const Command& c, char* err, std::size_t n) {
+bool Controller::apply_set_period(const CoreCommand& c, char* err, std::size_t n) {
   if (state_ != State::walking && state_ != State::stopping) {
     return reject(err, n, "set_period: not allowed in state %s (only while walking)", to_string(state_));
   }

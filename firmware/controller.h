@@ -30,8 +30,9 @@ const char* to_string(CommandKind k);
 constexpr std::size_t kGaitNameChars = 32;
 constexpr std::size_t kErrorChars = 160;
 
-// One request. Plain data so it can travel through a lock-free mailbox.
-struct Command {
+// One request to the real-time core (the socket's parsed line is control::Command, which
+// CoreCommandHandler turns into this). Plain data so it can travel through a lock-free mailbox.
+struct CoreCommand {
   CommandKind kind = CommandKind::stand;
   char gait[kGaitNameChars] = {};  // walk: gait name
   double period_s = 0.0;           // walk: 0 = the gait's default; set_period: new period
@@ -40,18 +41,18 @@ struct Command {
   double angle_rad = 0.0;          // jog: absolute joint angle, or the step when relative
   bool relative = false;           // jog: angle_rad is added to the servo's present jog target
 
-  static Command simple(CommandKind k);
-  static Command walk(const char* gait, double period_s = 0.0, std::int64_t cycles = 0);
-  static Command jog(int servo, double angle_rad);
+  static CoreCommand simple(CommandKind k);
+  static CoreCommand walk(const char* gait, double period_s = 0.0, std::int64_t cycles = 0);
+  static CoreCommand jog(int servo, double angle_rad);
   // Relative jog, resolved by the controller against its target (not the slewing command), so
   // quick repeats add up: eight jog_by(s, 10 deg) reach +80 deg wherever the ramp is.
-  static Command jog_by(int servo, double step_rad);
-  static Command set_period(double period_s);
+  static CoreCommand jog_by(int servo, double step_rad);
+  static CoreCommand set_period(double period_s);
   // relax: that servo's channel full off (limp), the others keep holding; standing or jog.
   // hold: a relaxed servo takes its last commanded angle again. The daemon cannot know where
   // a limp servo was moved to, so that first pulse is a step at the servo's own speed.
-  static Command relax(int servo);
-  static Command hold(int servo);
+  static CoreCommand relax(int servo);
+  static CoreCommand hold(int servo);
 };
 
 struct ControllerConfig {
@@ -74,9 +75,9 @@ class Controller {
   // servo index). Thread-safe: reads immutable data only (joint limits change with a live
   // calibration, so apply() checks those). On failure writes a clear message into err and
   // returns false.
-  bool check(const Command& c, char* err, std::size_t err_size) const;
+  bool check(const CoreCommand& c, char* err, std::size_t err_size) const;
   // check() plus "allowed in this state", then applies. A rejected command changes nothing.
-  bool apply(const Command& c, char* err, std::size_t err_size);
+  bool apply(const CoreCommand& c, char* err, std::size_t err_size);
 
   // A new calibration took effect: cmd_rad is the present command re-expressed in it (same
   // pulses), hold_rad the same for the jog targets, min/max its joint limits. Standing ramps
@@ -117,16 +118,16 @@ class Controller {
  private:
   const tables::GaitTable& g() const { return *tables_.gaits[gait_]; }
   // apply() by command; each checks its state first and changes nothing when it refuses.
-  bool apply_off(const Command& c, char* err, std::size_t n);
+  bool apply_off(const CoreCommand& c, char* err, std::size_t n);
   bool apply_stand(char* err, std::size_t n);
-  bool apply_walk(const Command& c, char* err, std::size_t n);
+  bool apply_walk(const CoreCommand& c, char* err, std::size_t n);
   bool apply_stop(char* err, std::size_t n);
-  bool apply_jog(const Command& c, char* err, std::size_t n);
-  bool apply_relax(const Command& c, char* err, std::size_t n);
-  bool apply_hold(const Command& c, char* err, std::size_t n);
-  bool apply_set_period(const Command& c, char* err, std::size_t n);
+  bool apply_jog(const CoreCommand& c, char* err, std::size_t n);
+  bool apply_relax(const CoreCommand& c, char* err, std::size_t n);
+  bool apply_hold(const CoreCommand& c, char* err, std::size_t n);
+  bool apply_set_period(const CoreCommand& c, char* err, std::size_t n);
   // A jog's absolute target (relative ones against the jog target), inside the joint limits.
-  bool resolve_jog(const Command& c, double* angle_rad, char* err, std::size_t n) const;
+  bool resolve_jog(const CoreCommand& c, double* angle_rad, char* err, std::size_t n) const;
   // Joint speed gait `gait` needs at `period_s` (its cycle and its sequences, scaled).
   double slew_needed_rad_per_s(int gait, double period_s) const;
   double seq_scale() const { return period_s_ / g().default_period_s; }

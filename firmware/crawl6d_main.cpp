@@ -283,7 +283,7 @@ class Supervisor {
     }
   }
   bool terminating() const { return terminating_; }
-  const fw::StatusSnapshot& last() const { return snap_; }
+  const fw::CoreStatus& last() const { return snap_; }
 
  private:
   void read_signals() {
@@ -337,7 +337,7 @@ class Supervisor {
   bool terminating_ = false;
   std::int64_t last_tick_seen_ = -1;
   std::string last_state_;
-  fw::StatusSnapshot snap_;
+  fw::CoreStatus snap_;
 };
 
 int run_daemon(const Inputs& in, const std::string& hal_kind, const std::string& calibration_path, bool realtime,
@@ -385,7 +385,7 @@ int run_daemon(const Inputs& in, const std::string& hal_kind, const std::string&
 
   loop_thread.join();
   server.stop();
-  fw::StatusSnapshot snap = supervisor.last();
+  fw::CoreStatus snap = supervisor.last();
   if (core.read_status(&snap)) cache.update(snap);
   ::close(sig_fd);
   log_line("loop ended after " + std::to_string(lr.ticks) + " ticks; " +

@@ -21,7 +21,7 @@ RtCore::RtCore(const tables::TableSet& tables, const ServoCalibration* cal, hal:
       safety_(driver, config.safety, lines),
       config_(config) {}
 
-bool RtCore::post(const Command& c, std::uint32_t* seq, char* err, std::size_t err_size) {
+bool RtCore::post(const CoreCommand& c, std::uint32_t* seq, char* err, std::size_t err_size) {
   if (!controller_.check(c, err, err_size)) return false;
   const std::uint32_t s = next_seq_;
   if (!mailbox_.push({s, c})) {
@@ -51,7 +51,7 @@ bool RtCore::post_calibration(const ServoCalibration* cal, std::uint32_t* seq, c
   return true;
 }
 
-void RtCore::handle_calibration(const ServoCalibration* cal, Reply* r) {
+void RtCore::handle_calibration(const ServoCalibration* cal, CoreReply* r) {
   r->ok = false;
   const State st = controller_.state();
   if (terminating_) {
@@ -87,7 +87,7 @@ void RtCore::enter_fault() {
   output_.forget_setpoints();
 }
 
-void RtCore::handle(const Command& c, Reply* r) {
+void RtCore::handle(const CoreCommand& c, CoreReply* r) {
   r->ok = false;
   // While parking after SIGTERM only what brings the robot to rest is taken: off (a person
   // must always be able to switch the outputs off) and stop (the park is one already).
@@ -128,9 +128,9 @@ bool RtCore::tick(const TickInfo& info) {
   if (safety_.tripped() && controller_.state() != State::fault) enter_fault();
 
   for (int k = 0; k < kCommandsPerTick && !replies_.full(); ++k) {
-    std::pair<std::uint32_t, Command> item;
+    std::pair<std::uint32_t, CoreCommand> item;
     if (!mailbox_.pop(&item)) break;
-    Reply r;
+    CoreReply r;
     r.seq = item.first;
     handle(item.second, &r);
     replies_.push(r);
@@ -139,7 +139,7 @@ bool RtCore::tick(const TickInfo& info) {
   {
     CalibrationRequest req;
     if (!replies_.full() && calibration_mailbox_.pop(&req)) {
-      Reply r;
+      CoreReply r;
       r.seq = req.seq;
       handle_calibration(req.cal, &r);
       replies_.push(r);
@@ -200,7 +200,7 @@ void RtCore::publish(const TickInfo& info) {
     if (info.period_error) period_summary_ = info.period_error->summary();
     if (info.compute) compute_summary_ = info.compute->summary();
   }
-  StatusSnapshot& s = status_.back();
+  CoreStatus& s = status_.back();
   s.tick = info.tick;
   s.state = controller_.state();
   s.stage = controller_.stage();

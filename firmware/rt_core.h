@@ -72,14 +72,16 @@ class TripleBuffer {
   unsigned front_ = 2;
 };
 
-struct Reply {
+// The core's answer to one CoreCommand (the line sent back to a client is control::Reply).
+struct CoreReply {
   std::uint32_t seq = 0;
   bool ok = false;
   char message[kErrorChars] = {};  // error text when !ok
 };
 
-// Everything a status request reports. Plain data; strings are copied in.
-struct StatusSnapshot {
+// The core's state after a tick, as published to the main thread (formatted for `status` as
+// control::StatusSnapshot). Plain data; strings are copied in.
+struct CoreStatus {
   std::int64_t tick = 0;
   State state = State::off;
   Stage stage = Stage::none;
@@ -126,18 +128,18 @@ class RtCore final : public LoopBody {
 
   // --- control thread (exactly one) ---
   // Static checks at once (err filled, false); else queued for the next tick, *seq set.
-  // The tick checks the state and sends a Reply with the same seq.
-  bool post(const Command& c, std::uint32_t* seq, char* err, std::size_t err_size);
+  // The tick checks the state and sends a CoreReply with the same seq.
+  bool post(const CoreCommand& c, std::uint32_t* seq, char* err, std::size_t err_size);
   // A new calibration for the running core (calib zero / calib load). Checked here with
   // validate_calibrations (err names servo and field; nothing queued); the tick then applies
   // it only where it moves nothing at once: not while walking, no channel change and no held
   // pulse outside the new limits while the outputs are on (OutputStage::accepts). Applied,
   // each held pulse keeps its value (the commanded angles are re-expressed in the new
-  // calibration) and the controller ramps from there under the slew limit. Reply like post().
+  // calibration) and the controller ramps from there under the slew limit. CoreReply like post().
   bool post_calibration(const ServoCalibration* cal, std::uint32_t* seq, char* err, std::size_t err_size);
-  bool take_reply(Reply* r) { return replies_.pop(r); }
+  bool take_reply(CoreReply* r) { return replies_.pop(r); }
   // Latest snapshot (true when it is newer than the previous read).
-  bool read_status(StatusSnapshot* s) { return status_.read(s); }
+  bool read_status(CoreStatus* s) { return status_.read(s); }
 
   // --- any thread, async-signal-safe (one atomic store) ---
   // SIGTERM: park at the next transition point within terminate_timeout_s, then shut down
@@ -153,8 +155,8 @@ class RtCore final : public LoopBody {
 
  private:
   static ControllerConfig with_limits(ControllerConfig c, const ServoCalibration* cal);
-  void handle(const Command& c, Reply* r);
-  void handle_calibration(const ServoCalibration* cal, Reply* r);
+  void handle(const CoreCommand& c, CoreReply* r);
+  void handle_calibration(const ServoCalibration* cal, CoreReply* r);
   void enter_fault();
   void publish(const TickInfo& info);
 
@@ -162,14 +164,14 @@ class RtCore final : public LoopBody {
   OutputStage output_;
   Safety safety_;
   CoreConfig config_;
-  SpscRing<std::pair<std::uint32_t, Command>, kMailboxSlots> mailbox_;
+  SpscRing<std::pair<std::uint32_t, CoreCommand>, kMailboxSlots> mailbox_;
   struct CalibrationRequest {
     std::uint32_t seq = 0;
     ServoCalibration cal[kServos];
   };
   SpscRing<CalibrationRequest, 2> calibration_mailbox_;
-  SpscRing<Reply, kMailboxSlots> replies_;
-  TripleBuffer<StatusSnapshot> status_;
+  SpscRing<CoreReply, kMailboxSlots> replies_;
+  TripleBuffer<CoreStatus> status_;
   std::uint32_t next_seq_ = 1;  // control thread only
   std::atomic<bool> terminate_{false};
   bool terminating_ = false;

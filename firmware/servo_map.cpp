@@ -108,7 +108,7 @@ bool check_count_window(const ServoCalibration& c, double period_us, char* err, 
   pulse_window(c, &pmin, &pmax);
   const double per_count_us = period_us / hal::pca9685::kCountsPerPeriod;
   const char* what = lo > hi ? "no whole PCA9685 count lies" : "only one whole PCA9685 count lies";
-  // What is wrong comes first: a core Reply (kErrorChars) may cut the advice at the end.
+  // What is wrong comes first: a CoreReply (kErrorChars) may cut the advice at the end.
   std::snprintf(err, err_size,
                 "servo %d: %s in its pulse window [%.2f, %.2f] us (pulse and joint limits together); one count is "
                 "%.2f us at %.2f Hz, it needs two: widen min_pulse_us..max_pulse_us or min_angle_rad..max_angle_rad",

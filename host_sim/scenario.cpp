@@ -65,7 +65,7 @@ class Runner {
       i2c_done_ = true;
     }
     if (sc_.stop_at_s >= 0 && !stop_done_ && t >= sc_.stop_at_s) {
-      post(firmware::Command::simple(firmware::CommandKind::stop));
+      post(firmware::CoreCommand::simple(firmware::CommandKind::stop));
       stop_done_ = true;
     }
     return sim_.run_ticks(1) == 1;
@@ -86,7 +86,7 @@ class Runner {
       if (!step()) return;
     }
   }
-  bool post(const firmware::Command& c) {
+  bool post(const firmware::CoreCommand& c) {
     std::string err;
     if (sim_.post(c, &err)) return true;
     out_->problems.push_back(std::string(firmware::to_string(c.kind)) + " refused: " + err);
@@ -130,7 +130,7 @@ std::string default_gait_name(const tables::TableSet& tables) {
 Summary run_scenario(Simulation& sim, const ScenarioConfig& sc) {
   Summary problems_only;
   Runner run(sim, sc, &problems_only);
-  bool ok = run.post(firmware::Command::simple(firmware::CommandKind::stand)) &&
+  bool ok = run.post(firmware::CoreCommand::simple(firmware::CommandKind::stand)) &&
             run.wait_for(standing_hold, 30.0, "the stand ramp to end");
   if (ok && sc.gait.empty()) {
     ok = run.hold_until_fault_or(sc.stand_s);
@@ -141,7 +141,7 @@ Summary run_scenario(Simulation& sim, const ScenarioConfig& sc) {
       problems_only.problems.push_back("no gait named '" + sc.gait + "' is compiled in");
       ok = false;
     }
-    if (ok) ok = run.post(firmware::Command::walk(sc.gait.c_str(), sc.period_s, sc.cycles));
+    if (ok) ok = run.post(firmware::CoreCommand::walk(sc.gait.c_str(), sc.period_s, sc.cycles));
     if (ok) {
       const tables::GaitTable& gt = *sim.tables().gaits[g];
       const double period = sc.period_s > 0 ? sc.period_s : gt.default_period_s;

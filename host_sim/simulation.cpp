@@ -149,7 +149,7 @@ Simulation::Simulation(const SimulationConfig& config, const tables::TableSet& t
 
 Simulation::~Simulation() { clock_.set_on_sleep(nullptr); }
 
-bool Simulation::post(const firmware::Command& c, std::string* err) {
+bool Simulation::post(const firmware::CoreCommand& c, std::string* err) {
   char buf[firmware::kErrorChars] = "";
   if (core_->post(c, nullptr, buf, sizeof buf)) return true;
   if (err) *err = buf;
@@ -166,7 +166,7 @@ bool Simulation::Body::tick(const firmware::TickInfo& info) {
   }
   const bool go_on = sim.core_->tick(info);
   sim.last_tick_ = info.tick;
-  firmware::Reply r;
+  firmware::CoreReply r;
   // Drain every reply: the core stops taking commands while its reply ring is full.
   while (sim.core_->take_reply(&r)) {
     sim.last_reply_ = r;

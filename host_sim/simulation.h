@@ -112,8 +112,8 @@ class Simulation {
 
   // Queues a command for the next tick (RtCore::post). False and *err filled when the core's
   // static checks refuse it. The reply arrives with the tick: see last_reply().
-  bool post(const firmware::Command& c, std::string* err);
-  const firmware::Reply& last_reply() const { return last_reply_; }
+  bool post(const firmware::CoreCommand& c, std::string* err);
+  const firmware::CoreReply& last_reply() const { return last_reply_; }
   // Replies that came back !ok, as "seq N: message" lines.
   const std::vector<std::string>& refused() const { return refused_; }
 
@@ -194,7 +194,7 @@ class Simulation {
   std::array<double, gait::kLegCount> slid_m_{};
   gait::FkResult fk_warm_;
   bool fk_warm_valid_ = false;
-  firmware::Reply last_reply_;
+  firmware::CoreReply last_reply_;
   std::vector<std::string> refused_;
   std::vector<Sample> samples_;
   std::function<void(const Sample&)> on_sample_;

@@ -38,7 +38,7 @@
 #endif
 
 using namespace crawl6;
-using firmware::Command;
+using firmware::CoreCommand;
 using firmware::CommandKind;
 
 namespace {
@@ -64,13 +64,13 @@ Percentiles percentiles(std::vector<double>& ns) {
 }
 
 // Sends a command through the mailbox and runs one tick to apply it.
-void command(firmware::RtCore& core, firmware::TickInfo& info, const Command& c) {
+void command(firmware::RtCore& core, firmware::TickInfo& info, const CoreCommand& c) {
   std::uint32_t seq;
   char err[firmware::kErrorChars];
   must(core.post(c, &seq, err, sizeof err), err);
   core.tick(info);
   ++info.tick;
-  firmware::Reply r;
+  firmware::CoreReply r;
   must(core.take_reply(&r) && r.ok, r.message);
 }
 
@@ -85,8 +85,8 @@ struct WalkingCore {
     info.dt_s = 0.02;
     info.period_error = &pe;
     info.compute = &ct;
-    command(core, info, Command::simple(CommandKind::stand));
-    command(core, info, Command::walk("wave", 2.0));
+    command(core, info, CoreCommand::simple(CommandKind::stand));
+    command(core, info, CoreCommand::walk("wave", 2.0));
   }
   void tick() {
     core.tick(info);
@@ -250,9 +250,9 @@ Tracking track(bool shaping, firmware::DeadbandSteps steps, double pwm_hz, doubl
   for (int i = 0; i < 6; ++i) servo.emplace_back(cfg.deadband.deadband_rad * rig.cal[i].us_per_rad / upc);
   firmware::TickInfo info;
   info.dt_s = 0.02;
-  command(core, info, Command::simple(CommandKind::stand));
+  command(core, info, CoreCommand::simple(CommandKind::stand));
   for (int i = 0; i < 20; ++i, ++info.tick) core.tick(info);
-  command(core, info, Command::walk("wave", period_s, cycles));
+  command(core, info, CoreCommand::walk("wave", period_s, cycles));
 
   Tracking tr;
   double sum = 0, sum_abs = 0, sum_lead = 0;
@@ -328,9 +328,9 @@ void bench_loop(double seconds) {
   firmware::Loop loop(clock, firmware::LoopConfig{50.0});
   std::uint32_t seq;
   char err[firmware::kErrorChars];
-  must(core.post(Command::simple(CommandKind::stand), &seq, err, sizeof err), err);
+  must(core.post(CoreCommand::simple(CommandKind::stand), &seq, err, sizeof err), err);
   loop.run(core, nullptr, 10);
-  must(core.post(Command::walk("wave", 2.0), &seq, err, sizeof err), err);
+  must(core.post(CoreCommand::walk("wave", 2.0), &seq, err, sizeof err), err);
   const auto ticks = static_cast<std::int64_t>(seconds * 50.0);
   loop.run(core, nullptr, ticks);
   const firmware::TimingSummary s = loop.period_error().summary();

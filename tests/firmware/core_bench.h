@@ -41,10 +41,10 @@ struct CoreBench {
 
   std::int64_t run(std::int64_t ticks) { return loop.run(body, nullptr, ticks); }
   // Posts, runs one tick, returns the reply (asserting one arrived with the right seq).
-  firmware::Reply call(const firmware::Command& c) {
+  firmware::CoreReply call(const firmware::CoreCommand& c) {
     std::uint32_t seq = 0;
     char err[firmware::kErrorChars];
-    firmware::Reply r;
+    firmware::CoreReply r;
     if (!core.post(c, &seq, err, sizeof err)) {
       r.ok = false;
       std::snprintf(r.message, sizeof r.message, "%s", err);
@@ -55,8 +55,8 @@ struct CoreBench {
     assert_int_equal(r.seq, seq);
     return r;
   }
-  firmware::StatusSnapshot status() {
-    firmware::StatusSnapshot s;
+  firmware::CoreStatus status() {
+    firmware::CoreStatus s;
     core.read_status(&s);
     return s;
   }
@@ -67,9 +67,9 @@ struct CoreBench {
     return true;
   }
   void walk_a_while(int ticks) {
-    assert_true(call(firmware::Command::simple(firmware::CommandKind::stand)).ok);
+    assert_true(call(firmware::CoreCommand::simple(firmware::CommandKind::stand)).ok);
     run(5);
-    assert_true(call(firmware::Command::walk("wave", 2.0)).ok);
+    assert_true(call(firmware::CoreCommand::walk("wave", 2.0)).ok);
     run(ticks);
     assert_true(core.controller().state() == firmware::State::walking);
   }

@@ -8,7 +8,7 @@
 #include "tests/support/cmocka_cpp.h"  // last: its fail() macro clashes with member names
 
 using namespace crawl6;
-using firmware::Command;
+using firmware::CoreCommand;
 using firmware::CommandKind;
 using firmware::Controller;
 using firmware::Stage;
@@ -25,7 +25,7 @@ struct Bench {
   char err[firmware::kErrorChars] = {};
   Bench() : c(f.set, cfg) {}
   explicit Bench(const firmware::ControllerConfig& config) : cfg(config), c(f.set, cfg) {}
-  bool ok(const Command& cmd) { return c.apply(cmd, err, sizeof err); }
+  bool ok(const CoreCommand& cmd) { return c.apply(cmd, err, sizeof err); }
   // Steps until pred() or max ticks; returns ticks used, asserting the slew limit throughout.
   template <typename P>
   int run_until(P pred, int max_ticks) {
@@ -47,12 +47,12 @@ struct Bench {
     return true;
   }
   void to_standing() {
-    assert_true(ok(Command::simple(CommandKind::stand)));
+    assert_true(ok(CoreCommand::simple(CommandKind::stand)));
     assert_true(run_until([&] { return c.stage() == Stage::hold; }, 500) >= 0);
   }
   void to_cycle(const char* gait = "wave", double period = 0, std::int64_t cycles = 0) {
     to_standing();
-    assert_true(ok(Command::walk(gait, period, cycles)));
+    assert_true(ok(CoreCommand::walk(gait, period, cycles)));
     assert_true(run_until([&] { return c.stage() == Stage::cycle; }, 2000) >= 0);
   }
 };
@@ -83,7 +83,7 @@ static void starts_off_and_stand_ramps_to_the_stand_pose_within_the_slew_limit(v
   Bench b(cfg);
   assert_true(b.c.state() == State::off);
   assert_false(b.c.outputs_enabled());
-  assert_true(b.ok(Command::simple(CommandKind::stand)));
+  assert_true(b.ok(CoreCommand::simple(CommandKind::stand)));
   assert_true(b.c.state() == State::standing && b.c.stage() == Stage::ramp);
   assert_true(b.c.outputs_enabled());
   // The largest distance is 0.5 rad (servo 1); at 2 rad/s * 20 ms = 0.04 rad a tick: 13 ticks.
@@ -95,7 +95,7 @@ static void starts_off_and_stand_ramps_to_the_stand_pose_within_the_slew_limit(v
 static void walking_plays_entry_then_the_table_at_the_requested_period(void**) {
   Bench b;
   b.to_standing();
-  assert_true(b.ok(Command::walk("wave", 4.0)));
+  assert_true(b.ok(CoreCommand::walk("wave", 4.0)));
   assert_true(b.c.state() == State::walking);
   // Entry: 1 s at scale 1, played at 4/2 = 2x slower -> 100 ticks.
   const int t = b.run_until([&] { return b.c.stage() == Stage::cycle; }, 1000);
@@ -118,7 +118,7 @@ static void walking_plays_entry_then_the_table_at_the_requested_period(void**) {
 static void a_walk_of_n_cycles_exits_and_ends_standing_exactly(void**) {
   Bench b;
   b.to_standing();
-  assert_true(b.ok(Command::walk("wave", 2.0, 2)));
+  assert_true(b.ok(CoreCommand::walk("wave", 2.0, 2)));
   std::int64_t max_cycle = 0;
   bool saw_exit = false;
   const int t = b.run_until(
@@ -141,9 +141,9 @@ static void a_walk_of_n_cycles_exits_and_ends_standing_exactly(void**) {
 static void walking_the_gait_that_is_stopping_walks_it_again_after_the_stop(void**) {
   Bench b;
   b.to_cycle("wave", 2.0);
-  assert_true(b.ok(Command::simple(CommandKind::stop)));
+  assert_true(b.ok(CoreCommand::simple(CommandKind::stop)));
   assert_true(b.c.state() == State::stopping);
-  if (!b.ok(Command::walk("wave", 2.0))) fail_msg("walk wave while stopping wave refused: %s", b.err);
+  if (!b.ok(CoreCommand::walk("wave", 2.0))) fail_msg("walk wave while stopping wave refused: %s", b.err);
   assert_true(b.run_until([&] { return b.c.stage() == Stage::exit; }, 2000) >= 0);  // the stop runs on
   assert_true(b.run_until([&] { return b.c.state() == State::walking && b.c.stage() == Stage::cycle; }, 2000) >= 0);
   assert_string_equal(b.c.gait_name(), "wave");
@@ -156,7 +156,7 @@ static void stop_always_ends_on_a_transition_point_that_has_an_exit(void**) {
     b.to_cycle("wave", 2.0);
     for (int i = 0; i < wait; ++i) b.c.step(kDt);
     const double phase_at_stop = b.c.phase();
-    assert_true(b.ok(Command::simple(CommandKind::stop)));
+    assert_true(b.ok(CoreCommand::simple(CommandKind::stop)));
     assert_true(b.c.state() == State::stopping);
     b.run_until([&] { return b.c.stage() == Stage::exit; }, 500);
     // The exit starts on a transition point: phase exactly there, and the first exit tick is
@@ -179,7 +179,7 @@ static void stop_always_ends_on_a_transition_point_that_has_an_exit(void**) {
 static double worst_join_rate_change(double dt) {
   Bench b;
   b.to_standing();
-  assert_true(b.ok(Command::walk("wave", 2.0, 1)));
+  assert_true(b.ok(CoreCommand::walk("wave", 2.0, 1)));
   double prev_rate[6] = {0, 0, 0, 0, 0, 0};
   double worst = 0;
   Stage prev_stage = b.c.stage();
@@ -210,10 +210,10 @@ static void entry_and_exit_join_the_cycle_without_a_velocity_jump(void**) {
 static void stop_during_entry_finishes_it_then_exits(void**) {
   Bench b;
   b.to_standing();
-  assert_true(b.ok(Command::walk("wave")));
+  assert_true(b.ok(CoreCommand::walk("wave")));
   b.run_until([&] { return b.c.stage() == Stage::entry; }, 10);
   for (int i = 0; i < 10; ++i) b.c.step(kDt);
-  assert_true(b.ok(Command::simple(CommandKind::stop)));
+  assert_true(b.ok(CoreCommand::simple(CommandKind::stop)));
   assert_true(b.c.state() == State::stopping && b.c.stage() == Stage::entry);
   b.run_until([&] { return b.c.stage() != Stage::entry; }, 500);
   assert_true(b.c.stage() == Stage::exit);  // straight into exit[0], no cycle played
@@ -224,7 +224,7 @@ static void walking_another_gait_switches_through_the_stand_pose(void**) {
   Bench b;
   b.to_cycle("wave", 2.0);
   for (int i = 0; i < 30; ++i) b.c.step(kDt);  // phase 0.3
-  assert_true(b.ok(Command::walk("wave_slow", 8.0, 1)));
+  assert_true(b.ok(CoreCommand::walk("wave_slow", 8.0, 1)));
   assert_true(b.c.state() == State::stopping);
   assert_string_equal(b.c.pending_gait_name(), "wave_slow");
   const int t = b.run_until([&] { return b.c.state() == State::walking && b.c.gait_index() == 1; }, 1000);
@@ -237,8 +237,8 @@ static void walking_another_gait_switches_through_the_stand_pose(void**) {
   // A stop before the switch happens cancels it.
   Bench c;
   c.to_cycle("wave", 2.0);
-  assert_true(c.ok(Command::walk("wave_slow")));
-  assert_true(c.ok(Command::simple(CommandKind::stop)));
+  assert_true(c.ok(CoreCommand::walk("wave_slow")));
+  assert_true(c.ok(CoreCommand::simple(CommandKind::stop)));
   c.run_until([&] { return c.c.state() == State::standing && c.c.stage() == Stage::hold; }, 1000);
   for (int i = 0; i < 10; ++i) c.c.step(kDt);
   assert_true(c.c.state() == State::standing);
@@ -247,27 +247,27 @@ static void walking_another_gait_switches_through_the_stand_pose(void**) {
 static void rejected_commands_name_the_problem_and_change_nothing(void**) {
   Bench b;
   struct Case {
-    Command cmd;
+    CoreCommand cmd;
     const char* expect;
   };
   // From off.
   const Case off_cases[] = {
-      {Command::walk("trot"), "unknown gait 'trot' (known: wave, wave_slow)"},
-      {Command::walk("wave", 0.5), "period_s 0.5 outside the gait's range [1, 20] s"},
-      {Command::walk("wave", 2.0, -1), "cycles -1 must be >= 0"},
-      {Command::walk("wave"), "walk: not allowed in state off (send stand first)"},
-      {Command::jog(7, 0.0), "jog: servo 7 outside 1..6"},
-      {Command::jog(3, 0.6), "servo 3 angle 0.6 rad beyond its joint limits [-0.5236, 0.5236] rad"},
-      {Command::jog(3, NAN), "servo 3 angle nan rad beyond"},
-      {Command::jog(3, 0.1), "jog: not allowed in state off (send stand first)"},
-      {Command::simple(CommandKind::reset), "reset: only allowed in state fault (state is off)"},
-      {Command::simple(CommandKind::stop), "stop: not allowed in state off"},
-      {Command::set_period(3.0), "set_period: not allowed in state off"},
-      {Command::set_period(-1.0), "set_period: period_s -1 must be a positive number"},
-      {Command::relax(2), "relax: not allowed in state off (only standing still or jogging)"},
-      {Command::relax(0), "relax: servo 0 outside 1..6"},
-      {Command::hold(2), "hold: not allowed in state off (no servo is relaxed)"},
-      {Command::hold(7), "hold: servo 7 outside 1..6"},
+      {CoreCommand::walk("trot"), "unknown gait 'trot' (known: wave, wave_slow)"},
+      {CoreCommand::walk("wave", 0.5), "period_s 0.5 outside the gait's range [1, 20] s"},
+      {CoreCommand::walk("wave", 2.0, -1), "cycles -1 must be >= 0"},
+      {CoreCommand::walk("wave"), "walk: not allowed in state off (send stand first)"},
+      {CoreCommand::jog(7, 0.0), "jog: servo 7 outside 1..6"},
+      {CoreCommand::jog(3, 0.6), "servo 3 angle 0.6 rad beyond its joint limits [-0.5236, 0.5236] rad"},
+      {CoreCommand::jog(3, NAN), "servo 3 angle nan rad beyond"},
+      {CoreCommand::jog(3, 0.1), "jog: not allowed in state off (send stand first)"},
+      {CoreCommand::simple(CommandKind::reset), "reset: only allowed in state fault (state is off)"},
+      {CoreCommand::simple(CommandKind::stop), "stop: not allowed in state off"},
+      {CoreCommand::set_period(3.0), "set_period: not allowed in state off"},
+      {CoreCommand::set_period(-1.0), "set_period: period_s -1 must be a positive number"},
+      {CoreCommand::relax(2), "relax: not allowed in state off (only standing still or jogging)"},
+      {CoreCommand::relax(0), "relax: servo 0 outside 1..6"},
+      {CoreCommand::hold(2), "hold: not allowed in state off (no servo is relaxed)"},
+      {CoreCommand::hold(7), "hold: servo 7 outside 1..6"},
   };
   for (const Case& k : off_cases) {
     const Snapshot before(b.c);
@@ -279,13 +279,13 @@ static void rejected_commands_name_the_problem_and_change_nothing(void**) {
   b.to_cycle();
   for (int i = 0; i < 13; ++i) b.c.step(kDt);
   const Case walk_cases[] = {
-      {Command::walk("wave"), "walk: already walking wave (use period S to change its period)"},
-      {Command::simple(CommandKind::stand), "stand: not allowed in state walking (send stop)"},
-      {Command::jog(1, 0.0), "jog: not allowed in state walking"},
-      {Command::set_period(25.0), "set_period: period 25 is outside [1, 20] s for gait wave"},
-      {Command::set_period(0.5), "set_period: period 0.5 is outside [1, 20] s for gait wave"},
-      {Command::relax(3), "relax: not allowed in state walking (only standing still or jogging)"},
-      {Command::hold(3), "hold: not allowed in state walking (no servo is relaxed)"},
+      {CoreCommand::walk("wave"), "walk: already walking wave (use period S to change its period)"},
+      {CoreCommand::simple(CommandKind::stand), "stand: not allowed in state walking (send stop)"},
+      {CoreCommand::jog(1, 0.0), "jog: not allowed in state walking"},
+      {CoreCommand::set_period(25.0), "set_period: period 25 is outside [1, 20] s for gait wave"},
+      {CoreCommand::set_period(0.5), "set_period: period 0.5 is outside [1, 20] s for gait wave"},
+      {CoreCommand::relax(3), "relax: not allowed in state walking (only standing still or jogging)"},
+      {CoreCommand::hold(3), "hold: not allowed in state walking (no servo is relaxed)"},
   };
   for (const Case& k : walk_cases) {
     const Snapshot before(b.c);
@@ -300,16 +300,16 @@ static void a_period_the_slew_limit_cannot_follow_is_refused(void**) {
   cfg.max_slew_rad_per_s = 1.0;  // the wave needs 0.2 * 2 pi / 1 s = 1.26 rad/s at 1 s
   Bench b(cfg);
   b.to_standing();
-  assert_false(b.ok(Command::walk("wave", 1.0)));
+  assert_false(b.ok(CoreCommand::walk("wave", 1.0)));
   assert_non_null(std::strstr(b.err, "above max_slew_rad_per_s 1 (use a longer period)"));
-  assert_true(b.ok(Command::walk("wave", 2.0)));
+  assert_true(b.ok(CoreCommand::walk("wave", 2.0)));
 }
 
 static void set_period_eases_the_phase_rate_without_a_jump(void**) {
   Bench b;
   b.to_cycle("wave", 2.0);
   for (int i = 0; i < 10; ++i) b.c.step(kDt);
-  assert_true(b.ok(Command::set_period(10.0)));
+  assert_true(b.ok(CoreCommand::set_period(10.0)));
   assert_true(b.c.period_target_s() == 10.0);
   // The phase step per tick falls from dt/2 to dt/10 monotonically, by at most 4% a tick.
   double prev_step = kDt / 2.0, prev_phase = b.c.phase();
@@ -335,16 +335,16 @@ static void set_period_eases_the_phase_rate_without_a_jump(void**) {
 static void jog_moves_one_servo_at_jog_speed_and_stand_returns(void**) {
   Bench b;
   b.to_standing();
-  assert_true(b.ok(Command::jog(2, 0.3)));
+  assert_true(b.ok(CoreCommand::jog(2, 0.3)));
   assert_true(b.c.state() == State::jog);
   const double start1 = b.c.angle_rad()[1];
   b.c.step(kDt);
   assert_true(std::fabs(b.c.angle_rad()[1] - (start1 + 0.5 * kDt)) < 1e-12);  // 0.5 rad/s
   assert_true(b.c.angle_rad()[0] == b.f.set.stand.angle_rad[0]);
   b.run_until([&] { return b.c.angle_rad()[1] == 0.3; }, 200);
-  assert_true(b.ok(Command::jog(5, -0.2)));
+  assert_true(b.ok(CoreCommand::jog(5, -0.2)));
   assert_true(b.c.angle_rad()[1] == 0.3);
-  assert_true(b.ok(Command::simple(CommandKind::stand)));
+  assert_true(b.ok(CoreCommand::simple(CommandKind::stand)));
   b.run_until([&] { return b.c.stage() == Stage::hold; }, 200);
   assert_true(b.pose_is(b.f.set.stand, 0.0));
 }
@@ -355,16 +355,16 @@ static void fault_is_latched_until_reset_or_off(void**) {
   b.c.fault();
   assert_true(b.c.state() == State::fault);
   assert_false(b.c.outputs_enabled());
-  assert_false(b.ok(Command::simple(CommandKind::stand)));
+  assert_false(b.ok(CoreCommand::simple(CommandKind::stand)));
   assert_non_null(std::strstr(b.err, "stand: not allowed in state fault (send reset or off first)"));
   b.c.step(kDt);
   assert_true(b.c.state() == State::fault);
-  assert_true(b.ok(Command::simple(CommandKind::reset)));
+  assert_true(b.ok(CoreCommand::simple(CommandKind::reset)));
   assert_true(b.c.state() == State::off);
   b.c.fault();
-  assert_true(b.ok(Command::simple(CommandKind::off)));
+  assert_true(b.ok(CoreCommand::simple(CommandKind::off)));
   assert_true(b.c.state() == State::off);
-  assert_true(b.ok(Command::simple(CommandKind::stand)));
+  assert_true(b.ok(CoreCommand::simple(CommandKind::stand)));
 }
 
 static void parking_runs_on_past_transition_points_without_an_exit(void**) {
@@ -431,7 +431,7 @@ static void a_switch_runs_to_a_transition_point_with_an_exit_plays_it_then_the_n
   b.to_cycle("wave_slow", 4.0);
   for (int i = 0; i < 20; ++i) b.c.step(kDt);
   assert_true(std::fabs(b.c.phase() - 0.1) < 1e-9);
-  assert_true(b.ok(Command::walk("wave", 2.0)));
+  assert_true(b.ok(CoreCommand::walk("wave", 2.0)));
   StageLog log;
   log.note(b.c);
   const int t = b.run_until(
@@ -474,7 +474,7 @@ static void stop_and_the_end_of_cycles_skip_transition_points_without_an_exit(vo
     Bench b;
     b.to_cycle("wave_slow", 4.0);
     for (int i = 0; i < wait; ++i) b.c.step(kDt);
-    assert_true(b.ok(Command::simple(CommandKind::stop)));
+    assert_true(b.ok(CoreCommand::simple(CommandKind::stop)));
     StageLog log;
     b.run_until(
         [&] {
@@ -496,41 +496,41 @@ static void stop_and_the_end_of_cycles_skip_transition_points_without_an_exit(vo
 static void relax_limps_one_servo_and_hold_drives_it_again_where_it_was(void**) {
   Bench b;
   b.to_standing();
-  assert_true(b.ok(Command::jog(2, 0.2)));
+  assert_true(b.ok(CoreCommand::jog(2, 0.2)));
   b.run_until([&] { return b.c.angle_rad()[1] == 0.2; }, 200);
-  assert_true(b.ok(Command::relax(2)));
+  assert_true(b.ok(CoreCommand::relax(2)));
   assert_true(b.c.state() == State::jog);
   assert_true(b.c.relaxed()[1]);
   for (int j = 0; j < 6; ++j) {
     if (j != 1) assert_false(b.c.relaxed()[j]);
   }
   // Refused on the relaxed servo; the others still jog.
-  assert_false(b.ok(Command::jog(2, 0.1)));
+  assert_false(b.ok(CoreCommand::jog(2, 0.1)));
   assert_string_equal(b.err, "jog: servo 2 is relaxed (send hold 2 first)");
-  assert_true(b.ok(Command::jog(4, 0.1)));
+  assert_true(b.ok(CoreCommand::jog(4, 0.1)));
   for (int i = 0; i < 50; ++i) b.c.step(kDt);
   assert_true(b.c.angle_rad()[1] == 0.2);  // its command is frozen while limp
-  assert_true(b.ok(Command::hold(2)));
+  assert_true(b.ok(CoreCommand::hold(2)));
   assert_false(b.c.relaxed()[1]);
   assert_true(b.c.angle_rad()[1] == 0.2);
-  assert_true(b.ok(Command::jog(2, 0.1)));
+  assert_true(b.ok(CoreCommand::jog(2, 0.1)));
   // stand and off re-engage / clear every relaxed servo.
-  assert_true(b.ok(Command::relax(5)));
-  assert_true(b.ok(Command::simple(CommandKind::stand)));
+  assert_true(b.ok(CoreCommand::relax(5)));
+  assert_true(b.ok(CoreCommand::simple(CommandKind::stand)));
   assert_false(b.c.relaxed()[4]);
   b.run_until([&] { return b.c.stage() == Stage::hold; }, 200);
-  assert_true(b.ok(Command::relax(5)));  // from standing still: jog state, others hold the stand pose
+  assert_true(b.ok(CoreCommand::relax(5)));  // from standing still: jog state, others hold the stand pose
   assert_true(b.c.state() == State::jog);
   assert_true(b.pose_is(b.f.set.stand, 0.0));
-  assert_true(b.ok(Command::simple(CommandKind::off)));
+  assert_true(b.ok(CoreCommand::simple(CommandKind::off)));
   assert_false(b.c.relaxed()[4]);
   // Not during the stand ramp.
   firmware::ControllerConfig cfg;
   cfg.has_initial_pose = true;
   for (int j = 0; j < 6; ++j) cfg.initial_pose.angle_rad[j] = 0.3;
   Bench r(cfg);
-  assert_true(r.ok(Command::simple(CommandKind::stand)));
-  assert_false(r.ok(Command::relax(1)));
+  assert_true(r.ok(CoreCommand::simple(CommandKind::stand)));
+  assert_false(r.ok(CoreCommand::relax(1)));
   assert_string_equal(r.err, "relax: not allowed in state standing while ramping (only standing still or jogging)");
 }
 

@@ -14,7 +14,7 @@
 #include "tests/support/cmocka_cpp.h"  // last: its fail() macro clashes with member names
 
 using namespace crawl6;
-using firmware::Command;
+using firmware::CoreCommand;
 using firmware::CommandKind;
 using firmware::Controller;
 using firmware::Stage;
@@ -65,9 +65,9 @@ struct Run {
   explicit Run(bool fresh = false)
       : own(fresh ? std::make_unique<Controller>(set(), firmware::ControllerConfig{}) : nullptr),
         c(fresh ? *own : shared_controller()) {
-    ok(Command::simple(CommandKind::off));
+    ok(CoreCommand::simple(CommandKind::off));
   }
-  void ok(const Command& cmd) {
+  void ok(const CoreCommand& cmd) {
     if (!c.apply(cmd, err, sizeof err)) fail_msg("%s: %s", firmware::to_string(cmd.kind), err);
   }
   template <typename P>
@@ -80,10 +80,10 @@ struct Run {
   }
   // Standing, then walking gait gi in its cycle at phase >= `phase` (first tick past it).
   void walk_to(int gi, double phase) {
-    ok(Command::simple(CommandKind::stand));
+    ok(CoreCommand::simple(CommandKind::stand));
     assert_true(until([&] { return c.stage() == Stage::hold; }, 2000));
     const tables::GaitTable& g = *set().gaits[gi];
-    if (!c.apply(Command::walk(g.name, g.min_period_s), err, sizeof err)) ok(Command::walk(g.name));
+    if (!c.apply(CoreCommand::walk(g.name, g.min_period_s), err, sizeof err)) ok(CoreCommand::walk(g.name));
     assert_true(until([&] { return c.stage() == Stage::cycle; }, 20000));
     const double start = c.phase();
     assert_true(until([&] { return ahead(start, c.phase()) >= ahead(start, phase); }, 20000));
@@ -116,7 +116,7 @@ static void stop_anywhere_ends_on_the_next_transition_point_with_an_exit(void**)
     Run r;
     r.walk_to(gi, phase);
     const double at_stop = r.c.phase();
-    r.ok(Command::simple(CommandKind::stop));
+    r.ok(CoreCommand::simple(CommandKind::stop));
     assert_true(r.until([&] { return r.c.stage() == Stage::exit; }, 20000));
     const std::size_t want = expected_stop(g, at_stop);
     if (std::fabs(r.c.phase() - tp_phase(g, want)) > 1e-12) {
@@ -151,7 +151,7 @@ static void a_switch_leaves_through_an_exit_and_enters_the_new_gait_from_the_sta
     Run r;
     r.walk_to(gi, phase);
     const double at_switch = r.c.phase();
-    r.ok(Command::walk(set().gaits[other]->name, set().gaits[other]->default_period_s));
+    r.ok(CoreCommand::walk(set().gaits[other]->name, set().gaits[other]->default_period_s));
     assert_true(r.until([&] { return r.c.stage() == Stage::exit; }, 20000));
     assert_true(std::fabs(r.c.phase() - tp_phase(g, expected_stop(g, at_switch))) < 1e-12);
     assert_true(r.until([&] { return r.c.gait_index() == other; }, 40000));
@@ -186,7 +186,7 @@ static void a_reversed_exit_plays_exactly_as_its_stored_reversed_copy(void**) {
       if (!tables::validate(set2, &why)) fail_msg("copy: %s", why.c_str());
       Controller a{set(), firmware::ControllerConfig{}}, b{set2, firmware::ControllerConfig{}};
       char err[firmware::kErrorChars] = {};
-      const auto both = [&](const Command& cmd) {
+      const auto both = [&](const CoreCommand& cmd) {
         if (!a.apply(cmd, err, sizeof err) || !b.apply(cmd, err, sizeof err)) fail_msg("%s: %s", g.name, err);
       };
       std::size_t ticks = 0, exit_ticks = 0;
@@ -204,17 +204,17 @@ static void a_reversed_exit_plays_exactly_as_its_stored_reversed_copy(void**) {
           }
         }
       };
-      both(Command::simple(CommandKind::off));
-      both(Command::simple(CommandKind::stand));
+      both(CoreCommand::simple(CommandKind::off));
+      both(CoreCommand::simple(CommandKind::stand));
       while (a.stage() != Stage::hold && ticks < 2000) step_both();
-      both(Command::walk(g.name, g.default_period_s));
+      both(CoreCommand::walk(g.name, g.default_period_s));
       while (a.stage() != Stage::cycle && ticks < 20000) step_both();
       // Stop just past the transition point before k: the stop then ends on k and leaves by exit[k].
       const std::size_t before = (k + tables::kTransitionPoints - 1) % tables::kTransitionPoints;
       const double stop_at = tables::wrap_phase(tp_phase(g, before) + 0.01);
       const double start = a.phase();
       while (ahead(start, a.phase()) < ahead(start, stop_at) && ticks < 40000) step_both();
-      both(Command::simple(CommandKind::stop));
+      both(CoreCommand::simple(CommandKind::stop));
       while (a.state() != State::standing && ticks < 80000) step_both();
       assert_true(a.state() == State::standing && b.state() == State::standing);
       assert_true(exit_ticks > 0);  // it did leave through exit[k]

@@ -14,10 +14,10 @@
 #include "tests/support/cmocka_cpp.h"  // last: its fail() macro clashes with member names
 
 using namespace crawl6;
-using firmware::Command;
+using firmware::CoreCommand;
 using firmware::CommandKind;
 using firmware::State;
-using firmware::StatusSnapshot;
+using firmware::CoreStatus;
 using test::CoreBench;
 
 namespace {
@@ -146,13 +146,13 @@ struct Scenario {
     }
   }
 
-  StatusSnapshot status() { return b.status(); }
+  CoreStatus status() { return b.status(); }
 
   // Status against the chip: outputs_live false => every channel full off (equivalently: a
   // pulse on the chip => outputs_live); each driven servo's counts == the chip's OFF count.
   // strict: count mismatches are violations; else (a transfer failed this tick, the chip may
   // lag what was commanded) they are only counted.
-  void compare_status(const StatusSnapshot& s, bool strict, const char* when) {
+  void compare_status(const CoreStatus& s, bool strict, const char* when) {
     if (!s.outputs_live) {
       for (unsigned ch = 0; ch < hal::pca9685::kChannels; ++ch) {
         if (!b.rig.chip.full_off(ch)) violation("%s, %s: status says outputs off, channel %u not full off", name, when, ch);
@@ -210,10 +210,10 @@ struct Scenario {
     for (int k = 0; k < n; ++k) tick();
   }
   // Posts c, ticks once, returns the reply.
-  firmware::Reply call(const Command& c) {
+  firmware::CoreReply call(const CoreCommand& c) {
     std::uint32_t seq = 0;
     char err[firmware::kErrorChars];
-    firmware::Reply r;
+    firmware::CoreReply r;
     if (!b.core.post(c, &seq, err, sizeof err)) {
       std::snprintf(r.message, sizeof r.message, "%s", err);
       return r;
@@ -222,21 +222,21 @@ struct Scenario {
     if (!b.core.take_reply(&r) || r.seq != seq) violation("%s: no reply to %s", name, firmware::to_string(c.kind));
     return r;
   }
-  void expect_ok(const Command& c) {
-    const firmware::Reply r = call(c);
+  void expect_ok(const CoreCommand& c) {
+    const firmware::CoreReply r = call(c);
     if (!r.ok) violation("%s: %s refused: %s", name, firmware::to_string(c.kind), r.message);
   }
 
   // From off: into the mode, moving (walking: mid-cycle; jogging: servo 3 on its way).
   void enter(Mode m) {
-    expect_ok(Command::simple(CommandKind::stand));
+    expect_ok(CoreCommand::simple(CommandKind::stand));
     ticks(m == Mode::standing ? 40 : 5);
     if (m == Mode::walking) {
-      expect_ok(Command::walk("wave", 2.0));
+      expect_ok(CoreCommand::walk("wave", 2.0));
       ticks(60);
     } else if (m == Mode::jogging) {
       const double stand_rad = b.core.controller().angle_rad()[2];
-      expect_ok(Command::jog(3, stand_rad > 0 ? stand_rad - 0.4 : stand_rad + 0.4));  // ~0.8 s at jog speed
+      expect_ok(CoreCommand::jog(3, stand_rad > 0 ? stand_rad - 0.4 : stand_rad + 0.4));  // ~0.8 s at jog speed
       ticks(5);
     }
     if (b.core.controller().state() != state_of(m)) {
@@ -250,9 +250,9 @@ struct Scenario {
   void recover(Mode m) {
     for (int k = 0; k < 100 && status().outputs_live && !b.core.controller().outputs_enabled(); ++k) tick();
     const bool latched = b.core.controller().state() == State::fault;
-    expect_ok(Command::simple(latched ? CommandKind::reset : CommandKind::off));
+    expect_ok(CoreCommand::simple(latched ? CommandKind::reset : CommandKind::off));
     ticks(2);
-    StatusSnapshot s = status();
+    CoreStatus s = status();
     if (s.outputs_live || s.state != State::off) {
       violation("%s: after %s: state %s, outputs_live %d", name, latched ? "reset" : "off", firmware::to_string(s.state),
                 s.outputs_live);
@@ -334,7 +334,7 @@ void the_bus_gone_and_back(void**) {
       const int outage_ticks = static_cast<int>(std::lround(d * 50));
       for (int t = 0; t < outage_ticks; ++t) {
         if (off_during && t == outage_ticks / 2) {
-          sc.call(Command::simple(CommandKind::off));
+          sc.call(CoreCommand::simple(CommandKind::off));
         } else {
           sc.tick();
         }
@@ -371,7 +371,7 @@ void estop_taps(void**) {
       if (sc.status().outputs_live) violation("%s: outputs not confirmed off one tick after the press", sc.name);
       sc.compare_status(sc.status(), true, "after the press");
       if (n > 1) {
-        const firmware::Reply r = sc.call(Command::simple(CommandKind::reset));
+        const firmware::CoreReply r = sc.call(CoreCommand::simple(CommandKind::reset));
         if (r.ok || std::strstr(r.message, "e-stop is still active") == nullptr) {
           violation("%s: reset while held: ok %d, \"%s\"", sc.name, r.ok, r.message);
         }

@@ -11,7 +11,7 @@
 #include "tests/support/cmocka_cpp.h"  // last: its fail() macro clashes with member names
 
 using namespace crawl6;
-using firmware::Command;
+using firmware::CoreCommand;
 using firmware::CommandKind;
 using firmware::State;
 using test::CoreBench;
@@ -31,20 +31,20 @@ static void commands_go_through_the_mailbox_and_get_one_reply_each(void**) {
   std::uint32_t seq = 0;
   char err[firmware::kErrorChars] = "";
   // Static errors come back at once and queue nothing.
-  assert_false(b.core.post(Command::walk("nope"), &seq, err, sizeof err));
+  assert_false(b.core.post(CoreCommand::walk("nope"), &seq, err, sizeof err));
   assert_non_null(std::strstr(err, "unknown gait 'nope'"));
   // State errors come back in the reply.
-  firmware::Reply r = b.call(Command::walk("wave"));
+  firmware::CoreReply r = b.call(CoreCommand::walk("wave"));
   assert_false(r.ok);
   assert_string_equal(r.message, "walk: not allowed in state off (send stand first)");
-  r = b.call(Command::simple(CommandKind::stand));
+  r = b.call(CoreCommand::simple(CommandKind::stand));
   assert_true(r.ok);
   assert_string_equal(r.message, "");
   assert_true(b.core.controller().state() == State::standing);
   // More than the queue holds is refused with a clear message, nothing lost silently.
   int accepted = 0;
   for (int i = 0; i < 12; ++i) {
-    if (b.core.post(Command::simple(CommandKind::stand), &seq, err, sizeof err)) ++accepted;
+    if (b.core.post(CoreCommand::simple(CommandKind::stand), &seq, err, sizeof err)) ++accepted;
   }
   assert_int_equal(accepted, 8);
   assert_non_null(std::strstr(err, "command queue full"));
@@ -57,7 +57,7 @@ static void commands_go_through_the_mailbox_and_get_one_reply_each(void**) {
 static void status_snapshot_reports_state_gait_phase_and_counts(void**) {
   CoreBench b;
   b.walk_a_while(80);
-  const firmware::StatusSnapshot s = b.status();
+  const firmware::CoreStatus s = b.status();
   assert_true(s.state == State::walking);
   assert_string_equal(s.gait, "wave");
   assert_string_equal(s.next_gait, "");
@@ -70,7 +70,7 @@ static void status_snapshot_reports_state_gait_phase_and_counts(void**) {
   assert_true(s.period_error.samples > 0);
   assert_string_equal(s.fault_reason, "");
   // Nothing new: read says so.
-  firmware::StatusSnapshot again;
+  firmware::CoreStatus again;
   assert_false(b.core.read_status(&again));
   assert_int_equal(again.tick, s.tick);
 }
@@ -101,15 +101,15 @@ static void nacks_past_the_retry_budget_take_the_shutdown_path(void**) {
   assert_false(b.power.active());
   b.run(30);
   assert_true(b.all_dark());  // latched: nothing is written any more
-  const firmware::StatusSnapshot s = b.status();
+  const firmware::CoreStatus s = b.status();
   assert_true(s.state == State::fault);
   assert_false(s.outputs_live);
   assert_non_null(std::strstr(s.fault_reason, "burst failed"));
   // Latched until reset; then off, then it can stand again.
-  assert_false(b.call(Command::simple(CommandKind::stand)).ok);
-  assert_true(b.call(Command::simple(CommandKind::reset)).ok);
+  assert_false(b.call(CoreCommand::simple(CommandKind::stand)).ok);
+  assert_true(b.call(CoreCommand::simple(CommandKind::reset)).ok);
   assert_true(b.core.controller().state() == State::off);
-  assert_true(b.call(Command::simple(CommandKind::stand)).ok);
+  assert_true(b.call(CoreCommand::simple(CommandKind::stand)).ok);
   b.run(2);
   assert_false(b.all_dark());
 }
@@ -131,12 +131,12 @@ static void estop_shuts_down_and_blocks_reset_while_held(void**) {
   assert_true(b.core.controller().state() == State::fault);
   assert_string_equal(b.core.safety().reason(), "e-stop input active");
   assert_true(b.all_dark());
-  firmware::Reply r = b.call(Command::simple(CommandKind::reset));
+  firmware::CoreReply r = b.call(CoreCommand::simple(CommandKind::reset));
   assert_false(r.ok);
   assert_string_equal(r.message, "reset: fault cannot be cleared: e-stop is still active");
   b.estop.set(false);
   b.run(1);
-  assert_true(b.call(Command::simple(CommandKind::reset)).ok);
+  assert_true(b.call(CoreCommand::simple(CommandKind::reset)).ok);
   assert_true(b.core.controller().state() == State::off);
 }
 
@@ -190,9 +190,9 @@ static void sigterm_gives_up_after_its_timeout(void**) {
   firmware::CoreConfig c;
   c.safety.terminate_timeout_s = 0.1;
   CoreBench b(c);
-  assert_true(b.call(Command::simple(CommandKind::stand)).ok);
+  assert_true(b.call(CoreCommand::simple(CommandKind::stand)).ok);
   b.run(3);
-  assert_true(b.call(Command::walk("wave_slow", 40.0)).ok);
+  assert_true(b.call(CoreCommand::walk("wave_slow", 40.0)).ok);
   b.run(300);  // into the cycle; next transition point is seconds away at 40 s per cycle
   b.core.request_terminate();
   const std::int64_t ran = b.run(100);
@@ -203,7 +203,7 @@ static void sigterm_gives_up_after_its_timeout(void**) {
 
 static void sigterm_while_standing_turns_the_outputs_off_at_once(void**) {
   CoreBench b;
-  assert_true(b.call(Command::simple(CommandKind::stand)).ok);
+  assert_true(b.call(CoreCommand::simple(CommandKind::stand)).ok);
   b.run(5);
   b.core.request_terminate();
   assert_int_equal(b.run(10), 1);
@@ -223,11 +223,11 @@ static std::uint64_t run_scenario_hash() {
       h = (h ^ b.rig.chip.off_count(ch) ^ (b.rig.chip.full_off(ch) ? 0x10000u : 0u)) * 1099511628211ull;
     }
   };
-  b.call(Command::simple(CommandKind::stand));
+  b.call(CoreCommand::simple(CommandKind::stand));
   for (int i = 0; i < 10; ++i, b.run(1)) mix();
-  b.call(Command::walk("wave", 3.0, 2));
+  b.call(CoreCommand::walk("wave", 3.0, 2));
   for (int i = 0; i < 200; ++i, b.run(1)) mix();
-  b.call(Command::set_period(5.0));
+  b.call(CoreCommand::set_period(5.0));
   for (int i = 0; i < 600; ++i, b.run(1)) mix();
   return h;
 }
@@ -242,14 +242,14 @@ static void power_and_led_follow_the_outputs(void**) {
   b.run(2);
   assert_false(b.power.active());
   assert_false(b.led.active());
-  assert_true(b.call(Command::simple(CommandKind::stand)).ok);
+  assert_true(b.call(CoreCommand::simple(CommandKind::stand)).ok);
   assert_true(b.power.active());
   assert_true(b.led.active());
-  assert_true(b.call(Command::simple(CommandKind::off)).ok);
+  assert_true(b.call(CoreCommand::simple(CommandKind::off)).ok);
   assert_false(b.power.active());
   assert_true(b.all_dark());
   // Fault: LED blinks at 1 Hz (25 ticks on, 25 off), power stays off.
-  assert_true(b.call(Command::simple(CommandKind::stand)).ok);
+  assert_true(b.call(CoreCommand::simple(CommandKind::stand)).ok);
   b.estop.set(true);
   unsigned toggles = 0;
   bool last = b.led.active();
@@ -274,11 +274,11 @@ static std::array<int, 6> chip_counts(const CoreBench& b) {
 
 static void relax_turns_exactly_that_channel_full_off_and_hold_drives_it_again(void**) {
   CoreBench b;
-  assert_true(b.call(Command::simple(CommandKind::stand)).ok);
+  assert_true(b.call(CoreCommand::simple(CommandKind::stand)).ok);
   b.run(5);
   const std::array<int, 6> standing = chip_counts(b);
   for (int c : standing) assert_true(c > 0);
-  assert_true(b.call(Command::relax(4)).ok);
+  assert_true(b.call(CoreCommand::relax(4)).ok);
   for (int t = 0; t < 25; ++t) {
     b.run(1);
     const std::array<int, 6> now = chip_counts(b);
@@ -287,14 +287,14 @@ static void relax_turns_exactly_that_channel_full_off_and_hold_drives_it_again(v
       else assert_int_equal(now[i], standing[i]);  // the others hold their pulses
     }
   }
-  const firmware::StatusSnapshot s = b.status();
+  const firmware::CoreStatus s = b.status();
   assert_true(s.relaxed[3] && !s.relaxed[2]);
   assert_int_equal(s.counts[3], 0);
   assert_true(s.outputs_live);
   // Unused channels of the burst span (4 and 6) stay off too.
   assert_true(b.rig.chip.full_off(4) && b.rig.chip.full_off(6));
   // hold: driven again at its last commanded angle, i.e. the pulse it had.
-  assert_true(b.call(Command::hold(4)).ok);
+  assert_true(b.call(CoreCommand::hold(4)).ok);
   b.run(1);
   assert_true(chip_counts(b) == standing);
 }
@@ -305,9 +305,9 @@ struct Cal {
   explicit Cal(const CoreBench& b) { std::copy(b.rig.cal, b.rig.cal + 6, s); }
 };
 
-static firmware::Reply post_cal(CoreBench& b, const Cal& c) {
+static firmware::CoreReply post_cal(CoreBench& b, const Cal& c) {
   std::uint32_t seq = 0;
-  firmware::Reply r;
+  firmware::CoreReply r;
   if (!b.core.post_calibration(c.s, &seq, r.message, sizeof r.message)) return r;
   b.run(1);
   assert_true(b.core.take_reply(&r));
@@ -317,8 +317,8 @@ static firmware::Reply post_cal(CoreBench& b, const Cal& c) {
 
 static void a_new_zero_while_jogging_keeps_every_pulse(void**) {
   CoreBench b;
-  assert_true(b.call(Command::simple(CommandKind::stand)).ok);
-  assert_true(b.call(Command::jog(3, 0.1)).ok);
+  assert_true(b.call(CoreCommand::simple(CommandKind::stand)).ok);
+  assert_true(b.call(CoreCommand::jog(3, 0.1)).ok);
   b.run(30);
   const std::array<int, 6> before = chip_counts(b);
   // calib zero 3: the present pulse of servo 3 becomes its zero.
@@ -335,7 +335,7 @@ static void a_new_zero_while_jogging_keeps_every_pulse(void**) {
 
 static void a_new_calibration_while_standing_ramps_within_the_new_limits(void**) {
   CoreBench b;
-  assert_true(b.call(Command::simple(CommandKind::stand)).ok);
+  assert_true(b.call(CoreCommand::simple(CommandKind::stand)).ok);
   b.run(20);
   const std::array<int, 6> before = chip_counts(b);
   Cal c(b);
@@ -374,11 +374,11 @@ static void a_new_calibration_while_standing_ramps_within_the_new_limits(void**)
 
 static void calibrations_that_would_move_a_servo_at_once_are_refused_and_change_nothing(void**) {
   CoreBench b;
-  assert_true(b.call(Command::simple(CommandKind::stand)).ok);
+  assert_true(b.call(CoreCommand::simple(CommandKind::stand)).ok);
   b.run(20);
   const std::array<int, 6> before = chip_counts(b);
   auto expect_refused = [&](const Cal& c, const char* part) {
-    const firmware::Reply r = post_cal(b, c);
+    const firmware::CoreReply r = post_cal(b, c);
     assert_false(r.ok);
     if (!std::strstr(r.message, part)) fail_msg("got '%s', want '%s'", r.message, part);
     b.run(3);
@@ -402,11 +402,11 @@ static void calibrations_that_would_move_a_servo_at_once_are_refused_and_change_
   assert_false(b.core.post_calibration(bad.s, &seq, err, sizeof err));
   if (!std::strstr(err, "calibration: servo 5: min_pulse_us")) fail_msg("got '%s'", err);
   // Not while walking.
-  assert_true(b.call(Command::walk("wave", 2.0)).ok);
+  assert_true(b.call(CoreCommand::walk("wave", 2.0)).ok);
   b.run(60);
   Cal zero(b);
   zero.s[0].zero_pulse_us += 10;
-  const firmware::Reply r = post_cal(b, zero);
+  const firmware::CoreReply r = post_cal(b, zero);
   assert_false(r.ok);
   assert_string_equal(r.message, "calibration: not allowed in state walking (stop and wait for standing)");
   assert_true(b.core.output().calibration(0).zero_pulse_us == b.rig.cal[0].zero_pulse_us);
@@ -417,7 +417,7 @@ static void with_the_outputs_off_a_channel_change_applies_and_stand_uses_it(void
   Cal c(b);
   c.s[1].channel = 12;
   assert_true(post_cal(b, c).ok);
-  assert_true(b.call(Command::simple(CommandKind::stand)).ok);
+  assert_true(b.call(CoreCommand::simple(CommandKind::stand)).ok);
   b.run(5);
   assert_false(b.rig.chip.full_off(12));
   assert_true(b.rig.chip.full_off(3));  // the old channel is not driven
@@ -441,7 +441,7 @@ static void an_all_off_lost_in_a_bus_outage_is_retried_until_the_chip_reads_back
   assert_false(b.all_dark());           // the chip drives the last pulses...
   assert_true(b.status().outputs_live);  // ...and status says so
   // reset/off while the bus is still dead change the state, not the chip: still reported live.
-  b.call(Command::simple(CommandKind::off));
+  b.call(CoreCommand::simple(CommandKind::off));
   assert_false(b.all_dark());
   assert_true(b.status().outputs_live);
   // The bus comes back (the 40 failures are used up): the next ticks darken and confirm.
@@ -460,7 +460,7 @@ static void status_counts_are_what_the_chip_last_acknowledged(void**) {
   CoreBench b;
   b.walk_a_while(20);
   const auto expect_chip_counts = [&b](const char* when) {
-    const firmware::StatusSnapshot s = b.status();
+    const firmware::CoreStatus s = b.status();
     assert_true(s.outputs_live);
     for (int i = 0; i < 6; ++i) {
       const unsigned ch = b.rig.cal[i].channel;
@@ -538,10 +538,10 @@ static void off_is_taken_while_parking_after_sigterm(void**) {
   b.core.request_terminate();
   b.run(2);
   assert_false(b.core.finished());
-  const firmware::Reply stand = b.call(Command::simple(CommandKind::stand));
+  const firmware::CoreReply stand = b.call(CoreCommand::simple(CommandKind::stand));
   assert_false(stand.ok);
-  assert_true(b.call(Command::simple(CommandKind::stop)).ok);  // the park is a stop already
-  assert_true(b.call(Command::simple(CommandKind::off)).ok);
+  assert_true(b.call(CoreCommand::simple(CommandKind::stop)).ok);  // the park is a stop already
+  assert_true(b.call(CoreCommand::simple(CommandKind::off)).ok);
   b.run(3);
   assert_true(b.core.finished());
   assert_true(b.all_dark());
@@ -551,14 +551,14 @@ static void off_is_taken_while_parking_after_sigterm(void**) {
 // Relative jogs resolve against the jog target, not the slewing command: quick repeats add up.
 static void quick_relative_jogs_add_up_against_the_target(void**) {
   CoreBench b;
-  assert_true(b.call(Command::simple(CommandKind::stand)).ok);
+  assert_true(b.call(CoreCommand::simple(CommandKind::stand)).ok);
   b.run(100);
   const double start = b.core.controller().angle_rad()[2];
   const double step = 0.02;
-  for (int k = 0; k < 8; ++k) assert_true(b.call(Command::jog_by(3, step)).ok);  // one tick apart
+  for (int k = 0; k < 8; ++k) assert_true(b.call(CoreCommand::jog_by(3, step)).ok);  // one tick apart
   b.run(200);
   assert_near_tol(b.core.controller().angle_rad()[2], start + 8 * step, 1e-9);
-  const firmware::Reply over = b.call(Command::jog_by(3, 1.0));
+  const firmware::CoreReply over = b.call(CoreCommand::jog_by(3, 1.0));
   assert_false(over.ok);
   expect_contains_text(over.message, "would reach");
 }

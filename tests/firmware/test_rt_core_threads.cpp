@@ -10,12 +10,12 @@ using namespace crawl6;
 
 static void status_can_be_read_from_another_thread(void**) {
   test::CoreBench b;
-  assert_true(b.call(firmware::Command::simple(firmware::CommandKind::stand)).ok);
+  assert_true(b.call(firmware::CoreCommand::simple(firmware::CommandKind::stand)).ok);
   const std::int64_t final_tick = 2000;  // call() ran tick 0, run(2000) runs 1..2000
   std::int64_t last_tick = -1;
   bool monotonic = true;
   std::thread reader([&] {
-    firmware::StatusSnapshot s;
+    firmware::CoreStatus s;
     const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
     while (last_tick < final_tick && std::chrono::steady_clock::now() < give_up) {
       if (b.core.read_status(&s)) {
@@ -38,10 +38,10 @@ static void commands_can_be_posted_from_another_thread(void**) {
     char err[firmware::kErrorChars];
     std::uint32_t seq;
     for (int i = 0; i < 200; ++i) {
-      const auto c = (i % 2) ? firmware::Command::simple(firmware::CommandKind::off)
-                             : firmware::Command::simple(firmware::CommandKind::stand);
+      const auto c = (i % 2) ? firmware::CoreCommand::simple(firmware::CommandKind::off)
+                             : firmware::CoreCommand::simple(firmware::CommandKind::stand);
       while (!b.core.post(c, &seq, err, sizeof err)) std::this_thread::yield();
-      firmware::Reply r;
+      firmware::CoreReply r;
       while (!b.core.take_reply(&r)) std::this_thread::yield();
       ++replies;
       if (r.ok && r.seq == seq) ++ok_replies;

@@ -149,7 +149,7 @@ class Playback {
  public:
   explicit Playback(const tables::TableSet& set) : ctl_(set, config()) {}
 
-  bool apply(const firmware::Command& c) { return ctl_.apply(c, err_, sizeof err_); }
+  bool apply(const firmware::CoreCommand& c) { return ctl_.apply(c, err_, sizeof err_); }
   // Steps up to `ticks` ticks (until standing when `until_standing`), checking every one.
   void run(int ticks, bool until_standing) {
     for (int k = 0; k < ticks; ++k) {
@@ -185,15 +185,15 @@ class Playback {
 
 void check_playback(const tables::TableSet& set) {
   Playback p(set);
-  FUZZ_CHECK(p.apply(firmware::Command::simple(firmware::CommandKind::stand)), p.error());
+  FUZZ_CHECK(p.apply(firmware::CoreCommand::simple(firmware::CommandKind::stand)), p.error());
   p.run(400, true);
   for (std::size_t i = 0; i < set.gait_count; ++i) {
     const tables::GaitTable& g = *set.gaits[i];
-    if (!p.apply(firmware::Command::walk(g.name, 0.0, 1)) && !p.apply(firmware::Command::walk(g.name, g.max_period_s, 1))) {
+    if (!p.apply(firmware::CoreCommand::walk(g.name, 0.0, 1)) && !p.apply(firmware::CoreCommand::walk(g.name, g.max_period_s, 1))) {
       continue;  // too fast for the slew limit at any period: refused, nothing to play
     }
     p.run(300, false);
-    (void)p.apply(firmware::Command::simple(firmware::CommandKind::stop));
+    (void)p.apply(firmware::CoreCommand::simple(firmware::CommandKind::stop));
     p.run(300, true);
   }
 }

@@ -147,14 +147,14 @@ void stopping_mid_cycle_ends_at_a_transition_point_with_all_feet_down(void**) {
   auto state_is = [](firmware::State st, firmware::Stage sg) {
     return [st, sg](const host_sim::Sample& x) { return x.state == st && x.stage == sg; };
   };
-  assert_true(sim.post(firmware::Command::simple(firmware::CommandKind::stand), &err));
+  assert_true(sim.post(firmware::CoreCommand::simple(firmware::CommandKind::stand), &err));
   assert_true(sim.run_until(state_is(firmware::State::standing, firmware::Stage::hold), 1500));
   const double period = test_period_s(*g);
-  assert_true(sim.post(firmware::Command::walk(g->name, period, 0), &err));
+  assert_true(sim.post(firmware::CoreCommand::walk(g->name, period, 0), &err));
   assert_true(sim.run_until(state_is(firmware::State::walking, firmware::Stage::cycle), 200000));
   // About 40% into the first cycle: between transition points for a four-step gait.
   sim.run_ticks(static_cast<std::int64_t>(0.4 * period / sim.tick_period_s()));
-  assert_true(sim.post(firmware::Command::simple(firmware::CommandKind::stop), &err));
+  assert_true(sim.post(firmware::CoreCommand::simple(firmware::CommandKind::stop), &err));
   const std::size_t stop_index = sim.samples().size();
   assert_true(sim.run_until(state_is(firmware::State::standing, firmware::Stage::hold), 200000));
   sim.run_ticks(25);
