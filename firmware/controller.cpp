@@ -316,7 +316,7 @@ bool Controller::apply(const Command& c, char* err, std::size_t n) {
       if (state_ != State::walking && state_ != State::stopping) {
         return reject(err, n, "set_period: not allowed in state %s (only while walking)", st);
       }
-      const tables::GaitTable& gt = g();
+      const tables::GaitTable& gt = gait_table();
       if (!(c.period_s >= gt.min_period_s && c.period_s <= gt.max_period_s)) {
         return reject(err, n, "set_period: period %.12g is outside [%g, %g] s for gait %s", c.period_s,
                       gt.min_period_s, gt.max_period_s, gt.name);
@@ -408,11 +408,11 @@ void Controller::begin_park(double budget_s) {
 
 bool Controller::parked() const { return parked_; }
 
-const char* Controller::gait_name() const { return gait_ >= 0 ? g().name : ""; }
+const char* Controller::gait_name() const { return gait_ >= 0 ? gait_table().name : ""; }
 
 double Controller::phase() const {
   if (gait_ < 0) return 0.0;
-  const tables::GaitTable& gt = g();
+  const tables::GaitTable& gt = gait_table();
   const double n = static_cast<double>(gt.keyframe_count);
   const double start = static_cast<double>(gt.transition_keyframe[0]) / n;
   if (stage_ == Stage::exit) return static_cast<double>(gt.transition_keyframe[stop_transition_]) / n;
@@ -425,7 +425,7 @@ std::int64_t Controller::cycle() const {
 }
 
 double Controller::transition_progress(std::int64_t c, std::size_t k) const {
-  const tables::GaitTable& gt = g();
+  const tables::GaitTable& gt = gait_table();
   const double base = static_cast<double>(gt.transition_keyframe[k] - gt.transition_keyframe[0]) /
                       static_cast<double>(gt.keyframe_count);
   return static_cast<double>(c) + base;
@@ -437,7 +437,7 @@ double Controller::next_stop_progress(std::size_t* which, bool need_exit) const 
     for (std::size_t k = 0; k < kTransitionPoints; ++k) {
       const double p = transition_progress(c, k);
       if (p + kProgressEps < progress_) continue;
-      if (need_exit && g().exit[k] == nullptr) continue;
+      if (need_exit && gait_table().exit[k] == nullptr) continue;
       *which = k;
       return p;
     }
@@ -462,14 +462,14 @@ void Controller::go_standing_ramp() {
 void Controller::start_exit(std::size_t transition) {
   stage_ = Stage::exit;
   stop_transition_ = transition;
-  seq_ = g().exit[transition];
+  seq_ = gait_table().exit[transition];
   seq_t_s_ = 0.0;
 }
 
 void Controller::arrive_at_stop(double over_s) {
   progress_ = stop_progress_;
   stop_progress_ = -1.0;
-  const tables::GaitTable& gt = g();
+  const tables::GaitTable& gt = gait_table();
   if (parking_) {
     // Hold the transition keyframe itself: the pose that may be powered off.
     stage_ = Stage::hold;
@@ -494,7 +494,7 @@ void Controller::sample_seq_target() {
 }
 
 void Controller::advance_cycle(double dt_s) {
-  const tables::GaitTable& gt = g();
+  const tables::GaitTable& gt = gait_table();
   const double next = progress_ + dt_s / period_s_;
   if (state_ == State::walking && cycles_ > 0 && next >= static_cast<double>(cycles_)) {
     progress_ = static_cast<double>(cycles_);
@@ -593,7 +593,7 @@ void Controller::step(double dt_s) {
         stage_ = Stage::hold;
       } else if (state_ == State::walking) {
         stage_ = Stage::entry;
-        seq_ = g().entry;
+        seq_ = gait_table().entry;
         seq_t_s_ = 0.0;
       }
     }

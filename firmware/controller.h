@@ -115,8 +115,8 @@ class Controller {
   double period_target_s() const { return period_target_s_; }
 
  private:
-  const tables::GaitTable& g() const { return *tables_.gaits[gait_]; }
-  double seq_scale() const { return period_s_ / g().default_period_s; }
+  const tables::GaitTable& gait_table() const { return *tables_.gaits[gait_]; }
+  double seq_scale() const { return period_s_ / gait_table().default_period_s; }
   // Progress (cycles since the start transition point) of transition point k in cycle c.
   double transition_progress(std::int64_t c, std::size_t k) const;
   // First transition-point progress >= progress_ that has an exit (need_exit) or any.
