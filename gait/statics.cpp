@@ -72,6 +72,42 @@ double closest_edge_margin_m(const Vector2d& p, const std::array<Vector2d, 3>& t
   return inside ? edge_min : -outside_dist;
 }
 
+double support_margin_m(const Vector2d& p, const Vector2d* points, int count) {
+  // Andrew's monotone chain on <= 4 points, counter-clockwise, collinear points dropped.
+  count = std::max(1, std::min(count, 4));
+  Vector2d pts[4];
+  // Insertion sort by (x, y): four points at most.
+  for (int i = 0; i < count; ++i) {
+    int j = i;
+    while (j > 0 && (points[i].x() < pts[j - 1].x() || (points[i].x() == pts[j - 1].x() && points[i].y() < pts[j - 1].y()))) {
+      pts[j] = pts[j - 1];
+      --j;
+    }
+    pts[j] = points[i];
+  }
+  Vector2d hull[8];
+  int h = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    const int start = h;
+    for (int k = 0; k < count; ++k) {
+      const Vector2d& q = pass == 0 ? pts[k] : pts[count - 1 - k];
+      while (h >= start + 2 && cross2(hull[h - 1] - hull[h - 2], q - hull[h - 2]) <= 0) --h;
+      hull[h++] = q;
+    }
+    --h;  // the last point starts the other chain
+  }
+  double dist = std::numeric_limits<double>::infinity();
+  bool inside = h >= 3;
+  for (int i = 0; i < h; ++i) {
+    const Vector2d& a = hull[i];
+    const Vector2d& b = hull[(i + 1) % h];
+    dist = std::min(dist, point_segment_distance(p, a, b));
+    if (cross2(b - a, p - a) < 0) inside = false;
+  }
+  if (h < 2) dist = (p - hull[0]).norm();
+  return inside ? dist : -dist;
+}
+
 StabilityReport stability(const Vector3d& com_world_m, const std::array<Vector2d, kLegCount>& feet) {
   StabilityReport r;
   r.com_world_m = com_world_m;

@@ -40,6 +40,12 @@ struct StabilityReport {
 // outside, minus the distance to the triangle. Degenerate (collinear) triangles count as outside.
 double closest_edge_margin_m(const Eigen::Vector2d& p, const std::array<Eigen::Vector2d, 3>& t);
 
+// Signed closest-edge margin of p for the convex hull of `count` (3 or 4) floor points: inside, the
+// distance to the nearest hull edge; outside, minus the distance to the hull. Collinear points
+// (no area) count as outside. With three points it equals closest_edge_margin_m; with four it is
+// the margin when all four feet are down (the host simulation's contacts).
+double support_margin_m(const Eigen::Vector2d& p, const Eigen::Vector2d* points, int count);
+
 // Support triangles from CoM and foot floor projections (both W).
 StabilityReport stability(const Eigen::Vector3d& com_world_m,
                           const std::array<Eigen::Vector2d, kLegCount>& feet_xy_m);

@@ -14,6 +14,7 @@
 #include "firmware/calibration_store.h"
 #include "firmware/core_config.h"
 #include "firmware/config.h"
+#include "gait/statics.h"
 
 namespace crawl6::host_sim {
 namespace {
@@ -26,15 +27,6 @@ hal::pca9685::Config chip_config(double pwm_freq_hz) {
   return c;
 }
 
-double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
-
-double segment_point_distance_m(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  const Eigen::Vector2d ab = b - a;
-  const double len2 = ab.squaredNorm();
-  const double t = len2 > 0 ? std::max(0.0, std::min(1.0, (p - a).dot(ab) / len2)) : 0.0;
-  return (a + t * ab - p).norm();
-}
-
 // CPU time of this thread: on a shared machine the wall clock also counts other processes.
 double thread_cpu_s() {
   timespec ts{};
@@ -43,42 +35,6 @@ double thread_cpu_s() {
 }
 
 }  // namespace
-
-double support_margin_m(const Eigen::Vector2d& p, const Eigen::Vector2d* points, int count) {
-  // Andrew's monotone chain on <= 4 points, counter-clockwise, collinear points dropped.
-  count = std::max(1, std::min(count, 4));
-  Eigen::Vector2d pts[4];
-  // Insertion sort by (x, y): four points at most.
-  for (int i = 0; i < count; ++i) {
-    int j = i;
-    while (j > 0 && (points[i].x() < pts[j - 1].x() || (points[i].x() == pts[j - 1].x() && points[i].y() < pts[j - 1].y()))) {
-      pts[j] = pts[j - 1];
-      --j;
-    }
-    pts[j] = points[i];
-  }
-  Eigen::Vector2d hull[8];
-  int h = 0;
-  for (int pass = 0; pass < 2; ++pass) {
-    const int start = h;
-    for (int k = 0; k < count; ++k) {
-      const Eigen::Vector2d& q = pass == 0 ? pts[k] : pts[count - 1 - k];
-      while (h >= start + 2 && cross2(hull[h - 1] - hull[h - 2], q - hull[h - 2]) <= 0) --h;
-      hull[h++] = q;
-    }
-    --h;  // the last point starts the other chain
-  }
-  double dist = std::numeric_limits<double>::infinity();
-  bool inside = h >= 3;
-  for (int i = 0; i < h; ++i) {
-    const Eigen::Vector2d& a = hull[i];
-    const Eigen::Vector2d& b = hull[(i + 1) % h];
-    dist = std::min(dist, segment_point_distance_m(p, a, b));
-    if (cross2(b - a, p - a) < 0) inside = false;
-  }
-  if (h < 2) dist = (p - hull[0]).norm();
-  return inside ? dist : -dist;
-}
 
 SimulationConfig default_simulation_config(const gait::RobotDescription& robot) {
   SimulationConfig c;
@@ -280,7 +236,7 @@ void Simulation::record() {
   for (int leg = 0; leg < gait::kLegCount; ++leg) {
     if (s.down[leg]) down_xy[n_down++] = feet_xy[leg];
   }
-  s.margin_m = n_down >= 3 ? support_margin_m(Eigen::Vector2d(com[0], com[1]), down_xy, n_down)
+  s.margin_m = n_down >= 3 ? gait::support_margin_m(Eigen::Vector2d(com[0], com[1]), down_xy, n_down)
                            : std::numeric_limits<double>::quiet_NaN();
   // Desired foot shape: FK of the commanded angles, warm-started from the previous tick's.
   const gait::FkResult fk = kin_.forward(cmd, fk_warm_valid_ ? &fk_warm_ : nullptr);

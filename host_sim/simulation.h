@@ -89,17 +89,12 @@ struct Sample {
   std::array<bool, gait::kServoCount> limp{};
   // Closest-edge stability margin of the CoM floor projection for the feet that are down: their
   // support triangle with three (gait/statics.h, thesis Fig. 3.1), the convex hull of all four
-  // with four (support_margin_m); negative outside; NaN with fewer than three.
+  // with four (gait::support_margin_m); negative outside; NaN with fewer than three.
   double margin_m = 0.0;
   // Thesis Fig. 5.3: max over the six foot pairs of | |fi - fj| simulated - |fi - fj| by the
   // forward kinematics of the commanded angles |.
   double foot_space_error_m = 0.0;
 };
-
-// Signed closest-edge margin of p for the convex hull of `count` (3 or 4) floor points: inside, the
-// distance to the nearest hull edge; outside, minus the distance to the hull. Collinear points
-// (no area) count as outside.
-double support_margin_m(const Eigen::Vector2d& p, const Eigen::Vector2d* points, int count);
 
 class Simulation {
  public:

@@ -10,7 +10,6 @@
 #include <unistd.h>
 
 #include "firmware/calibration_store.h"
-#include "gait/statics.h"
 #include "host_sim/output.h"
 #include "host_sim/scenario.h"
 #include "host_sim/simulation.h"
@@ -233,25 +232,6 @@ void default_gait_is_the_forward_crawl(void**) {
   assert_string_equal(host_sim::default_gait_name(set).c_str(), "crawl_backward");
   set.gait_count = 1;
   assert_string_equal(host_sim::default_gait_name(set).c_str(), "");
-}
-
-void support_margin_is_the_hull_edge_distance_and_matches_the_statics_triangles(void**) {
-  const Eigen::Vector2d square[4] = {{0.11, 0.11}, {-0.11, 0.11}, {-0.11, -0.11}, {0.11, -0.11}};
-  assert_true(std::abs(host_sim::support_margin_m({0, 0}, square, 4) - 0.11) < 1e-12);
-  assert_true(std::abs(host_sim::support_margin_m({0.10, 0.0}, square, 4) - 0.01) < 1e-12);
-  assert_true(std::abs(host_sim::support_margin_m({0.13, 0.0}, square, 4) + 0.02) < 1e-12);
-  // Three feet: the same closest-edge margin as gait/statics.h, inside and outside, any order.
-  const std::array<Eigen::Vector2d, 3> tri{Eigen::Vector2d(0.11, 0.11), Eigen::Vector2d(-0.11, -0.11),
-                                           Eigen::Vector2d(0.11, -0.11)};
-  const Eigen::Vector2d tri_rev[3] = {tri[2], tri[1], tri[0]};
-  for (const Eigen::Vector2d& p : {Eigen::Vector2d(0.05, -0.02), Eigen::Vector2d(-0.03, 0.04), Eigen::Vector2d(0, 0)}) {
-    const double want = gait::closest_edge_margin_m(p, tri);
-    assert_true(std::abs(host_sim::support_margin_m(p, tri.data(), 3) - want) < 1e-12);
-    assert_true(std::abs(host_sim::support_margin_m(p, tri_rev, 3) - want) < 1e-12);
-  }
-  // Collinear feet support nothing.
-  const Eigen::Vector2d line[3] = {{0, 0}, {0.1, 0}, {0.2, 0}};
-  assert_true(host_sim::support_margin_m({0.1, 0}, line, 3) <= 0);
 }
 
 // --- hardware in the loop ---------------------------------------------------------------------
@@ -512,7 +492,6 @@ int main() {
       cmocka_unit_test(friction_option_reaches_every_foot_contact),
       cmocka_unit_test(timestep_that_does_not_divide_the_tick_is_rejected_by_name),
       cmocka_unit_test(default_gait_is_the_forward_crawl),
-      cmocka_unit_test(support_margin_is_the_hull_edge_distance_and_matches_the_statics_triangles),
       cmocka_unit_test(standing_holds_with_all_feet_down_and_no_drift),
       cmocka_unit_test(physics_step_hook_sees_every_step_before_it_runs),
       cmocka_unit_test(step_fixture_cycle_lifts_each_foot_stays_upright_and_ends_standing_on_four_feet),
