@@ -6,7 +6,6 @@ add_library(crawl6_gait_search STATIC
   config_table.cpp
   config_eval.cpp
   sample_eval.cpp
-  progress.cpp
   stance_solver.cpp
   path_eval.cpp
 )

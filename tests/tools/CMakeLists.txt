@@ -1,6 +1,9 @@
 # Tests of tools/: crawl6ctl's client, key parser, subcommands, direct mode (on the simulated
 # PCA9685), the calibration guide's commands and, when crawl6d exists, end to end against
-# `crawl6d --hal sim`.
+# `crawl6d --hal sim`; crawl6-gait's progress line (gait/).
+if(TARGET crawl6_gait_progress)
+  add_subdirectory(gait)
+endif()
 if(NOT TARGET crawl6_ctl)
   return()
 endif()

@@ -18,10 +18,10 @@
 #include "gait/search/config_table.h"
 #include "gait/search/grid.h"
 #include "gait/search/config_eval.h"
-#include "gait/search/progress.h"
 #include "gait/search/sample_eval.h"
 #include "gait/search/stance_solver.h"
 #include "tools/gait/commands.h"
+#include "tools/gait/progress.h"
 
 namespace search = crawl6::gait::search;
 
@@ -100,7 +100,7 @@ int run_configs(const ConfigsArgs& args) {
   }
   const crawl6::gait::Kinematics kin(robot);
   install_stop_handler();
-  search::ProgressLine line(args.quiet ? nullptr : stderr, "configs", t.pending_count(), ::isatty(2) == 1);
+  ProgressLine line(args.quiet ? nullptr : stderr, "configs", t.pending_count(), ::isatty(2) == 1);
   search::EvalOptions eo;
   eo.threads = args.threads;
   eo.stop = &g_stop;

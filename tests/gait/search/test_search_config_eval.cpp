@@ -1,13 +1,12 @@
 // Tests of gait/search/config_eval with a synthetic solver: every configuration is evaluated once,
 // warm starts come from a one-step neighbour, a stop
-// leaves only whole chunks, and resuming reproduces the uninterrupted result. Also the progress line.
+// leaves only whole chunks, and resuming reproduces the uninterrupted result.
 #include <atomic>
 #include <cstring>
 #include <stdexcept>
 #include <string>
 
 #include "gait/search/config_eval.h"
-#include "gait/search/progress.h"
 #include "search_fixtures.h"
 
 #include <stdarg.h>
@@ -124,15 +123,6 @@ void solver_errors_reach_the_caller(void**) {
   assert_false(t.complete());
 }
 
-void progress_line_shows_rate_and_eta(void**) {
-  assert_string_equal(format_progress("configs", 250000, 500000, 10.0).c_str(),
-                      "configs 250000/500000  50.0%  25.0 k/s  ETA 0:10");
-  assert_string_equal(format_progress("paths", 5, 50, 10.0).c_str(), "paths 5/50  10.0%  0.5 /s  ETA 1:30");
-  // No ETA before the first result or after the last.
-  assert_string_equal(format_progress("configs", 0, 9, 1.0).c_str(), "configs 0/9   0.0%  0.0 /s");
-  assert_string_equal(format_progress("configs", 9, 9, 3.0).c_str(), "configs 9/9 100.0%  3.0 /s");
-}
-
 }  // namespace
 
 int main() {
@@ -140,7 +130,6 @@ int main() {
       cmocka_unit_test(every_configuration_evaluated_from_a_neighbour),
       cmocka_unit_test(stop_leaves_whole_chunks_and_resume_matches),
       cmocka_unit_test(solver_errors_reach_the_caller),
-      cmocka_unit_test(progress_line_shows_rate_and_eta),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -1,9 +1,9 @@
 // Progress line formatting and rate limiting.
-#include "gait/search/progress.h"
+#include "tools/gait/progress.h"
 
 #include <cmath>
 
-namespace crawl6::gait::search {
+namespace crawl6::tools::gait {
 
 std::string format_progress(const std::string& what, uint64_t done, uint64_t total, double elapsed_s) {
   char buf[160];
@@ -47,4 +47,4 @@ void ProgressLine::finish(uint64_t done) {
   std::fflush(out_);
 }
 
-}  // namespace crawl6::gait::search
+}  // namespace crawl6::tools::gait

@@ -1,5 +1,6 @@
-// Progress line with rate and ETA for long host runs (stderr): "\r"-rewritten on a terminal,
-// one line every few seconds otherwise so logs stay readable.
+// Progress line with rate and ETA for the host tools' long runs (stderr): "\r"-rewritten on a
+// terminal, one line every few seconds otherwise so logs stay readable. The search itself only
+// reports counts (EvalOptions::progress); drawing them is the front end's job.
 #pragma once
 
 #include <chrono>
@@ -7,7 +8,7 @@
 #include <cstdio>
 #include <string>
 
-namespace crawl6::gait::search {
+namespace crawl6::tools::gait {
 
 // "configs  123456/531441  23.2%  45.1 k/s  ETA 0:09" (pure, for tests). The ETA is omitted
 // until some work is done.
@@ -32,4 +33,4 @@ class ProgressLine {
   std::chrono::steady_clock::time_point last_;
 };
 
-}  // namespace crawl6::gait::search
+}  // namespace crawl6::tools::gait
