@@ -87,6 +87,7 @@ function(crawl6_add_test name)
   endif()
 endfunction()
 
+add_subdirectory(units)
 add_subdirectory(hal)
 add_subdirectory(firmware)
 add_subdirectory(gait)

@@ -10,7 +10,7 @@ add_library(crawl6_firmware_core STATIC
   interpolate.cpp timing_stats.cpp loop.cpp deadband.cpp controller.cpp output_stage.cpp safety.cpp rt_core.cpp
   calibration_limits.cpp)
 target_include_directories(crawl6_firmware_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(crawl6_firmware_core PUBLIC crawl6_firmware_map crawl6_tables crawl6_hal_core)
+target_link_libraries(crawl6_firmware_core PUBLIC crawl6_firmware_map crawl6_tables crawl6_hal_core crawl6_units)
 
 # --- io: config, calibration store, control protocol and socket, systemd notify, crawl6d ---
 find_path(TOMLPP_INCLUDE_DIR toml++/toml.h REQUIRED)

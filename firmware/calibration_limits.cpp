@@ -5,12 +5,13 @@
 #include <cstdio>
 
 #include "firmware/output_stage.h"
+#include "units/units.h"
 
 namespace crawl6::firmware {
 
 namespace {
 
-constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
+using crawl6::units::kDegPerRad;
 
 std::string rad_deg(double a_rad) {
   char b[64];

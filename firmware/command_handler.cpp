@@ -7,12 +7,13 @@
 #include <cstdio>
 
 #include "firmware/calibration_limits.h"
+#include "units/units.h"
 
 namespace crawl6::firmware {
 
 namespace {
 
-constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
+using crawl6::units::kDegPerRad;
 
 std::int64_t monotonic_ns() {
   timespec ts{};

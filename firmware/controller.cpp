@@ -7,10 +7,12 @@
 #include <cstdio>
 #include <cstring>
 
+#include "units/units.h"
+
 namespace crawl6::firmware {
 namespace {
 
-constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
+using crawl6::units::kDegPerRad;
 
 
 using tables::kJoints;

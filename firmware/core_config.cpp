@@ -1,10 +1,12 @@
 // crawl6d.toml -> CoreConfig, the one place the daemon's keys meet the core's fields.
 #include "firmware/core_config.h"
 
+#include "units/units.h"
+
 namespace crawl6::firmware {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using crawl6::units::kPi;
 double rad(double deg) { return deg * kPi / 180.0; }
 }  // namespace
 

@@ -4,10 +4,12 @@
 #include <cmath>
 #include <sstream>
 
+#include "units/units.h"
+
 namespace crawl6::firmware {
 namespace {
 
-constexpr double kMaxDeadbandRad = 5.0 * 3.14159265358979323846 / 180.0;
+constexpr double kMaxDeadbandRad = units::rad_from_deg(5.0);
 // Below this motion per tick (counts) the target counts as resting.
 constexpr double kRestCountsPerTick = 1e-3;
 constexpr double kRestHysteresisCounts = 0.1;

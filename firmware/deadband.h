@@ -36,6 +36,8 @@
 #include <cstdint>
 #include <string>
 
+#include "units/units.h"
+
 namespace crawl6::firmware {
 
 // How the servos' staircases relate: each servo on its own, or stepping in the same ticks.
@@ -46,8 +48,8 @@ inline const char* to_string(DeadbandSteps steps) {
 }
 
 struct DeadbandConfig {
-  double deadband_rad = 0.5 * 3.14159265358979323846 / 180.0;  // servo dead zone, 0..5 deg
-  double margin_rad = 0.05 * 3.14159265358979323846 / 180.0;   // extra so a step is surely taken
+  double deadband_rad = units::rad_from_deg(0.5);   // servo dead zone, 0..5 deg
+  double margin_rad = units::rad_from_deg(0.05);  // extra so a step is surely taken
   bool shaping = true;  // false: send round(target) every tick (the naive baseline)
   DeadbandSteps steps = DeadbandSteps::independent;
 };

@@ -5,7 +5,7 @@ add_library(crawl6_gait STATIC
   statics.cpp
 )
 target_include_directories(crawl6_gait PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(crawl6_gait PUBLIC crawl6_eigen PRIVATE crawl6_json)
+target_link_libraries(crawl6_gait PUBLIC crawl6_eigen crawl6_units PRIVATE crawl6_json)
 
 foreach(sub mjcf search)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)

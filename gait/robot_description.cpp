@@ -12,13 +12,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include "units/units.h"
+
 namespace crawl6::gait {
 namespace {
 
 using nlohmann::json;
 
 constexpr int kPca9685ChannelCount = 16;
-constexpr double kPi = 3.14159265358979323846;
+using crawl6::units::kPi;
 constexpr const char* kLinkRoleNames[kLinksPerLeg] = {"a_upper", "a_lower", "b_upper", "b_lower",
                                                       "top"};
 

@@ -11,6 +11,8 @@
 #include <sys/stat.h>
 #include <sys/wait.h>
 
+#include "units/units.h"
+
 namespace crawl6::host_sim {
 namespace {
 
@@ -53,7 +55,7 @@ void write_csv(const Simulation& sim, const std::string& path) {
     std::fprintf(f, ",servo%d_cmd_deg,servo%d_setpoint_deg,servo%d_actual_deg,servo%d_limp", k, k, k, k);
   }
   std::fprintf(f, ",feet_down,margin_m,foot_space_error_m\n");
-  const double deg = 180.0 / 3.14159265358979323846;
+  const double deg = units::kDegPerRad;
   for (const Sample& s : sim.samples()) {
     std::fprintf(f, "%.4f,%lld,%s,%s,%lld,%.6f,%d,%.7f,%.7f,%.7f,%.4f,%.4f,%.4f,%.7f,%.7f,%.7f", s.t_s,
                  static_cast<long long>(s.tick), firmware::to_string(s.state), firmware::to_string(s.stage),

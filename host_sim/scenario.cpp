@@ -6,10 +6,12 @@
 #include <limits>
 #include <sstream>
 
+#include "units/units.h"
+
 namespace crawl6::host_sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using crawl6::units::kPi;
 
 double wrap_pi(double a) {
   while (a > kPi) a -= 2 * kPi;
@@ -314,18 +316,18 @@ std::string format_summary(const Summary& s, bool with_timing) {
                     step * 1e3, sx / step, sy / step);
       os << line;
     }
-    std::snprintf(line, sizeof line, ", dy %+.1f mm, heading %+.2f deg", c.dy_m * 1e3, c.dyaw_rad * 180 / 3.14159265358979323846);
+    std::snprintf(line, sizeof line, ", dy %+.1f mm, heading %+.2f deg", c.dy_m * 1e3, units::deg_from_rad(c.dyaw_rad));
     os << line;
     if (s.commanded_rotation_rad != 0) {
       std::snprintf(line, sizeof line, " (%.0f%% of the commanded %+.2f deg)", 100.0 * c.dyaw_rad / s.commanded_rotation_rad,
-                    s.commanded_rotation_rad * 180 / 3.14159265358979323846);
+                    units::deg_from_rad(s.commanded_rotation_rad));
       os << line;
     }
     os << "\n";
   }
   auto mm = [](double m) { return m * 1e3; };
   std::snprintf(line, sizeof line, "total:    dx %+.1f mm, lateral drift %+.1f mm, heading change %+.2f deg\n",
-                mm(s.total_dx_m), mm(s.total_dy_m), s.heading_change_rad * 180 / 3.14159265358979323846);
+                mm(s.total_dx_m), mm(s.total_dy_m), units::deg_from_rad(s.heading_change_rad));
   os << line;
   std::snprintf(line, sizeof line,
                 "feet:     max slip while down %.2f mm (contact point slid %.1f mm in all), max sink %.3f mm, %s at the "
@@ -336,9 +338,9 @@ std::string format_summary(const Summary& s, bool with_timing) {
   std::snprintf(line, sizeof line, "margin:   min %.1f mm, avg %.1f mm (live samples with >= 3 feet down; %lld with fewer)\n",
                 mm(s.min_margin_m), mm(s.avg_margin_m), static_cast<long long>(s.samples_under_3_feet));
   os << line;
-  std::snprintf(line, sizeof line, "falls:    %d (max base tilt %.2f deg)\n", s.falls, s.max_tilt_rad * 180 / 3.14159265358979323846);
+  std::snprintf(line, sizeof line, "falls:    %d (max base tilt %.2f deg)\n", s.falls, units::deg_from_rad(s.max_tilt_rad));
   os << line;
-  std::snprintf(line, sizeof line, "tracking: max |commanded - actual| %.2f deg (servo %d)", s.max_tracking_error_rad * 180 / 3.14159265358979323846,
+  std::snprintf(line, sizeof line, "tracking: max |commanded - actual| %.2f deg (servo %d)", units::deg_from_rad(s.max_tracking_error_rad),
                 s.max_tracking_servo);
   os << line;
   if (!std::isnan(s.max_foot_space_error_m)) {

@@ -6,10 +6,12 @@
 #include <cmath>
 #include <sstream>
 
+#include "units/units.h"
+
 namespace crawl6::host_sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using crawl6::units::kPi;
 
 bool fail(std::string* why, const std::string& text) {
   if (why) *why = text;

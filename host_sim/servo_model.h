@@ -12,6 +12,7 @@
 #include "gait/robot_description.h"
 #include "hal/sim/pca9685_fake.h"
 #include "host_sim/mujoco_model.h"
+#include "units/units.h"
 
 namespace crawl6::host_sim {
 
@@ -29,7 +30,7 @@ struct ServoModelConfig {
   std::array<ServoSide, gait::kServoCount> servos;
   // A new pulse whose angle is within this of the present setpoint is ignored (thesis 4.2: the
   // servo's dead zone; strictly greater moves it).
-  double deadband_rad = 0.5 * 3.14159265358979323846 / 180.0;
+  double deadband_rad = units::rad_from_deg(0.5);
   // Gaussian jitter (standard deviation, us) added to every received pulse before the deadband,
   // from a generator seeded with `seed`: same seed, same run. 0 = none.
   double pulse_noise_us = 0.0;

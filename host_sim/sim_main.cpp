@@ -22,11 +22,11 @@
 #ifdef CRAWL6_SIM_VIEW
 #include "host_sim/viewer.h"
 #endif
+#include "units/units.h"
 
 namespace {
 
 using namespace crawl6;
-constexpr double kPi = 3.14159265358979323846;
 
 std::string default_robot_path() {
   const char* env = std::getenv("CRAWL6_SOURCE_DIR");
@@ -39,7 +39,7 @@ void list_gaits(const tables::TableSet& set) {
   for (std::size_t i = 0; i < set.gait_count; ++i) {
     const tables::GaitTable& g = *set.gaits[i];
     std::printf("  %-20s period %g s [%g, %g], step (%g, %g) m, rotation %g deg: %s\n", g.name, g.default_period_s,
-                g.min_period_s, g.max_period_s, g.step_m[0], g.step_m[1], g.rotation_rad * 180 / kPi, g.description);
+                g.min_period_s, g.max_period_s, g.step_m[0], g.step_m[1], units::deg_from_rad(g.rotation_rad), g.description);
   }
 }
 
@@ -201,8 +201,8 @@ int run(int argc, char** argv) {
   config.servos.pulse_noise_us = noise_us;
   config.servos.seed = seed;
   config.servos.response_time_s = servo_lag_ms * 1e-3;
-  config.servos.deadband_rad = deadband_deg * kPi / 180.0;
-  config.core.deadband.deadband_rad = deadband_deg * kPi / 180.0;
+  config.servos.deadband_rad = units::rad_from_deg(deadband_deg);
+  config.core.deadband.deadband_rad = units::rad_from_deg(deadband_deg);
   for (const std::string& o : offsets) {
     const std::size_t eq = o.find('=');
     int servo = 0;
@@ -222,7 +222,7 @@ int run(int argc, char** argv) {
       std::fprintf(stderr, "crawl6-sim: --servo-offset '%s': servo must be 1..6 and DEG within [-20, 20]\n", o.c_str());
       return 2;
     }
-    config.servos.servos[servo - 1].offset_rad = deg * kPi / 180.0;
+    config.servos.servos[servo - 1].offset_rad = units::rad_from_deg(deg);
   }
 
   host_sim::ScenarioConfig sc;

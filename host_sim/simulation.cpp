@@ -15,11 +15,12 @@
 #include "firmware/core_config.h"
 #include "firmware/config.h"
 #include "gait/statics.h"
+#include "units/units.h"
 
 namespace crawl6::host_sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using crawl6::units::kPi;
 
 hal::pca9685::Config chip_config(double pwm_freq_hz) {
   hal::pca9685::Config c;
@@ -48,7 +49,7 @@ SimulationConfig default_simulation_config(const gait::RobotDescription& robot) 
   c.loop_rate_hz = daemon.loop.rate_hz;
   c.pwm_freq_hz = daemon.pwm.freq_hz;
   c.core = firmware::core_config(daemon);
-  c.servos.deadband_rad = 0.5 * kPi / 180.0;  // the servo's own dead zone (thesis 4.2)
+  c.servos.deadband_rad = units::rad_from_deg(0.5);  // the servo's own dead zone (thesis 4.2)
   // The exact translating-rod model, foot-floor pairs, no visual geoms: ~1.4x faster per step
   // than the chains (host_sim/README.md, "Speed", for the figures of both).
   c.mjcf.rod_mount = gait::mjcf::RodMount::kSlides;

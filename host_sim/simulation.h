@@ -26,6 +26,7 @@
 #include "host_sim/mujoco_model.h"
 #include "host_sim/servo_model.h"
 #include "tables/gait_table.h"
+#include "units/units.h"
 
 namespace crawl6::host_sim {
 
@@ -45,7 +46,7 @@ struct SimulationConfig {
   // while outputs are live): no power -> servos limp. false: servos always powered, so after a bus
   // fault the chip's last pulses keep them holding (a pHAT without a power switch).
   bool servo_power_switch = true;
-  double fall_tilt_rad = 30.0 * 3.14159265358979323846 / 180.0;  // base tilt counted as a fall
+  double fall_tilt_rad = units::rad_from_deg(30.0);  // base tilt counted as a fall
   double contact_force_n = 0.1;  // a foot with more floor normal force than this touches
   // A foot is DOWN (support polygon, feet_down) when it touches or its sphere is within this of the
   // floor. The servos' 0.5 deg deadband and the 0.44 deg PWM count at 50 Hz leave a resting stance

@@ -10,12 +10,13 @@
 #include <thread>
 
 #include "gait/statics.h"
+#include "units/units.h"
 
 namespace crawl6::gait::search {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using crawl6::units::kPi;
 
 double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
 

@@ -10,12 +10,13 @@
 #include <cstddef>
 
 #include "tables/gait_table.h"
+#include "units/units.h"
 
 namespace crawl6::test {
 
 constexpr std::size_t kWaveKeyframes = 24;
 constexpr double kWaveAmpRad = 0.2;
-constexpr double kPi = 3.14159265358979323846;
+using crawl6::units::kPi;
 
 inline double wave_center_rad(std::size_t j) { return -0.1 + 0.04 * static_cast<double>(j); }
 inline double wave_psi_rad(std::size_t j) { return 0.7 * static_cast<double>(j); }

@@ -16,6 +16,7 @@
 #include "hal/sim/sim_i2c_bus.h"
 #include "tests/tools/fake_daemon.h"
 #include "tools/ctl/ctl_direct.h"
+#include "units/units.h"
 #include "tests/tools/ctl_run.h"
 
 namespace crawl6::test {
@@ -61,7 +62,7 @@ struct DirectBench {
     const auto cal = crawl6::firmware::default_calibration().servos[servo - 1];
     const double period_us = chip.period_us();
     const auto counts =
-        crawl6::firmware::pulse_us_to_counts(cal, crawl6::firmware::angle_to_pulse_us(cal, angle_deg * 3.14159265358979323846 / 180), period_us);
+        crawl6::firmware::pulse_us_to_counts(cal, crawl6::firmware::angle_to_pulse_us(cal, crawl6::units::rad_from_deg(angle_deg)), period_us);
     return crawl6::firmware::counts_to_pulse_us(counts, period_us);
   }
 };

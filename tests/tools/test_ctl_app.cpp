@@ -20,6 +20,7 @@
 #include "tools/ctl/ctl_app.h"
 #include "tests/tools/ctl_run.h"
 #include "tools/ctl/ctl_format.h"
+#include "units/units.h"
 
 using crawl6::ctl::CtlEnv;
 using crawl6::ctl::run_ctl;
@@ -37,8 +38,6 @@ namespace {
 Run ctl(std::vector<std::string> args, const std::string& socket, const CtlEnv& env = {}) {
   return crawl6::test::run_crawl6ctl(std::move(args), socket, env);
 }
-
-constexpr double kPi = 3.14159265358979323846;
 
 using Fixture = crawl6::test::RobotFixture;
 
@@ -271,7 +270,7 @@ static void jog_in_microseconds_converts_with_the_servos_calibration(void**) {
   const auto lines = f.lines();
   assert_int_equal(lines.size(), 2);
   assert_string_equal(lines[0].c_str(), "calib show");
-  const double deg = 20.0 / (-1 * 600.0) * 180.0 / kPi;  // -1.9099 deg
+  const double deg = crawl6::units::deg_from_rad(20.0 / (-1 * 600.0));  // -1.9099 deg
   assert_string_equal(lines[1].c_str(), ("jog 2 " + crawl6::ctl::format_number(deg)).c_str());
   assert_contains(r.out, "servo 2: 20 us = -1.91 deg");
 }

@@ -20,6 +20,7 @@
 #include "tests/tools/direct_bench.h"
 #include "tests/tools/fake_daemon.h"
 #include "tools/ctl/ctl_direct.h"
+#include "units/units.h"
 
 using crawl6::ctl::CtlEnv;
 using crawl6::ctl::DirectExecutor;
@@ -34,7 +35,7 @@ using crawl6::test::assert_contains;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using crawl6::units::kPi;
 
 void assert_near(double a, double b, double tol) {
   if (std::fabs(a - b) > tol) fail_msg("%.6f is not within %.6f of %.6f", a, tol, b);

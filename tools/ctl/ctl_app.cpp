@@ -13,6 +13,7 @@
 
 #include "tools/ctl/ctl_format.h"
 #include "tools/ctl/ctl_keys.h"
+#include "units/units.h"
 
 namespace crawl6::ctl {
 
@@ -20,7 +21,6 @@ std::unique_ptr<Transport> open_linux_direct(const DirectOptions& options);  // 
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr const char* kDefaultSocket = "/run/crawl6/control.sock";
 
 constexpr const char* kExitCodesText =
@@ -290,7 +290,7 @@ int run_ctl(const std::vector<std::string>& args, std::ostream& out, std::ostrea
       double delta_deg = angle_deg;
       if (in_us) {
         const PulseLine pl = pulse_line(s.ok("calib show"), servo);
-        delta_deg = angle_deg / (pl.direction * pl.us_per_rad) * 180.0 / kPi;
+        delta_deg = units::deg_from_rad(angle_deg / (pl.direction * pl.us_per_rad));
         out << "servo " << servo << ": " << format_number(angle_deg) << " us = "
             << format_number(std::round(delta_deg * 1000) / 1000) << " deg\n";
       }

@@ -14,6 +14,7 @@
 #include "firmware/config.h"
 #include "hal/linux/linux_clock.h"
 #include "hal/linux/linux_i2c_bus.h"
+#include "units/units.h"
 
 namespace crawl6::ctl {
 
@@ -23,8 +24,7 @@ namespace pca = hal::pca9685;
 using firmware::control::Command;
 using firmware::control::CommandKind;
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegPerRad = 180.0 / kPi;
+using crawl6::units::kDegPerRad;
 constexpr double kMaxJogDeg = 10.0;  // same largest single jog as the daemon's protocol default
 constexpr const char* kNeedsDaemon = "needs crawl6d (--direct only does status, set, jog, relax, off and calib)";
 

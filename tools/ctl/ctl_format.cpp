@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "tools/ctl/ctl_client.h"
+#include "units/units.h"
 
 namespace crawl6::ctl {
 
@@ -14,8 +15,7 @@ namespace {
 
 using nlohmann::json;
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegPerRad = 180.0 / kPi;
+using crawl6::units::kDegPerRad;
 
 // Parses `text` and runs `f` on it; any JSON error becomes one protocol error naming `what`.
 template <typename F>

@@ -16,13 +16,12 @@
 #include "gait/search/path_eval.h"
 #include "gait/search/sample_eval.h"
 #include "tools/gait/commands.h"
+#include "units/units.h"
 
 namespace search = crawl6::gait::search;
 
 namespace crawl6::tools::gait {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 std::ofstream open_out(const std::string& path) {
   std::ofstream out(path);
@@ -203,7 +202,7 @@ int run_spin(const SpinArgs& a) {
   };
   for (const Dir& d : {Dir{"anticlockwise", "1234", 1.0}, Dir{"clockwise", "1432", -1.0}}) {
     std::vector<double> betas;
-    for (double deg : a.beta_deg) betas.push_back(d.sign * deg * kPi / 180.0);
+    for (double deg : a.beta_deg) betas.push_back(units::rad_from_deg(d.sign * deg));
     const search::SpinSearch s = search::search_spin(kin, t, search::parse_gait(d.gait), betas, centres, a.k,
                                                      path_options(a.samples_per_part), a.threads, a.lift_height_m);
     char title[200];
@@ -213,7 +212,7 @@ int run_spin(const SpinArgs& a) {
     const int best = report_paths(s.paths, a.out_dir + "/spin_" + d.name + ".csv", title);
     if (best >= 0) {
       const search::CycleMotion& m = s.paths[best].motion;
-      std::printf("  best: beta %.3f deg about (%.4f, %.4f) m\n", m.beta_rad * 180.0 / kPi, m.centre_m.x, m.centre_m.y);
+      std::printf("  best: beta %.3f deg about (%.4f, %.4f) m\n", units::deg_from_rad(m.beta_rad), m.centre_m.x, m.centre_m.y);
       const std::string p = a.out_dir + "/spin_" + d.name + "_trajectory.csv";
       write_trajectory(s.paths[best], p);
       std::printf("  joint trajectory: %s\n", p.c_str());
@@ -235,7 +234,7 @@ int run_spin(const SpinArgs& a) {
                               path_options(a.samples_per_part), a.threads, a.lift_height_m);
       std::printf("refined (%s) %s [%s] beta %.3f deg: %s, objective %.4f m (lift-off %.4f, touch-down %.4f), "
                   "%llu evaluations\n",
-                  a.objective.c_str(), d.name, d.gait, beta * 180.0 / kPi, r.found ? "feasible" : "none feasible", r.worst_margin_m,
+                  a.objective.c_str(), d.name, d.gait, units::deg_from_rad(beta), r.found ? "feasible" : "none feasible", r.worst_margin_m,
                   r.best.transition_margin_m, r.touchdown_margin_m, static_cast<unsigned long long>(r.evaluations));
       refined.push_back(r.best);
     }
@@ -244,7 +243,7 @@ int run_spin(const SpinArgs& a) {
       if (!refined[i].feasible) continue;
       const std::string p = a.out_dir + "/spin_" + d.name + "_refined_" + std::to_string(i + 1) + "_trajectory.csv";
       write_trajectory(refined[i], p);
-      std::printf("  joint trajectory (beta %.3f deg, centre %.4f %.4f m): %s\n", refined[i].motion.beta_rad * 180.0 / kPi,
+      std::printf("  joint trajectory (beta %.3f deg, centre %.4f %.4f m): %s\n", units::deg_from_rad(refined[i].motion.beta_rad),
                   refined[i].motion.centre_m.x, refined[i].motion.centre_m.y, p.c_str());
     }
   }
