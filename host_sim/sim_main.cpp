@@ -43,8 +43,8 @@ void list_gaits(const tables::TableSet& set) {
   }
 }
 
-int run(int argc, char** argv) {
-  CLI::App app{"crawl6-sim: the crawl6d real-time core walking a MuJoCo robot (lockstep, deterministic)", "crawl6-sim"};
+// Every command-line option, with its default.
+struct SimArgs {
   std::string robot_path = default_robot_path();
   std::string gait_name;
   std::int64_t cycles = 3;
@@ -69,140 +69,141 @@ int run(int argc, char** argv) {
   std::string frames_dir;
   int frame_every_ticks = 5;
   bool video = false, view = false;
+  // Not an option: CRAWL6_SIM_VIEW_CLOSE_AT (simulated s) closes the --view window as a user
+  // would (the tests' scripted close); < 0 = never.
+  double view_close_at_s = -1.0;
+};
 
-  app.add_option("--robot", robot_path, "robot description JSON")->capture_default_str()->check(CLI::ExistingFile);
-  app.add_option("--gait", gait_name, "gait to walk (default: the compiled-in crawl gait; see --list)");
-  app.add_option("--cycles", cycles, "gait cycles to walk")->capture_default_str()->check(CLI::Range(1, 1000));
-  app.add_option("--period", period_s, "cycle time in s (default: the gait's own)")->check(CLI::Range(0.1, 600.0));
-  app.add_option("--friction", friction, "foot-floor sliding friction")->capture_default_str()->check(CLI::Range(0.01, 3.0));
-  app.add_option("--timestep", timestep_s, "physics time step in s (must divide the 20 ms tick)")
+void add_options(CLI::App& app, SimArgs& a) {
+  app.add_option("--robot", a.robot_path, "robot description JSON")->capture_default_str()->check(CLI::ExistingFile);
+  app.add_option("--gait", a.gait_name, "gait to walk (default: the compiled-in crawl gait; see --list)");
+  app.add_option("--cycles", a.cycles, "gait cycles to walk")->capture_default_str()->check(CLI::Range(1, 1000));
+  app.add_option("--period", a.period_s, "cycle time in s (default: the gait's own)")->check(CLI::Range(0.1, 600.0));
+  app.add_option("--friction", a.friction, "foot-floor sliding friction")->capture_default_str()->check(CLI::Range(0.01, 3.0));
+  app.add_option("--timestep", a.timestep_s, "physics time step in s (must divide the 20 ms tick)")
       ->capture_default_str()
       ->check(CLI::Range(1e-6, 2e-3));
-  app.add_option("--servo-offset", offsets, "SERVO=DEG: servo-side horn offset (miscalibration), repeatable");
-  app.add_flag("--from-home,!--no-from-home", from_home,
+  app.add_option("--servo-offset", a.offsets, "SERVO=DEG: servo-side horn offset (miscalibration), repeatable");
+  app.add_flag("--from-home,!--no-from-home", a.from_home,
                "start standing at the home pose and enter the gait through its entry sequence (the only start "
                "the daemon has)");
-  app.add_option("--out", out_dir, "output directory (CSV, summary, plots)")->capture_default_str();
-  app.add_flag("--realtime", realtime, "pace the simulation to the wall clock (results are identical)");
-  app.add_flag("--no-plots", no_plots, "skip the gnuplot PNGs");
-  app.add_flag("--stand", stand_only, "stand scenario (no gait) even when a crawl gait is compiled in");
-  app.add_option("--stand-time", stand_s, "stand scenario: seconds to hold")->capture_default_str()->check(CLI::Range(0.1, 600.0));
-  app.add_option("--pulse-noise", noise_us, "servo pulse jitter, standard deviation in us")->check(CLI::Range(0.0, 100.0));
-  app.add_option("--servo-lag", servo_lag_ms,
+  app.add_option("--out", a.out_dir, "output directory (CSV, summary, plots)")->capture_default_str();
+  app.add_flag("--realtime", a.realtime, "pace the simulation to the wall clock (results are identical)");
+  app.add_flag("--no-plots", a.no_plots, "skip the gnuplot PNGs");
+  app.add_flag("--stand", a.stand_only, "stand scenario (no gait) even when a crawl gait is compiled in");
+  app.add_option("--stand-time", a.stand_s, "stand scenario: seconds to hold")->capture_default_str()->check(CLI::Range(0.1, 600.0));
+  app.add_option("--pulse-noise", a.noise_us, "servo pulse jitter, standard deviation in us")->check(CLI::Range(0.0, 100.0));
+  app.add_option("--servo-lag", a.servo_lag_ms,
                  "servo response time constant in ms (first-order lag to each new setpoint; 0 = every setpoint "
                  "change is a full-torque jump)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 200.0));
-  app.add_option("--deadband", deadband_deg,
+  app.add_option("--deadband", a.deadband_deg,
                  "the servos' dead zone in deg (crawl6d's motion.deadband_deg is set to match; 0 = none)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 5.0));
-  app.add_option("--seed", seed, "seed of the pulse jitter")->capture_default_str();
-  app.add_option("--estop-at", estop_at_s, "press the e-stop at this simulated time (s)")->check(CLI::Range(0.0, 1e5));
-  app.add_option("--i2c-fault-at", i2c_fault_at_s, "every I2C transfer NACKs from this simulated time (s)")
+  app.add_option("--seed", a.seed, "seed of the pulse jitter")->capture_default_str();
+  app.add_option("--estop-at", a.estop_at_s, "press the e-stop at this simulated time (s)")->check(CLI::Range(0.0, 1e5));
+  app.add_option("--i2c-fault-at", a.i2c_fault_at_s, "every I2C transfer NACKs from this simulated time (s)")
       ->check(CLI::Range(0.0, 1e5));
-  app.add_option("--stop-at", stop_at_s, "send `stop` at this simulated time (s)")->check(CLI::Range(0.0, 1e5));
-  app.add_option("--cone", cone,
+  app.add_option("--stop-at", a.stop_at_s, "send `stop` at this simulated time (s)")->check(CLI::Range(0.0, 1e5));
+  app.add_option("--cone", a.cone,
                  "friction cone of the foot-floor contacts: elliptic (mu in every direction) or pyramidal (MuJoCo's "
                  "default: mu along two world axes, mu/sqrt(2) between them; ~20% faster)")
       ->capture_default_str()
       ->check(CLI::IsMember({"elliptic", "pyramidal"}));
-  app.add_flag("--chain-model", chain_model,
+  app.add_flag("--chain-model", a.chain_model,
                "rods on the full passive-joint chains (MjcfOptions kChain, the broad-phase collision) instead of "
                "the exact translating-rod model (the model before; ~1.4x slower per step)");
-  app.add_flag("--list", list, "list the compiled-in gaits and exit");
-  app.add_option("--frames", frames_dir, "render top and side views to DIR/top_NNNNN.png, DIR/side_NNNNN.png");
-  app.add_option("--frame-every", frame_every_ticks, "--frames: one frame every N ticks (5 = 10 frames/s)")
+  app.add_flag("--list", a.list, "list the compiled-in gaits and exit");
+  app.add_option("--frames", a.frames_dir, "render top and side views to DIR/top_NNNNN.png, DIR/side_NNNNN.png");
+  app.add_option("--frame-every", a.frame_every_ticks, "--frames: one frame every N ticks (5 = 10 frames/s)")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
-  app.add_flag("--video", video, "assemble the --frames into DIR/top.mp4 and DIR/side.mp4 with ffmpeg");
-  app.add_flag("--view", view,
+  app.add_flag("--video", a.video, "assemble the --frames into DIR/top.mp4 and DIR/side.mp4 with ffmpeg");
+  app.add_flag("--view", a.view,
                "interactive MuJoCo window on the run (needs a display and a build with GLFW), paced to the wall "
                "clock; camera follows the robot: left drag rotates, right drag pans, scroll zooms; Space pauses, "
                "Esc or closing the window ends the run early (outputs still written, the summary says so)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  }
+}
 
-  // --view: checked before anything runs. CRAWL6_SIM_VIEW_CLOSE_AT (simulated s) closes the
-  // window as a user would (the tests' scripted close).
-#ifdef CRAWL6_SIM_VIEW
-  double view_close_at_s = -1.0;
-#endif
-  if (view) {
+// --view, --frames, --video and --no-from-home against this build and host, checked before anything
+// runs; reads CRAWL6_SIM_VIEW_CLOSE_AT into a->view_close_at_s. False after printing why.
+bool output_options_usable(SimArgs* a) {
+  if (a->view) {
 #ifndef CRAWL6_SIM_VIEW
     std::fprintf(stderr,
                  "crawl6-sim: --view is not available in this build: it was built without GLFW (install "
                  "libglfw3-dev and reconfigure); use --frames DIR [--video] for pictures and an MP4\n");
-    return 2;
+    return false;
 #else
     if (!host_sim::display_named()) {
       std::fprintf(stderr,
                    "crawl6-sim: --view needs a display (neither DISPLAY nor WAYLAND_DISPLAY is set); for headless "
                    "runs use --frames DIR [--video]\n");
-      return 2;
+      return false;
     }
-    if (!frames_dir.empty()) {
+    if (!a->frames_dir.empty()) {
       std::fprintf(stderr, "crawl6-sim: --view and --frames cannot be combined (one OpenGL context each); pick one\n");
-      return 2;
+      return false;
     }
     if (const char* env = std::getenv("CRAWL6_SIM_VIEW_CLOSE_AT")) {
       char* end = nullptr;
-      view_close_at_s = std::strtod(env, &end);
-      if (end == env || *end != '\0' || !(view_close_at_s >= 0)) {
+      a->view_close_at_s = std::strtod(env, &end);
+      if (end == env || *end != '\0' || !(a->view_close_at_s >= 0)) {
         std::fprintf(stderr, "crawl6-sim: CRAWL6_SIM_VIEW_CLOSE_AT='%s': expected simulated seconds >= 0\n", env);
-        return 2;
+        return false;
       }
     }
 #endif
   }
 #ifndef CRAWL6_SIM_FRAMES
-  if (!frames_dir.empty() || video) {
+  if (!a->frames_dir.empty() || a->video) {
     std::fprintf(stderr, "crawl6-sim: --frames/--video are not available in this build (no EGL or zlib found)\n");
-    return 2;
+    return false;
   }
 #endif
-  if (video && frames_dir.empty()) {
+  if (a->video && a->frames_dir.empty()) {
     std::fprintf(stderr, "crawl6-sim: --video needs --frames DIR\n");
-    return 2;
+    return false;
   }
-  if (video && std::system("command -v ffmpeg > /dev/null 2>&1") != 0) {
+  if (a->video && std::system("command -v ffmpeg > /dev/null 2>&1") != 0) {
     std::fprintf(stderr,
                  "crawl6-sim: --video is not available on this host: ffmpeg is not installed (apt-get install "
                  "ffmpeg); --frames alone writes the PNGs\n");
-    return 2;
+    return false;
   }
-  if (!from_home) {
+  if (!a->from_home) {
     std::fprintf(stderr,
                  "crawl6-sim: --no-from-home is not supported: crawl6d enters every gait from the stand pose through "
                  "the gait's entry sequence, so the simulation does too\n");
-    return 2;
+    return false;
   }
+  return true;
+}
 
-  const tables::TableSet& set = tables::builtin_table_set();
-  if (list) {
-    list_gaits(set);
-    return 0;
-  }
-
-  const gait::RobotDescription robot = gait::load_robot_description(robot_path);
+// The model, servo and deadband options on the description's defaults.
+host_sim::SimulationConfig simulation_config(const SimArgs& a, const gait::RobotDescription& robot) {
   host_sim::SimulationConfig config = host_sim::default_simulation_config(robot);
-  config.mjcf.timestep_s = timestep_s;
-  config.mjcf.floor_friction = friction;
-  config.mjcf.visual_geoms = !frames_dir.empty() || view;  // only the pictures need them
-  config.mjcf.cone = cone == "pyramidal" ? gait::mjcf::FrictionCone::kPyramidal : gait::mjcf::FrictionCone::kElliptic;
-  if (chain_model) {
+  config.mjcf.timestep_s = a.timestep_s;
+  config.mjcf.floor_friction = a.friction;
+  config.mjcf.visual_geoms = !a.frames_dir.empty() || a.view;  // only the pictures need them
+  config.mjcf.cone = a.cone == "pyramidal" ? gait::mjcf::FrictionCone::kPyramidal : gait::mjcf::FrictionCone::kElliptic;
+  if (a.chain_model) {
     config.mjcf.rod_mount = gait::mjcf::RodMount::kChain;
     config.mjcf.explicit_contact_pairs = false;
   }
-  config.realtime = realtime && !view;  // the viewer paces itself (pauses must not be caught up)
-  config.servos.pulse_noise_us = noise_us;
-  config.servos.seed = seed;
-  config.servos.response_time_s = servo_lag_ms * 1e-3;
-  config.servos.deadband_rad = units::rad_from_deg(deadband_deg);
-  config.core.deadband.deadband_rad = units::rad_from_deg(deadband_deg);
+  config.realtime = a.realtime && !a.view;  // the viewer paces itself (pauses must not be caught up)
+  config.servos.pulse_noise_us = a.noise_us;
+  config.servos.seed = a.seed;
+  config.servos.response_time_s = a.servo_lag_ms * 1e-3;
+  config.servos.deadband_rad = units::rad_from_deg(a.deadband_deg);
+  config.core.deadband.deadband_rad = units::rad_from_deg(a.deadband_deg);
+  return config;
+}
+
+// --servo-offset SERVO=DEG, each into its servo's horn offset. False after printing which is wrong.
+bool apply_servo_offsets(const std::vector<std::string>& offsets, host_sim::SimulationConfig* config) {
   for (const std::string& o : offsets) {
     const std::size_t eq = o.find('=');
     int servo = 0;
@@ -216,40 +217,109 @@ int run(int argc, char** argv) {
       if (used != o.size() - eq - 1) throw std::invalid_argument("deg");
     } catch (const std::exception&) {
       std::fprintf(stderr, "crawl6-sim: --servo-offset '%s': expected SERVO=DEG, e.g. 3=1.5\n", o.c_str());
-      return 2;
+      return false;
     }
     if (servo < 1 || servo > gait::kServoCount || !(std::abs(deg) <= 20.0)) {
       std::fprintf(stderr, "crawl6-sim: --servo-offset '%s': servo must be 1..6 and DEG within [-20, 20]\n", o.c_str());
-      return 2;
+      return false;
     }
-    config.servos.servos[servo - 1].offset_rad = units::rad_from_deg(deg);
+    config->servos.servos[servo - 1].offset_rad = units::rad_from_deg(deg);
+  }
+  return true;
+}
+
+// Timing of the scenario and the gait it walks: --gait, else the default crawl gait, else (none
+// compiled in, or --stand) standing. False after printing why when --gait is not compiled in.
+bool scenario_config(const SimArgs& a, const tables::TableSet& set, host_sim::ScenarioConfig* sc) {
+  sc->cycles = a.cycles;
+  sc->period_s = a.period_s;
+  sc->stand_s = a.stand_s;
+  sc->estop_at_s = a.estop_at_s;
+  sc->i2c_fault_at_s = a.i2c_fault_at_s;
+  sc->stop_at_s = a.stop_at_s;
+  if (a.stand_only) return true;
+  if (a.gait_name.empty()) {
+    sc->gait = host_sim::default_gait_name(set);
+    if (sc->gait.empty()) {
+      std::printf(
+          "crawl6-sim: NOTE: no crawl gait is compiled into this build (table set has %zu gaits): running the "
+          "STAND scenario instead. Generate gait tables (tools/gait) and rebuild to walk.\n\n",
+          set.gait_count);
+    }
+    return true;
+  }
+  if (tables::find_gait(set, a.gait_name.c_str()) < 0) {
+    std::fprintf(stderr, "crawl6-sim: --gait '%s' is not compiled in\n", a.gait_name.c_str());
+    list_gaits(set);
+    return false;
+  }
+  sc->gait = a.gait_name;
+  return true;
+}
+
+// sim.csv, summary.txt and the plots in --out; the summary and where everything went on stdout.
+void write_outputs(const SimArgs& a, const host_sim::Simulation& sim, const host_sim::Summary& summary) {
+  host_sim::make_directories(a.out_dir);
+  host_sim::write_csv(sim, a.out_dir + "/sim.csv");
+  host_sim::write_summary(summary, a.out_dir + "/summary.txt");
+  std::printf("%s", host_sim::format_summary(summary, true).c_str());
+  if (!host_sim::MujocoErrorScope::warnings().empty()) {
+    std::printf("MuJoCo warnings:\n%s", host_sim::MujocoErrorScope::warnings().c_str());
+  }
+  std::printf("outputs:  %s/sim.csv, %s/summary.txt\n", a.out_dir.c_str(), a.out_dir.c_str());
+  if (!a.no_plots) {
+    std::string why;
+    const std::vector<std::string> pngs = host_sim::write_plots(a.out_dir, &why);
+    if (pngs.empty()) {
+      std::printf("plots:    not written: %s\n", why.c_str());
+    } else {
+      std::printf("plots:   ");
+      for (const std::string& p : pngs) std::printf(" %s", p.c_str());
+      std::printf("\n");
+    }
+  }
+}
+
+#ifdef CRAWL6_SIM_FRAMES
+// --video: the top and side frames of --frames into an MP4 each. False after printing the failed command.
+bool assemble_videos(const SimArgs& a, double loop_rate_hz) {
+  const double fps = loop_rate_hz / a.frame_every_ticks;
+  for (const char* view_name : {"top", "side"}) {
+    const std::string cmd = "ffmpeg -loglevel error -y -framerate " + std::to_string(fps) + " -i '" + a.frames_dir +
+                            "/" + view_name + "_%05d.png' -pix_fmt yuv420p '" + a.frames_dir + "/" + view_name + ".mp4'";
+    if (std::system(cmd.c_str()) != 0) {
+      std::fprintf(stderr, "crawl6-sim: ffmpeg failed: %s\n", cmd.c_str());
+      return false;
+    }
+    std::printf("video:    %s/%s.mp4\n", a.frames_dir.c_str(), view_name);
+  }
+  return true;
+}
+#endif
+
+// Parse, check, build the simulation, wire the pictures, run the scenario, write the outputs.
+int run(int argc, char** argv) {
+  CLI::App app{"crawl6-sim: the crawl6d real-time core walking a MuJoCo robot (lockstep, deterministic)", "crawl6-sim"};
+  SimArgs a;
+  add_options(app, a);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  if (!output_options_usable(&a)) return 2;
+
+  const tables::TableSet& set = tables::builtin_table_set();
+  if (a.list) {
+    list_gaits(set);
+    return 0;
   }
 
+  const gait::RobotDescription robot = gait::load_robot_description(a.robot_path);
+  host_sim::SimulationConfig config = simulation_config(a, robot);
+  if (!apply_servo_offsets(a.offsets, &config)) return 2;
   host_sim::ScenarioConfig sc;
-  sc.cycles = cycles;
-  sc.period_s = period_s;
-  sc.stand_s = stand_s;
-  sc.estop_at_s = estop_at_s;
-  sc.i2c_fault_at_s = i2c_fault_at_s;
-  sc.stop_at_s = stop_at_s;
-  if (!stand_only) {
-    if (gait_name.empty()) {
-      sc.gait = host_sim::default_gait_name(set);
-      if (sc.gait.empty()) {
-        std::printf(
-            "crawl6-sim: NOTE: no crawl gait is compiled into this build (table set has %zu gaits): running the "
-            "STAND scenario instead. Generate gait tables (tools/gait) and rebuild to walk.\n\n",
-            set.gait_count);
-      }
-    } else {
-      if (tables::find_gait(set, gait_name.c_str()) < 0) {
-        std::fprintf(stderr, "crawl6-sim: --gait '%s' is not compiled in\n", gait_name.c_str());
-        list_gaits(set);
-        return 2;
-      }
-      sc.gait = gait_name;
-    }
-  }
+  if (!scenario_config(a, set, &sc)) return 2;
 
   host_sim::MujocoErrorScope mujoco_errors;
   host_sim::Simulation sim(config, set);
@@ -259,20 +329,20 @@ int run(int argc, char** argv) {
 #ifdef CRAWL6_SIM_FRAMES
   std::unique_ptr<host_sim::FrameRenderer> renderer;
   int frames = 0;
-  if (!frames_dir.empty()) {
-    host_sim::make_directories(frames_dir);
+  if (!a.frames_dir.empty()) {
+    host_sim::make_directories(a.frames_dir);
     renderer = std::make_unique<host_sim::FrameRenderer>(sim.robot());
     sim.set_on_sample([&](const host_sim::Sample& s) {
-      if (s.tick % frame_every_ticks == 0) renderer->render(sim.robot(), frames_dir, frames++);
+      if (s.tick % a.frame_every_ticks == 0) renderer->render(sim.robot(), a.frames_dir, frames++);
     });
   }
 #endif
 #ifdef CRAWL6_SIM_VIEW
   std::unique_ptr<host_sim::Viewer> viewer;
-  if (view) {
+  if (a.view) {
     host_sim::ViewerOptions vo;
     vo.title = "crawl6-sim: " + (sc.gait.empty() ? std::string("stand") : "gait " + sc.gait);
-    vo.close_at_s = view_close_at_s;
+    vo.close_at_s = a.view_close_at_s;
     try {
       viewer = std::make_unique<host_sim::Viewer>(sim.robot(), vo);
     } catch (const std::runtime_error& e) {
@@ -291,45 +361,16 @@ int run(int argc, char** argv) {
     summary.problems.push_back(why);
   }
 
-  host_sim::make_directories(out_dir);
-  host_sim::write_csv(sim, out_dir + "/sim.csv");
-  host_sim::write_summary(summary, out_dir + "/summary.txt");
-  std::printf("%s", host_sim::format_summary(summary, true).c_str());
-  if (!host_sim::MujocoErrorScope::warnings().empty()) {
-    std::printf("MuJoCo warnings:\n%s", host_sim::MujocoErrorScope::warnings().c_str());
-  }
-  std::printf("outputs:  %s/sim.csv, %s/summary.txt\n", out_dir.c_str(), out_dir.c_str());
-  if (!no_plots) {
-    std::string why;
-    const std::vector<std::string> pngs = host_sim::write_plots(out_dir, &why);
-    if (pngs.empty()) {
-      std::printf("plots:    not written: %s\n", why.c_str());
-    } else {
-      std::printf("plots:   ");
-      for (const std::string& p : pngs) std::printf(" %s", p.c_str());
-      std::printf("\n");
-    }
-  }
+  write_outputs(a, sim, summary);
 #ifdef CRAWL6_SIM_FRAMES
   if (renderer) {
-    std::printf("frames:   %d top + %d side views in %s\n", frames, frames, frames_dir.c_str());
-    if (video) {
-      const double fps = config.loop_rate_hz / frame_every_ticks;
-      for (const char* view_name : {"top", "side"}) {
-        const std::string cmd = "ffmpeg -loglevel error -y -framerate " + std::to_string(fps) + " -i '" + frames_dir +
-                                "/" + view_name + "_%05d.png' -pix_fmt yuv420p '" + frames_dir + "/" + view_name + ".mp4'";
-        if (std::system(cmd.c_str()) != 0) {
-          std::fprintf(stderr, "crawl6-sim: ffmpeg failed: %s\n", cmd.c_str());
-          return 1;
-        }
-        std::printf("video:    %s/%s.mp4\n", frames_dir.c_str(), view_name);
-      }
-    }
+    std::printf("frames:   %d top + %d side views in %s\n", frames, frames, a.frames_dir.c_str());
+    if (a.video && !assemble_videos(a, config.loop_rate_hz)) return 1;
   }
 #endif
 #ifdef CRAWL6_SIM_VIEW
   if (viewer && !viewer->closed()) {
-    if (view_close_at_s < 0) std::printf("viewer:   the run ended; close the window (Esc) to exit\n");
+    if (a.view_close_at_s < 0) std::printf("viewer:   the run ended; close the window (Esc) to exit\n");
     std::fflush(stdout);
     viewer->hold_until_closed(sim.robot());
   }
