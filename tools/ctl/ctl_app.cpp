@@ -207,16 +207,25 @@ int run_calib_check(Session& s, int only_servo, double deg, double dwell_s, doub
   return kExitOk;
 }
 
-}  // namespace
-
-int run_ctl(const std::vector<std::string>& args, std::ostream& out, std::ostream& err, const CtlEnv& env) {
-  Session s(out, err, env);
+// The subcommands' arguments and the one action the parsed subcommand chose; the callbacks
+// registered below refer to it, so it outlives the parse.
+struct Invocation {
   std::function<int()> action;
+  bool json = false;  // status, gaits, calib show: the raw reply
+  std::string gait;
+  std::optional<double> period_s;
+  std::optional<unsigned> cycles;
+  double new_period_s = 0;
+  int servo = 0;
+  double angle_deg = 0;
+  bool in_us = false;
+  double step_deg = 1.0;
+  int check_servo = 0;
+  double check_deg = 10, dwell_s = 1.0, move_timeout_s = 10;
+};
 
-  CLI::App app{"crawl6ctl: command-line client of the crawl6d control socket (jog, calibrate, walk)", "crawl6ctl"};
-  app.footer(kExitCodesText);
-  app.require_subcommand(1);
-  app.fallthrough();  // global options may follow the subcommand: `crawl6ctl status --socket X`
+// --socket, --timeout, --direct and the --direct options. Returns --config, whose use is read after the parse.
+CLI::Option* add_global_options(CLI::App& app, Session& s) {
   app.add_option("--socket", s.socket_path, "control socket of crawl6d")
       ->envname("CRAWL6_SOCKET")
       ->capture_default_str();
@@ -234,123 +243,118 @@ int run_ctl(const std::vector<std::string>& args, std::ostream& out, std::ostrea
   auto* config_opt = app.add_option("--config", d.config_path, "--direct: daemon config (PWM frequency, oscillator)")
                          ->capture_default_str();
   app.add_option("--calibration", d.calibration_path, "--direct: calibration file")->capture_default_str();
+  return config_opt;
+}
 
-  bool json = false;
-  // Subcommands that print a JSON reply: raw with --json, else the human view.
-  auto show_reply = [&](const char* line, std::string (*human)(const std::string&)) {
-    return [&, line, human] {
-      action = [&, line, human] {
-        const std::string text = s.ok(line);
-        out << (json ? text + "\n" : human(text));
-        return kExitOk;
-      };
+// Callback of a subcommand that prints a JSON reply: raw with --json, else the human view.
+std::function<void()> show_reply(Session& s, Invocation& v, const char* line, std::string (*human)(const std::string&)) {
+  return [&s, &v, line, human] {
+    v.action = [&s, &v, line, human] {
+      const std::string text = s.ok(line);
+      s.out << (v.json ? text + "\n" : human(text));
+      return kExitOk;
     };
   };
+}
+
+// status, gaits, walk, period, stop, stand, off.
+void add_motion_commands(CLI::App& app, Session& s, Invocation& v) {
   auto* status = app.add_subcommand("status", "state, gait, commanded angles, loop timing, faults");
-  status->add_flag("--json", json, "print the daemon's JSON line unchanged");
-  status->callback(show_reply("status", format_status_human));
+  status->add_flag("--json", v.json, "print the daemon's JSON line unchanged");
+  status->callback(show_reply(s, v, "status", format_status_human));
 
   auto* gaits = app.add_subcommand("gaits", "gaits compiled into the daemon, with period ranges");
-  gaits->add_flag("--json", json, "print the daemon's JSON line unchanged");
-  gaits->callback(show_reply("gaits", format_gaits_human));
+  gaits->add_flag("--json", v.json, "print the daemon's JSON line unchanged");
+  gaits->callback(show_reply(s, v, "gaits", format_gaits_human));
 
-  std::string gait;
-  std::optional<double> period_s;
-  std::optional<unsigned> cycles;
   auto* walk = app.add_subcommand("walk", "start (or switch to) a gait at its next transition point");
-  walk->add_option("GAIT", gait, "gait name (see `crawl6ctl gaits`)")->required();
-  walk->add_option("--period", period_s, "cycle period in seconds (default: the gait's)");
-  walk->add_option("--cycles", cycles, "cycles to walk, then stop (default: until `stop`)")->check(CLI::Range(1u, 100000u));
-  walk->callback([&] { action = [&] { return s.simple(walk_line(gait, period_s, cycles)); }; });
+  walk->add_option("GAIT", v.gait, "gait name (see `crawl6ctl gaits`)")->required();
+  walk->add_option("--period", v.period_s, "cycle period in seconds (default: the gait's)");
+  walk->add_option("--cycles", v.cycles, "cycles to walk, then stop (default: until `stop`)")->check(CLI::Range(1u, 100000u));
+  walk->callback([&] { v.action = [&] { return s.simple(walk_line(v.gait, v.period_s, v.cycles)); }; });
 
-  double new_period_s = 0;
   auto* period = app.add_subcommand("period", "while walking: change the cycle period (eased in, phase kept)");
-  period->add_option("S", new_period_s, "seconds, within the gait's range (see `crawl6ctl gaits`)")
+  period->add_option("S", v.new_period_s, "seconds, within the gait's range (see `crawl6ctl gaits`)")
       ->required()
       ->check(CLI::PositiveNumber);
-  period->callback([&] { action = [&] { return s.simple("period " + format_number(new_period_s)); }; });
+  period->callback([&] { v.action = [&] { return s.simple("period " + format_number(v.new_period_s)); }; });
 
   for (const char* name : {"stop", "stand", "off"}) {
     const std::string line = name;
     const char* help = line == "stop"    ? "finish to the next transition point with an exit, then stand"
                        : line == "stand" ? "ramp to the stand pose"
                                          : "all outputs full off (servos limp)";
-    app.add_subcommand(name, help)->callback([&, line] { action = [&, line] { return s.simple(line); }; });
+    app.add_subcommand(name, help)->callback([&, line] { v.action = [&, line] { return s.simple(line); }; });
   }
+}
 
-  int servo = 0;
-  double angle_deg = 0;
-  bool in_us = false;
+// jog, set, relax, hold, interactive. Returns interactive, whose footer also lists its keys.
+CLI::App* add_servo_commands(CLI::App& app, Session& s, Invocation& v) {
   auto* jog = app.add_subcommand("jog", "move one servo relative to its present setpoint");
-  jog->add_option("SERVO", servo, "servo 1..6 (PCA9685 channel SERVO-1)")->required()->check(CLI::Range(1, 6));
-  jog->add_option("DELTA", angle_deg, "degrees (or microseconds with --us); negative = the other way")->required();
-  jog->add_flag("--us", in_us, "DELTA is a pulse change in microseconds (converted with the servo's us_per_rad)");
+  jog->add_option("SERVO", v.servo, "servo 1..6 (PCA9685 channel SERVO-1)")->required()->check(CLI::Range(1, 6));
+  jog->add_option("DELTA", v.angle_deg, "degrees (or microseconds with --us); negative = the other way")->required();
+  jog->add_flag("--us", v.in_us, "DELTA is a pulse change in microseconds (converted with the servo's us_per_rad)");
   jog->callback([&] {
-    action = [&] {
-      double delta_deg = angle_deg;
-      if (in_us) {
-        const PulseLine pl = pulse_line(s.ok("calib show"), servo);
-        delta_deg = units::deg_from_rad(angle_deg / (pl.direction * pl.us_per_rad));
-        out << "servo " << servo << ": " << format_number(angle_deg) << " us = "
-            << format_number(std::round(delta_deg * 1000) / 1000) << " deg\n";
+    v.action = [&] {
+      double delta_deg = v.angle_deg;
+      if (v.in_us) {
+        const PulseLine pl = pulse_line(s.ok("calib show"), v.servo);
+        delta_deg = units::deg_from_rad(v.angle_deg / (pl.direction * pl.us_per_rad));
+        s.out << "servo " << v.servo << ": " << format_number(v.angle_deg) << " us = "
+              << format_number(std::round(delta_deg * 1000) / 1000) << " deg\n";
       }
-      return s.simple("jog " + std::to_string(servo) + " " + format_number(delta_deg));
+      return s.simple("jog " + std::to_string(v.servo) + " " + format_number(delta_deg));
     };
   });
 
   auto* set = app.add_subcommand("set", "move one servo to an absolute joint angle (robot description frame)");
-  set->add_option("SERVO", servo, "servo 1..6")->required()->check(CLI::Range(1, 6));
-  set->add_option("DEG", angle_deg, "joint angle in degrees")->required();
-  set->callback([&] { action = [&] { return s.simple("set " + std::to_string(servo) + " " + format_number(angle_deg)); }; });
+  set->add_option("SERVO", v.servo, "servo 1..6")->required()->check(CLI::Range(1, 6));
+  set->add_option("DEG", v.angle_deg, "joint angle in degrees")->required();
+  set->callback([&] {
+    v.action = [&] { return s.simple("set " + std::to_string(v.servo) + " " + format_number(v.angle_deg)); };
+  });
 
   auto* relax = app.add_subcommand("relax", "make one servo limp (its channel full off); the others keep holding");
-  relax->add_option("SERVO", servo, "servo 1..6")->required()->check(CLI::Range(1, 6));
-  relax->callback([&] { action = [&] { return s.simple("relax " + std::to_string(servo)); }; });
+  relax->add_option("SERVO", v.servo, "servo 1..6")->required()->check(CLI::Range(1, 6));
+  relax->callback([&] { v.action = [&] { return s.simple("relax " + std::to_string(v.servo)); }; });
   auto* hold = app.add_subcommand("hold", "drive a relaxed servo again, at its last commanded angle");
-  hold->add_option("SERVO", servo, "servo 1..6")->required()->check(CLI::Range(1, 6));
-  hold->callback([&] { action = [&] { return s.simple("hold " + std::to_string(servo)); }; });
+  hold->add_option("SERVO", v.servo, "servo 1..6")->required()->check(CLI::Range(1, 6));
+  hold->callback([&] { v.action = [&] { return s.simple("hold " + std::to_string(v.servo)); }; });
 
-  double step_deg = 1.0;
   auto* inter = app.add_subcommand("interactive", "jog servos with the arrow keys (others held or relaxed)");
-  inter->add_option("--step", step_deg, "initial jog step in degrees")->check(CLI::IsMember({0.1, 0.5, 1.0, 2.0, 5.0}))->capture_default_str();
+  inter->add_option("--step", v.step_deg, "initial jog step in degrees")->check(CLI::IsMember({0.1, 0.5, 1.0, 2.0, 5.0}))->capture_default_str();
   inter->footer(interactive_keys_help());
-  inter->callback([&] { action = [&] { return run_interactive(s, step_deg); }; });
+  inter->callback([&] { v.action = [&] { return run_interactive(s, v.step_deg); }; });
+  return inter;
+}
 
+// calib zero, show, save, load, check. Returns calib, whose subcommands get the exit-code footer.
+CLI::App* add_calib_commands(CLI::App& app, Session& s, Invocation& v) {
   auto* calib = app.add_subcommand("calib", "calibration: zero, show, save, load, check");
   calib->require_subcommand(1);
   auto* zero = calib->add_subcommand("zero", "the servo's present pulse becomes its zero (joint angle 0), at once");
-  zero->add_option("SERVO", servo, "servo 1..6")->required()->check(CLI::Range(1, 6));
-  zero->callback([&] { action = [&] { return s.simple("calib zero " + std::to_string(servo)); }; });
+  zero->add_option("SERVO", v.servo, "servo 1..6")->required()->check(CLI::Range(1, 6));
+  zero->callback([&] { v.action = [&] { return s.simple("calib zero " + std::to_string(v.servo)); }; });
   auto* show = calib->add_subcommand("show", "the calibration in use (channel, direction, zero, limits)");
-  show->add_flag("--json", json, "print the daemon's JSON line unchanged");
-  show->callback(show_reply("calib show", format_calibration_human));
+  show->add_flag("--json", v.json, "print the daemon's JSON line unchanged");
+  show->callback(show_reply(s, v, "calib show", format_calibration_human));
   calib->add_subcommand("save", "write the calibration file (atomic: temp file, fsync, rename)")
-      ->callback([&] { action = [&] { return s.simple("calib save"); }; });
+      ->callback([&] { v.action = [&] { return s.simple("calib save"); }; });
   calib->add_subcommand("load", "re-read the calibration file and use it at once, dropping unsaved changes")
-      ->callback([&] { action = [&] { return s.simple("calib load"); }; });
-  int check_servo = 0;
-  double check_deg = 10, dwell_s = 1.0, move_timeout_s = 10;
+      ->callback([&] { v.action = [&] { return s.simple("calib load"); }; });
   auto* check = calib->add_subcommand("check", "move each servo to +DEG, -DEG and back, one at a time");
-  check->add_option("--servo", check_servo, "only this servo (default: all six in turn)")->check(CLI::Range(1, 6));
-  check->add_option("--deg", check_deg, "swing in degrees")->check(CLI::Range(0.5, 15.0))->capture_default_str();
-  check->add_option("--dwell", dwell_s, "seconds to hold each position")->check(CLI::Range(0.0, 30.0))->capture_default_str();
-  check->add_option("--move-timeout", move_timeout_s, "seconds a move may take")->check(CLI::Range(0.1, 120.0))->capture_default_str();
-  check->callback([&] { action = [&] { return run_calib_check(s, check_servo, check_deg, dwell_s, move_timeout_s); }; });
+  check->add_option("--servo", v.check_servo, "only this servo (default: all six in turn)")->check(CLI::Range(1, 6));
+  check->add_option("--deg", v.check_deg, "swing in degrees")->check(CLI::Range(0.5, 15.0))->capture_default_str();
+  check->add_option("--dwell", v.dwell_s, "seconds to hold each position")->check(CLI::Range(0.0, 30.0))->capture_default_str();
+  check->add_option("--move-timeout", v.move_timeout_s, "seconds a move may take")->check(CLI::Range(0.1, 120.0))->capture_default_str();
+  check->callback([&] {
+    v.action = [&] { return run_calib_check(s, v.check_servo, v.check_deg, v.dwell_s, v.move_timeout_s); };
+  });
+  return calib;
+}
 
-  for (CLI::App* sub : app.get_subcommands({})) sub->footer(kExitCodesText);
-  for (CLI::App* sub : calib->get_subcommands({})) sub->footer(kExitCodesText);
-  inter->footer(std::string(interactive_keys_help()) + "\n" + kExitCodesText);
-
-  std::vector<const char*> argv{"crawl6ctl"};
-  for (const std::string& a : args) argv.push_back(a.c_str());
-  try {
-    app.parse(static_cast<int>(argv.size()), argv.data());
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e, out, err);
-    return rc == 0 ? kExitOk : kExitUsage;
-  }
-  d.config_given = config_opt->count() > 0;
-
+// The chosen action, its failures mapped to crawl6ctl's exit codes.
+int run_action(const std::function<int()>& action, std::ostream& err) {
   try {
     return action();
   } catch (const DaemonRefused& e) {
@@ -366,6 +370,36 @@ int run_ctl(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     err << "crawl6ctl: " << e.what() << "\n";
     return kExitUnreachable;
   }
+}
+
+}  // namespace
+
+int run_ctl(const std::vector<std::string>& args, std::ostream& out, std::ostream& err, const CtlEnv& env) {
+  Session s(out, err, env);
+  Invocation v;
+
+  CLI::App app{"crawl6ctl: command-line client of the crawl6d control socket (jog, calibrate, walk)", "crawl6ctl"};
+  app.footer(kExitCodesText);
+  app.require_subcommand(1);
+  app.fallthrough();  // global options may follow the subcommand: `crawl6ctl status --socket X`
+  CLI::Option* config_opt = add_global_options(app, s);
+  add_motion_commands(app, s, v);
+  CLI::App* inter = add_servo_commands(app, s, v);
+  CLI::App* calib = add_calib_commands(app, s, v);
+  for (CLI::App* sub : app.get_subcommands({})) sub->footer(kExitCodesText);
+  for (CLI::App* sub : calib->get_subcommands({})) sub->footer(kExitCodesText);
+  inter->footer(std::string(interactive_keys_help()) + "\n" + kExitCodesText);
+
+  std::vector<const char*> argv{"crawl6ctl"};
+  for (const std::string& a : args) argv.push_back(a.c_str());
+  try {
+    app.parse(static_cast<int>(argv.size()), argv.data());
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e, out, err);
+    return rc == 0 ? kExitOk : kExitUsage;
+  }
+  s.direct_options.config_given = config_opt->count() > 0;
+  return run_action(v.action, err);
 }
 
 }  // namespace crawl6::ctl
