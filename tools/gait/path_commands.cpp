@@ -250,145 +250,162 @@ int run_spin(const SpinArgs& a) {
   return 0;
 }
 
+namespace {
+
+// Figs. 3.15 / 3.17 from `samples` CSV rows of --gait: feasible initial configurations and the best
+// transition-point margin per step vector.
+void plot_sample_maps(const PlotArgs& a) {
+  std::ifstream in(a.samples_csv);
+  if (!in) throw std::runtime_error(a.samples_csv + ": cannot open");
+  std::string line;
+  std::getline(in, line);
+  // gait,walking_frame_type,mx,my,step_x_m,step_y_m,searchable,reachable,stable,feasible,best_margin_m,best_initial
+  std::map<std::pair<double, double>, std::pair<double, double>> cells;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
+    if (f.size() < 10 || f[0] != a.gait) continue;
+    const double margin = f.size() > 10 && !f[10].empty() ? std::stod(f[10]) : 0.0;
+    cells[{std::stod(f[4]), std::stod(f[5])}] = {std::stod(f[9]), margin};
+  }
+  if (cells.empty()) throw std::runtime_error(a.samples_csv + ": no rows for gait " + a.gait);
+  const std::string dat = a.out_dir + "/samples_" + a.gait + ".dat";
+  std::ofstream d = open_out(dat);
+  double last_x = std::nan("");
+  for (const auto& [xy, v] : cells) {
+    if (!std::isnan(last_x) && xy.first != last_x) d << '\n';
+    last_x = xy.first;
+    d << xy.first << ' ' << xy.second << ' ' << v.first << ' ' << v.second << '\n';
+  }
+  d.close();
+  for (const auto& [name, col, label] :
+       {std::tuple<std::string, int, std::string>{"feasible", 3, "feasible initial configurations"},
+        std::tuple<std::string, int, std::string>{"best_margin", 4, "best transition-point margin [m]"}}) {
+    const std::string gp = a.out_dir + "/samples_" + a.gait + "_" + name + ".gp";
+    std::ofstream g = open_out(gp);
+    g << "# Figs. 3.15 / 3.17: " << label << " per step vector, gait " << a.gait << "\n"
+      << "set terminal pngcairo size 900,760\nset output '" << a.out_dir << "/samples_" << a.gait << "_" << name
+      << ".png'\nset title '" << label << ", gait [" << a.gait << "]'\nset xlabel 'a_x [m]'\nset ylabel 'a_y [m]'\n"
+      << "set size ratio -1\nset palette rgb 33,13,10\nset arrow from 0,0 to 0.12,0.12 nohead dt 2 lc 'green' front\n"
+      << "set arrow from 0,0 to 0.12,-0.12 nohead dt 2 lc 'green' front\n"
+      << "set arrow from 0,0 to -0.12,0.12 nohead dt 2 lc 'green' front\n"
+      << "set arrow from 0,0 to -0.12,-0.12 nohead dt 2 lc 'green' front\n"
+      << "plot '" << dat << "' using 1:2:" << col << " with image notitle\n";
+    g.close();
+    run_gnuplot(gp);
+  }
+}
+
+// Fig. 3.8: feasibility map of --foot, the other feet at their grid centres.
+void plot_feasibility_map(const PlotArgs& a) {
+  const search::ConfigTable t = search::load_table(a.configs);
+  const search::GridDefinition& g = t.id.grid;
+  const int c = g.n / 2;
+  const std::string dat = a.out_dir + "/feasibility_foot" + std::to_string(a.foot) + ".dat";
+  std::ofstream d = open_out(dat);
+  // Fig. 3.8 states: 0 unreachable (IK, limits or clearance), else 1 + the SP bit mask.
+  for (int ix = 0; ix < g.n; ++ix) {
+    for (int iy = 0; iy < g.n; ++iy) {
+      search::GridCoords cc{c, c, c, c, c, c};
+      cc[2 * (a.foot - 2)] = ix;
+      cc[2 * (a.foot - 2) + 1] = iy;
+      const search::ConfigRecord& r = t.records[search::config_index(cc, g.n)];
+      const auto feet = g.feet_xy_m(cc);
+      const int state = r.has(search::kFeasible) ? 1 + r.in_sp : 0;
+      d << feet[a.foot - 1].x << ' ' << feet[a.foot - 1].y << ' ' << state << '\n';
+    }
+    d << '\n';
+  }
+  d.close();
+  const std::string gp = a.out_dir + "/feasibility_foot" + std::to_string(a.foot) + ".gp";
+  std::ofstream s = open_out(gp);
+  s << "# Fig. 3.8: feasibility map of foot " << a.foot << ", the other feet at their grid centres\n"
+    << "set terminal pngcairo size 800,700\nset output '" << a.out_dir << "/feasibility_foot" << a.foot
+    << ".png'\nset title 'foot " << a.foot
+    << ": 0 = unreachable, else 1 + mask of support triangles containing the CoM'\n"
+    << "set xlabel 'x [m]'\nset ylabel 'y [m]'\nset size ratio -1\nset cbrange [0:16]\n"
+    << "set palette defined (0 'red', 1 'gray', 4 'yellow', 8 'cyan', 12 'blue', 16 'green')\n"
+    << "plot '" << dat << "' using 1:2:3 with image notitle, '' using 1:2:(sprintf('%d', $3)) with labels notitle\n";
+  s.close();
+  run_gnuplot(gp);
+}
+
+// Fig. 3.18: at each transition of initial configuration --sample, the map of the foot that lifts next.
+void plot_transition_maps(const PlotArgs& a) {
+  if (a.configs.empty()) throw std::runtime_error("--sample needs --configs");
+  const search::ConfigTable t = search::load_table(a.configs);
+  const search::GridDefinition& g = t.id.grid;
+  const search::GaitSequence gait = search::parse_gait(a.gait);
+  const search::StepVector step = parse_step(a.step);
+  search::Transitions tr;
+  if (a.sample >= static_cast<int64_t>(t.records.size()) ||
+      !search::transition_indices(static_cast<uint32_t>(a.sample), step, gait, g.n, &tr)) {
+    throw std::runtime_error("--sample " + std::to_string(a.sample) + ": its transitions leave the grid");
+  }
+  const std::string base = a.out_dir + "/transitions_" + std::to_string(a.sample);
+  std::ofstream s = open_out(base + ".gp");
+  s << "# Fig. 3.18: at each transition, the map of the foot that lifts next (foot 1 is fixed on the grid,\n"
+    << "# so for it the foot that just landed): 0 unreachable, 1 reachable, 2 reachable and the next foot can\n"
+    << "# lift (CoM in its SP). The square marks the configuration of the gait.\n"
+    << "set terminal pngcairo size 1100,1000\nset output '" << base << ".png'\nset multiplot layout 2,2\n"
+    << "set size ratio -1\nset cbrange [0:2]\nset palette defined (0 'red', 1 'gray', 2 'green')\nunset colorbox\n";
+  for (int k = 0; k < 4; ++k) {
+    const int lifts = tr.next_foot[k];
+    const int shown = lifts != 1 ? lifts : tr.prev_foot[k];
+    const search::GridCoords at = search::grid_coords(tr.index[k], g.n);
+    const std::string dat = base + "_" + std::to_string(k + 1) + ".dat";
+    std::ofstream d = open_out(dat);
+    for (int ix = 0; ix < g.n; ++ix) {
+      for (int iy = 0; iy < g.n; ++iy) {
+        search::GridCoords cc = at;
+        cc[2 * (shown - 2)] = ix;
+        cc[2 * (shown - 2) + 1] = iy;
+        const search::ConfigRecord& r = t.records[search::config_index(cc, g.n)];
+        const int state = !r.has(search::kFeasible) ? 0 : r.in_support(lifts) ? 2 : 1;
+        d << g.feet_xy_m(cc)[shown - 1].x << ' ' << g.feet_xy_m(cc)[shown - 1].y << ' ' << state << '\n';
+      }
+      d << '\n';
+    }
+    const auto here = g.feet_xy_m(at)[shown - 1];
+    s << "set title 'transition " << k + 1 << ": foot " << shown << " map, foot " << lifts << " lifts next'\n"
+      << "plot '" << dat << "' using 1:2:3 with image notitle, '-' with points pt 4 ps 3 lw 3 lc 'black' notitle\n"
+      << here.x << ' ' << here.y << "\ne\n";
+  }
+  s << "unset multiplot\n";
+  s.close();
+  run_gnuplot(base + ".gp");
+}
+
+// Figs. 3.19 / 3.20: stability margin and joint angles over one cycle of a `paths` trajectory.
+void plot_cycle(const PlotArgs& a) {
+  const std::string base = a.out_dir + "/cycle";
+  const std::string gp = base + ".gp";
+  std::ofstream s = open_out(gp);
+  s << "# Figs. 3.19 / 3.20: stability margin and joint angles over one cycle\n"
+    << "set datafile separator ','\nset key outside right\nset xlabel 't / T'\nset grid\n"
+    << "set terminal pngcairo size 1000,450\nset output '" << base << "_margin.png'\n"
+    << "set ylabel 'stability margin [m]'\n"
+    << "plot '" << a.trajectory_csv << "' using 1:12 with lines lw 2 title 'margin', "
+    << "'' using 1:($13 > 0 ? $12 : 1/0) with points pt 7 ps 0.4 lc 'red' title 'tipping', "
+    << "'' using 1:($3 * 0.005) with steps lc 'orange' title 'swing foot x 5 mm'\n"
+    << "set output '" << base << "_joints.png'\nset ylabel 'motor angle [rad]'\n"
+    << "plot for [j=1:6] '" << a.trajectory_csv << "' using 1:(column(3+j)) with lines lw 2 title sprintf('q%d', j)\n";
+  s.close();
+  run_gnuplot(gp);
+}
+
+}  // namespace
+
 // Writes gnuplot scripts with their data and runs them. Each script is standalone: rerun it with
 // `gnuplot <out-dir>/<name>.gp` after editing.
 int run_plot(const PlotArgs& a) {
   make_dir(a.out_dir);
   std::printf("figures:\n");
-  if (!a.samples_csv.empty()) {
-    std::ifstream in(a.samples_csv);
-    if (!in) throw std::runtime_error(a.samples_csv + ": cannot open");
-    std::string line;
-    std::getline(in, line);
-    // gait,walking_frame_type,mx,my,step_x_m,step_y_m,searchable,reachable,stable,feasible,best_margin_m,best_initial
-    std::map<std::pair<double, double>, std::pair<double, double>> cells;
-    while (std::getline(in, line)) {
-      std::vector<std::string> f;
-      std::stringstream ss(line);
-      for (std::string x; std::getline(ss, x, ',');) f.push_back(x);
-      if (f.size() < 10 || f[0] != a.gait) continue;
-      const double margin = f.size() > 10 && !f[10].empty() ? std::stod(f[10]) : 0.0;
-      cells[{std::stod(f[4]), std::stod(f[5])}] = {std::stod(f[9]), margin};
-    }
-    if (cells.empty()) throw std::runtime_error(a.samples_csv + ": no rows for gait " + a.gait);
-    const std::string dat = a.out_dir + "/samples_" + a.gait + ".dat";
-    std::ofstream d = open_out(dat);
-    double last_x = std::nan("");
-    for (const auto& [xy, v] : cells) {
-      if (!std::isnan(last_x) && xy.first != last_x) d << '\n';
-      last_x = xy.first;
-      d << xy.first << ' ' << xy.second << ' ' << v.first << ' ' << v.second << '\n';
-    }
-    d.close();
-    for (const auto& [name, col, label] :
-         {std::tuple<std::string, int, std::string>{"feasible", 3, "feasible initial configurations"},
-          std::tuple<std::string, int, std::string>{"best_margin", 4, "best transition-point margin [m]"}}) {
-      const std::string gp = a.out_dir + "/samples_" + a.gait + "_" + name + ".gp";
-      std::ofstream g = open_out(gp);
-      g << "# Figs. 3.15 / 3.17: " << label << " per step vector, gait " << a.gait << "\n"
-        << "set terminal pngcairo size 900,760\nset output '" << a.out_dir << "/samples_" << a.gait << "_" << name
-        << ".png'\nset title '" << label << ", gait [" << a.gait << "]'\nset xlabel 'a_x [m]'\nset ylabel 'a_y [m]'\n"
-        << "set size ratio -1\nset palette rgb 33,13,10\nset arrow from 0,0 to 0.12,0.12 nohead dt 2 lc 'green' front\n"
-        << "set arrow from 0,0 to 0.12,-0.12 nohead dt 2 lc 'green' front\n"
-        << "set arrow from 0,0 to -0.12,0.12 nohead dt 2 lc 'green' front\n"
-        << "set arrow from 0,0 to -0.12,-0.12 nohead dt 2 lc 'green' front\n"
-        << "plot '" << dat << "' using 1:2:" << col << " with image notitle\n";
-      g.close();
-      run_gnuplot(gp);
-    }
-  }
-  if (!a.configs.empty()) {
-    const search::ConfigTable t = search::load_table(a.configs);
-    const search::GridDefinition& g = t.id.grid;
-    const int c = g.n / 2;
-    const std::string dat = a.out_dir + "/feasibility_foot" + std::to_string(a.foot) + ".dat";
-    std::ofstream d = open_out(dat);
-    // Fig. 3.8 states: 0 unreachable (IK, limits or clearance), else 1 + the SP bit mask.
-    for (int ix = 0; ix < g.n; ++ix) {
-      for (int iy = 0; iy < g.n; ++iy) {
-        search::GridCoords cc{c, c, c, c, c, c};
-        cc[2 * (a.foot - 2)] = ix;
-        cc[2 * (a.foot - 2) + 1] = iy;
-        const search::ConfigRecord& r = t.records[search::config_index(cc, g.n)];
-        const auto feet = g.feet_xy_m(cc);
-        const int state = r.has(search::kFeasible) ? 1 + r.in_sp : 0;
-        d << feet[a.foot - 1].x << ' ' << feet[a.foot - 1].y << ' ' << state << '\n';
-      }
-      d << '\n';
-    }
-    d.close();
-    const std::string gp = a.out_dir + "/feasibility_foot" + std::to_string(a.foot) + ".gp";
-    std::ofstream s = open_out(gp);
-    s << "# Fig. 3.8: feasibility map of foot " << a.foot << ", the other feet at their grid centres\n"
-      << "set terminal pngcairo size 800,700\nset output '" << a.out_dir << "/feasibility_foot" << a.foot
-      << ".png'\nset title 'foot " << a.foot
-      << ": 0 = unreachable, else 1 + mask of support triangles containing the CoM'\n"
-      << "set xlabel 'x [m]'\nset ylabel 'y [m]'\nset size ratio -1\nset cbrange [0:16]\n"
-      << "set palette defined (0 'red', 1 'gray', 4 'yellow', 8 'cyan', 12 'blue', 16 'green')\n"
-      << "plot '" << dat << "' using 1:2:3 with image notitle, '' using 1:2:(sprintf('%d', $3)) with labels notitle\n";
-    s.close();
-    run_gnuplot(gp);
-  }
-  if (a.sample >= 0) {
-    if (a.configs.empty()) throw std::runtime_error("--sample needs --configs");
-    const search::ConfigTable t = search::load_table(a.configs);
-    const search::GridDefinition& g = t.id.grid;
-    const search::GaitSequence gait = search::parse_gait(a.gait);
-    const search::StepVector step = parse_step(a.step);
-    search::Transitions tr;
-    if (a.sample >= static_cast<int64_t>(t.records.size()) ||
-        !search::transition_indices(static_cast<uint32_t>(a.sample), step, gait, g.n, &tr)) {
-      throw std::runtime_error("--sample " + std::to_string(a.sample) + ": its transitions leave the grid");
-    }
-    const std::string base = a.out_dir + "/transitions_" + std::to_string(a.sample);
-    std::ofstream s = open_out(base + ".gp");
-    s << "# Fig. 3.18: at each transition, the map of the foot that lifts next (foot 1 is fixed on the grid,\n"
-      << "# so for it the foot that just landed): 0 unreachable, 1 reachable, 2 reachable and the next foot can\n"
-      << "# lift (CoM in its SP). The square marks the configuration of the gait.\n"
-      << "set terminal pngcairo size 1100,1000\nset output '" << base << ".png'\nset multiplot layout 2,2\n"
-      << "set size ratio -1\nset cbrange [0:2]\nset palette defined (0 'red', 1 'gray', 2 'green')\nunset colorbox\n";
-    for (int k = 0; k < 4; ++k) {
-      const int lifts = tr.next_foot[k];
-      const int shown = lifts != 1 ? lifts : tr.prev_foot[k];
-      const search::GridCoords at = search::grid_coords(tr.index[k], g.n);
-      const std::string dat = base + "_" + std::to_string(k + 1) + ".dat";
-      std::ofstream d = open_out(dat);
-      for (int ix = 0; ix < g.n; ++ix) {
-        for (int iy = 0; iy < g.n; ++iy) {
-          search::GridCoords cc = at;
-          cc[2 * (shown - 2)] = ix;
-          cc[2 * (shown - 2) + 1] = iy;
-          const search::ConfigRecord& r = t.records[search::config_index(cc, g.n)];
-          const int state = !r.has(search::kFeasible) ? 0 : r.in_support(lifts) ? 2 : 1;
-          d << g.feet_xy_m(cc)[shown - 1].x << ' ' << g.feet_xy_m(cc)[shown - 1].y << ' ' << state << '\n';
-        }
-        d << '\n';
-      }
-      const auto here = g.feet_xy_m(at)[shown - 1];
-      s << "set title 'transition " << k + 1 << ": foot " << shown << " map, foot " << lifts << " lifts next'\n"
-        << "plot '" << dat << "' using 1:2:3 with image notitle, '-' with points pt 4 ps 3 lw 3 lc 'black' notitle\n"
-        << here.x << ' ' << here.y << "\ne\n";
-    }
-    s << "unset multiplot\n";
-    s.close();
-    run_gnuplot(base + ".gp");
-  }
-  if (!a.trajectory_csv.empty()) {
-    const std::string base = a.out_dir + "/cycle";
-    const std::string gp = base + ".gp";
-    std::ofstream s = open_out(gp);
-    s << "# Figs. 3.19 / 3.20: stability margin and joint angles over one cycle\n"
-      << "set datafile separator ','\nset key outside right\nset xlabel 't / T'\nset grid\n"
-      << "set terminal pngcairo size 1000,450\nset output '" << base << "_margin.png'\n"
-      << "set ylabel 'stability margin [m]'\n"
-      << "plot '" << a.trajectory_csv << "' using 1:12 with lines lw 2 title 'margin', "
-      << "'' using 1:($13 > 0 ? $12 : 1/0) with points pt 7 ps 0.4 lc 'red' title 'tipping', "
-      << "'' using 1:($3 * 0.005) with steps lc 'orange' title 'swing foot x 5 mm'\n"
-      << "set output '" << base << "_joints.png'\nset ylabel 'motor angle [rad]'\n"
-      << "plot for [j=1:6] '" << a.trajectory_csv << "' using 1:(column(3+j)) with lines lw 2 title sprintf('q%d', j)\n";
-    s.close();
-    run_gnuplot(gp);
-  }
+  if (!a.samples_csv.empty()) plot_sample_maps(a);
+  if (!a.configs.empty()) plot_feasibility_map(a);
+  if (a.sample >= 0) plot_transition_maps(a);
+  if (!a.trajectory_csv.empty()) plot_cycle(a);
   return 0;
 }
 
