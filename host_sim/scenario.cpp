@@ -169,9 +169,10 @@ Summary run_scenario(Simulation& sim, const ScenarioConfig& sc) {
   return s;
 }
 
-Summary summarize(const Simulation& sim, const ScenarioConfig& sc) {
-  Summary out;
-  const std::vector<Sample>& v = sim.samples();
+namespace {
+
+// One line: what was run, on which contact model.
+std::string scenario_line(const Simulation& sim, const ScenarioConfig& sc) {
   std::ostringstream what;
   if (sc.gait.empty()) {
     what << "stand " << sc.stand_s << " s";
@@ -182,27 +183,12 @@ Summary summarize(const Simulation& sim, const ScenarioConfig& sc) {
   what << ", friction " << sim.config().mjcf.floor_friction
        << (sim.config().mjcf.cone == gait::mjcf::FrictionCone::kElliptic ? " (elliptic cone)" : " (pyramidal cone)")
        << ", timestep " << sim.robot().timestep_s() << " s";
-  out.scenario = what.str();
-  out.sim_s = sim.time_s();
-  out.wall_s = sim.wall_s();
-  out.cpu_s = sim.cpu_s();
-  out.timestep_s = sim.robot().timestep_s();
-  out.fault_reason = sim.core().safety().reason();
-  const firmware::Controller& ctl = sim.core().controller();
-  out.end_state = std::string(firmware::to_string(ctl.state())) + "/" + firmware::to_string(ctl.stage());
-  out.max_foot_space_error_m = std::numeric_limits<double>::quiet_NaN();
-  if (v.empty()) return out;
+  return what.str();
+}
 
-  const int g = sc.gait.empty() ? -1 : tables::find_gait(sim.tables(), sc.gait.c_str());
-  if (g >= 0) {
-    const tables::GaitTable& gt = *sim.tables().gaits[g];
-    out.commanded_step_m[0] = gt.step_m[0];
-    out.commanded_step_m[1] = gt.step_m[1];
-    out.commanded_rotation_rad = gt.rotation_rad;
-  }
-
-  // Cycle boundaries: the first sample of the periodic stage, then every cycle count increment
-  // (the last one is where the exit begins after the requested cycles).
+// Cycle boundaries: the first sample of the periodic stage, then every cycle count increment
+// (the last one is where the exit begins after the requested cycles).
+std::vector<std::size_t> cycle_bounds(const std::vector<Sample>& v) {
   std::vector<std::size_t> bounds;
   std::int64_t last_cycle = -1;
   for (std::size_t i = 0; i < v.size(); ++i) {
@@ -220,6 +206,12 @@ Summary summarize(const Simulation& sim, const ScenarioConfig& sc) {
       last_cycle = v[i].cycle;
     }
   }
+  return bounds;
+}
+
+// Per cycle, the feet's motion between consecutive boundaries in the heading the cycle starts with.
+std::vector<CycleFigures> cycle_figures(const std::vector<Sample>& v, const std::vector<std::size_t>& bounds) {
+  std::vector<CycleFigures> cycles;
   double heading_rad = v.front().yaw_rad;  // standing at home: base and stance aligned
   for (std::size_t k = 0; k + 1 < bounds.size(); ++k) {
     const Sample& a = v[bounds[k]];
@@ -232,66 +224,115 @@ Summary summarize(const Simulation& sim, const ScenarioConfig& sc) {
     c.dx_m = cs * wx + sn * wy;
     c.dy_m = -sn * wx + cs * wy;
     heading_rad += c.dyaw_rad;
-    out.cycles.push_back(c);
+    cycles.push_back(c);
   }
-  // Start to end of the whole run: both standing at the home pose, so the base's twist relative to
-  // the feet within a cycle (the stance's type-1 singular motion, +-10 deg) cancels out.
-  const Sample& first = v.front();
-  in_heading_frame(first, v.back(), &out.total_dx_m, &out.total_dy_m);
+  return cycles;
+}
+
+// Start to end of the whole run: both standing at the home pose, so the base's twist relative to
+// the feet within a cycle (the stance's type-1 singular motion, +-10 deg) cancels out.
+void add_run_displacement(const std::vector<Sample>& v, Summary* out) {
+  in_heading_frame(v.front(), v.back(), &out->total_dx_m, &out->total_dy_m);
   double yaw_sum = 0.0;  // unwrapped over the run (spins can exceed pi)
   for (std::size_t i = 1; i < v.size(); ++i) yaw_sum += wrap_pi(v[i].yaw_rad - v[i - 1].yaw_rad);
-  out.heading_change_rad = yaw_sum;
+  out->heading_change_rad = yaw_sum;
+}
 
-  const double foot_radius_m = sim.config().robot.rod.foot_radius_m;
+// Foot slip while down, sink and contact-point sliding over every sample; the feet at the end.
+void add_foot_figures(const std::vector<Sample>& v, double foot_radius_m, Summary* out) {
   std::array<bool, gait::kLegCount> was_down{};
   std::array<std::array<double, 2>, gait::kLegCount> touch_xy{};
-  double margin_sum = 0.0;
-  std::int64_t margin_n = 0;
-  out.min_margin_m = std::numeric_limits<double>::infinity();
-  bool tilted = false;
   for (const Sample& s : v) {
     for (int leg = 0; leg < gait::kLegCount; ++leg) {
       if (s.down[leg]) {
         if (!was_down[leg]) touch_xy[leg] = {s.foot_m[leg][0], s.foot_m[leg][1]};
         const double slip = std::hypot(s.foot_m[leg][0] - touch_xy[leg][0], s.foot_m[leg][1] - touch_xy[leg][1]);
-        out.max_foot_slip_m = std::max(out.max_foot_slip_m, slip);
+        out->max_foot_slip_m = std::max(out->max_foot_slip_m, slip);
       }
       was_down[leg] = s.down[leg];
-      out.max_sink_m = std::max(out.max_sink_m, foot_radius_m - s.foot_m[leg][2]);
+      out->max_sink_m = std::max(out->max_sink_m, foot_radius_m - s.foot_m[leg][2]);
     }
-    out.max_tilt_rad = std::max(out.max_tilt_rad, s.tilt_rad);
-    const bool now_tilted = s.tilt_rad > sim.config().fall_tilt_rad;
-    if (now_tilted && !tilted) ++out.falls;
+  }
+  for (int leg = 0; leg < gait::kLegCount; ++leg) out->max_foot_slid_m = std::max(out->max_foot_slid_m, v.back().foot_slid_m[leg]);
+  out->ended_all_feet_down = v.back().feet_down == gait::kLegCount;
+  for (int leg = 0; leg < gait::kLegCount; ++leg) {
+    out->end_feet_touching += v.back().contact[leg] ? 1 : 0;
+    out->end_max_hover_m = std::max(out->end_max_hover_m, v.back().foot_m[leg][2] - foot_radius_m);
+  }
+}
+
+// Base tilt and falls over every sample; the support margin over the samples with live outputs.
+void add_stability_figures(const std::vector<Sample>& v, double fall_tilt_rad, Summary* out) {
+  double margin_sum = 0.0;
+  std::int64_t margin_n = 0;
+  out->min_margin_m = std::numeric_limits<double>::infinity();
+  bool tilted = false;
+  for (const Sample& s : v) {
+    out->max_tilt_rad = std::max(out->max_tilt_rad, s.tilt_rad);
+    const bool now_tilted = s.tilt_rad > fall_tilt_rad;
+    if (now_tilted && !tilted) ++out->falls;
     tilted = now_tilted;
     if (!s.outputs_live) continue;
     if (s.feet_down >= 3) {
-      out.min_margin_m = std::min(out.min_margin_m, s.margin_m);
+      out->min_margin_m = std::min(out->min_margin_m, s.margin_m);
       margin_sum += s.margin_m;
       ++margin_n;
     } else {
-      ++out.samples_under_3_feet;
+      ++out->samples_under_3_feet;
     }
+  }
+  if (margin_n == 0) out->min_margin_m = std::numeric_limits<double>::quiet_NaN();
+  out->avg_margin_m = margin_n ? margin_sum / static_cast<double>(margin_n) : std::numeric_limits<double>::quiet_NaN();
+}
+
+// Over the samples with live outputs: joint tracking of the servos that are not limp, and the
+// foot-space error while walking.
+void add_tracking_figures(const std::vector<Sample>& v, Summary* out) {
+  for (const Sample& s : v) {
+    if (!s.outputs_live) continue;
     for (int k = 0; k < gait::kServoCount; ++k) {
       if (s.limp[k]) continue;
       const double e = std::abs(s.cmd_rad[k] - s.actual_rad[k]);
-      if (e > out.max_tracking_error_rad) {
-        out.max_tracking_error_rad = e;
-        out.max_tracking_servo = k + 1;
+      if (e > out->max_tracking_error_rad) {
+        out->max_tracking_error_rad = e;
+        out->max_tracking_servo = k + 1;
       }
     }
     if (s.stage == firmware::Stage::cycle && s.state != firmware::State::standing) {
-      if (std::isnan(out.max_foot_space_error_m)) out.max_foot_space_error_m = 0.0;
-      out.max_foot_space_error_m = std::max(out.max_foot_space_error_m, s.foot_space_error_m);
+      if (std::isnan(out->max_foot_space_error_m)) out->max_foot_space_error_m = 0.0;
+      out->max_foot_space_error_m = std::max(out->max_foot_space_error_m, s.foot_space_error_m);
     }
   }
-  if (margin_n == 0) out.min_margin_m = std::numeric_limits<double>::quiet_NaN();
-  out.avg_margin_m = margin_n ? margin_sum / static_cast<double>(margin_n) : std::numeric_limits<double>::quiet_NaN();
-  for (int leg = 0; leg < gait::kLegCount; ++leg) out.max_foot_slid_m = std::max(out.max_foot_slid_m, v.back().foot_slid_m[leg]);
-  out.ended_all_feet_down = v.back().feet_down == gait::kLegCount;
-  for (int leg = 0; leg < gait::kLegCount; ++leg) {
-    out.end_feet_touching += v.back().contact[leg] ? 1 : 0;
-    out.end_max_hover_m = std::max(out.end_max_hover_m, v.back().foot_m[leg][2] - foot_radius_m);
+}
+
+}  // namespace
+
+Summary summarize(const Simulation& sim, const ScenarioConfig& sc) {
+  Summary out;
+  const std::vector<Sample>& v = sim.samples();
+  out.scenario = scenario_line(sim, sc);
+  out.sim_s = sim.time_s();
+  out.wall_s = sim.wall_s();
+  out.cpu_s = sim.cpu_s();
+  out.timestep_s = sim.robot().timestep_s();
+  out.fault_reason = sim.core().safety().reason();
+  const firmware::Controller& ctl = sim.core().controller();
+  out.end_state = std::string(firmware::to_string(ctl.state())) + "/" + firmware::to_string(ctl.stage());
+  out.max_foot_space_error_m = std::numeric_limits<double>::quiet_NaN();
+  if (v.empty()) return out;
+
+  const int g = sc.gait.empty() ? -1 : tables::find_gait(sim.tables(), sc.gait.c_str());
+  if (g >= 0) {
+    const tables::GaitTable& gt = *sim.tables().gaits[g];
+    out.commanded_step_m[0] = gt.step_m[0];
+    out.commanded_step_m[1] = gt.step_m[1];
+    out.commanded_rotation_rad = gt.rotation_rad;
   }
+  out.cycles = cycle_figures(v, cycle_bounds(v));
+  add_run_displacement(v, &out);
+  add_foot_figures(v, sim.config().robot.rod.foot_radius_m, &out);
+  add_stability_figures(v, sim.config().fall_tilt_rad, &out);
+  add_tracking_figures(v, &out);
   return out;
 }
 
