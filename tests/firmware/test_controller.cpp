@@ -18,13 +18,13 @@ namespace {
 
 constexpr double kDt = 0.02;
 
-struct Bench {
+struct ControllerHarness {
   test::WaveFixture f;
   firmware::ControllerConfig cfg;
   Controller c;
   char err[firmware::kErrorChars] = {};
-  Bench() : c(f.set, cfg) {}
-  explicit Bench(const firmware::ControllerConfig& config) : cfg(config), c(f.set, cfg) {}
+  ControllerHarness() : c(f.set, cfg) {}
+  explicit ControllerHarness(const firmware::ControllerConfig& config) : cfg(config), c(f.set, cfg) {}
   bool ok(const Command& cmd) { return c.apply(cmd, err, sizeof err); }
   // Steps until pred() or max ticks; returns ticks used, asserting the slew limit throughout.
   template <typename P>
@@ -80,7 +80,7 @@ static void starts_off_and_stand_ramps_to_the_stand_pose_within_the_slew_limit(v
   firmware::ControllerConfig cfg;
   cfg.has_initial_pose = true;
   for (int j = 0; j < 6; ++j) cfg.initial_pose.angle_rad[j] = 0.4 - 0.15 * j;  // far from stand
-  Bench b(cfg);
+  ControllerHarness b(cfg);
   assert_true(b.c.state() == State::off);
   assert_false(b.c.outputs_enabled());
   assert_true(b.ok(Command::simple(CommandKind::stand)));
@@ -93,7 +93,7 @@ static void starts_off_and_stand_ramps_to_the_stand_pose_within_the_slew_limit(v
 }
 
 static void walking_plays_entry_then_the_table_at_the_requested_period(void**) {
-  Bench b;
+  ControllerHarness b;
   b.to_standing();
   assert_true(b.ok(Command::walk("wave", 4.0)));
   assert_true(b.c.state() == State::walking);
@@ -116,7 +116,7 @@ static void walking_plays_entry_then_the_table_at_the_requested_period(void**) {
 }
 
 static void a_walk_of_n_cycles_exits_and_ends_standing_exactly(void**) {
-  Bench b;
+  ControllerHarness b;
   b.to_standing();
   assert_true(b.ok(Command::walk("wave", 2.0, 2)));
   std::int64_t max_cycle = 0;
@@ -140,7 +140,7 @@ static void a_walk_of_n_cycles_exits_and_ends_standing_exactly(void**) {
 static void stop_always_ends_on_a_transition_point_that_has_an_exit(void**) {
   // Fuzz the moment of the stop over two cycles in uneven steps.
   for (int wait = 0; wait < 200; wait += 7) {
-    Bench b;
+    ControllerHarness b;
     b.to_cycle("wave", 2.0);
     for (int i = 0; i < wait; ++i) b.c.step(kDt);
     const double phase_at_stop = b.c.phase();
@@ -165,7 +165,7 @@ static void stop_always_ends_on_a_transition_point_that_has_an_exit(void**) {
 // Largest tick-to-tick change of the commanded rate at the entry->cycle and cycle->exit joins
 // for one cycle of the wave walked with tick dt.
 static double worst_join_rate_change(double dt) {
-  Bench b;
+  ControllerHarness b;
   b.to_standing();
   assert_true(b.ok(Command::walk("wave", 2.0, 1)));
   double prev_rate[6] = {0, 0, 0, 0, 0, 0};
@@ -196,7 +196,7 @@ static void entry_and_exit_join_the_cycle_without_a_velocity_jump(void**) {
 }
 
 static void stop_during_entry_finishes_it_then_exits(void**) {
-  Bench b;
+  ControllerHarness b;
   b.to_standing();
   assert_true(b.ok(Command::walk("wave")));
   b.run_until([&] { return b.c.stage() == Stage::entry; }, 10);
@@ -209,7 +209,7 @@ static void stop_during_entry_finishes_it_then_exits(void**) {
 }
 
 static void walking_another_gait_switches_through_the_stand_pose(void**) {
-  Bench b;
+  ControllerHarness b;
   b.to_cycle("wave", 2.0);
   for (int i = 0; i < 30; ++i) b.c.step(kDt);  // phase 0.3
   assert_true(b.ok(Command::walk("wave_slow", 8.0, 1)));
@@ -223,7 +223,7 @@ static void walking_another_gait_switches_through_the_stand_pose(void**) {
   assert_string_equal(b.c.pending_gait_name(), "");
   assert_true(b.c.period_s() == 8.0);
   // A stop before the switch happens cancels it.
-  Bench c;
+  ControllerHarness c;
   c.to_cycle("wave", 2.0);
   assert_true(c.ok(Command::walk("wave_slow")));
   assert_true(c.ok(Command::simple(CommandKind::stop)));
@@ -233,7 +233,7 @@ static void walking_another_gait_switches_through_the_stand_pose(void**) {
 }
 
 static void rejected_commands_name_the_problem_and_change_nothing(void**) {
-  Bench b;
+  ControllerHarness b;
   struct Case {
     Command cmd;
     const char* expect;
@@ -286,7 +286,7 @@ static void rejected_commands_name_the_problem_and_change_nothing(void**) {
 static void a_period_the_slew_limit_cannot_follow_is_refused(void**) {
   firmware::ControllerConfig cfg;
   cfg.max_slew_rad_per_s = 1.0;  // the wave needs 0.2 * 2 pi / 1 s = 1.26 rad/s at 1 s
-  Bench b(cfg);
+  ControllerHarness b(cfg);
   b.to_standing();
   assert_false(b.ok(Command::walk("wave", 1.0)));
   assert_non_null(std::strstr(b.err, "above max_slew_rad_per_s 1 (use a longer period)"));
@@ -294,7 +294,7 @@ static void a_period_the_slew_limit_cannot_follow_is_refused(void**) {
 }
 
 static void set_period_eases_the_phase_rate_without_a_jump(void**) {
-  Bench b;
+  ControllerHarness b;
   b.to_cycle("wave", 2.0);
   for (int i = 0; i < 10; ++i) b.c.step(kDt);
   assert_true(b.ok(Command::set_period(10.0)));
@@ -321,7 +321,7 @@ static void set_period_eases_the_phase_rate_without_a_jump(void**) {
 }
 
 static void jog_moves_one_servo_at_jog_speed_and_stand_returns(void**) {
-  Bench b;
+  ControllerHarness b;
   b.to_standing();
   assert_true(b.ok(Command::jog(2, 0.3)));
   assert_true(b.c.state() == State::jog);
@@ -338,7 +338,7 @@ static void jog_moves_one_servo_at_jog_speed_and_stand_returns(void**) {
 }
 
 static void fault_is_latched_until_reset_or_off(void**) {
-  Bench b;
+  ControllerHarness b;
   b.to_cycle();
   b.c.fault();
   assert_true(b.c.state() == State::fault);
@@ -356,7 +356,7 @@ static void fault_is_latched_until_reset_or_off(void**) {
 }
 
 static void parking_runs_on_past_transition_points_without_an_exit(void**) {
-  Bench b2;
+  ControllerHarness b2;
   b2.to_cycle("wave", 2.0);
   for (int i = 0; i < 10; ++i) b2.c.step(kDt);  // phase 0.1: 0.25 is nearer but has no exit
   b2.c.begin_park();
@@ -367,7 +367,7 @@ static void parking_runs_on_past_transition_points_without_an_exit(void**) {
   for (int i = 0; i < 20; ++i) b2.c.step(kDt);
   assert_true(b2.pose_is(b2.f.keyframes[12]));  // holds there
   // wave_slow has an exit at transition point 0 only: from phase 0.1 it parks a cycle later.
-  Bench b4;
+  ControllerHarness b4;
   b4.to_cycle("wave_slow", 4.0);
   for (int i = 0; i < 20; ++i) b4.c.step(kDt);  // phase 0.1
   b4.c.begin_park();
@@ -378,7 +378,7 @@ static void parking_runs_on_past_transition_points_without_an_exit(void**) {
   assert_true(b4.pose_is(b4.f.keyframes[0]));
   // ... unless that is beyond the park budget: then the nearest transition point (feet down,
   // no route out) rather than being powered off mid-step. 0.9 cycle of 4 s = 3.6 s > 2 s.
-  Bench b5;
+  ControllerHarness b5;
   b5.to_cycle("wave_slow", 4.0);
   for (int i = 0; i < 20; ++i) b5.c.step(kDt);
   b5.c.begin_park(2.0);
@@ -386,7 +386,7 @@ static void parking_runs_on_past_transition_points_without_an_exit(void**) {
   assert_true(std::fabs(b5.c.phase() - 0.25) < 1e-12);
   assert_true(b5.pose_is(b5.f.keyframes[6]));
   // Standing parks at once.
-  Bench b3;
+  ControllerHarness b3;
   b3.to_standing();
   b3.c.begin_park();
   assert_true(b3.c.parked());
@@ -415,7 +415,7 @@ struct StageLog {
 static void a_switch_runs_to_a_transition_point_with_an_exit_plays_it_then_the_new_entry(void**) {
   // wave_slow (gait 1) exits only from transition point 0: a switch at phase 0.1 runs on past
   // 0.25, 0.5 and 0.75 to phase 0 of the next cycle, plays exit 0, stands, then enters wave.
-  Bench b;
+  ControllerHarness b;
   b.to_cycle("wave_slow", 4.0);
   for (int i = 0; i < 20; ++i) b.c.step(kDt);
   assert_true(std::fabs(b.c.phase() - 0.1) < 1e-9);
@@ -459,7 +459,7 @@ static void a_switch_runs_to_a_transition_point_with_an_exit_plays_it_then_the_n
 
 static void stop_and_the_end_of_cycles_skip_transition_points_without_an_exit(void**) {
   for (int wait = 10; wait < 200; wait += 37) {
-    Bench b;
+    ControllerHarness b;
     b.to_cycle("wave_slow", 4.0);
     for (int i = 0; i < wait; ++i) b.c.step(kDt);
     assert_true(b.ok(Command::simple(CommandKind::stop)));
@@ -482,7 +482,7 @@ static void stop_and_the_end_of_cycles_skip_transition_points_without_an_exit(vo
 }
 
 static void relax_limps_one_servo_and_hold_drives_it_again_where_it_was(void**) {
-  Bench b;
+  ControllerHarness b;
   b.to_standing();
   assert_true(b.ok(Command::jog(2, 0.2)));
   b.run_until([&] { return b.c.angle_rad()[1] == 0.2; }, 200);
@@ -516,7 +516,7 @@ static void relax_limps_one_servo_and_hold_drives_it_again_where_it_was(void**) 
   firmware::ControllerConfig cfg;
   cfg.has_initial_pose = true;
   for (int j = 0; j < 6; ++j) cfg.initial_pose.angle_rad[j] = 0.3;
-  Bench r(cfg);
+  ControllerHarness r(cfg);
   assert_true(r.ok(Command::simple(CommandKind::stand)));
   assert_false(r.ok(Command::relax(1)));
   assert_string_equal(r.err, "relax: not allowed in state standing while ramping (only standing still or jogging)");

@@ -7,14 +7,14 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "tests/firmware/core_bench.h"
+#include "tests/firmware/core_harness.h"
 #include "tests/support/cmocka_cpp.h"  // last: its fail() macro clashes with member names
 
 using namespace crawl6;
 using firmware::Command;
 using firmware::CommandKind;
 using firmware::State;
-using test::CoreBench;
+using test::CoreHarness;
 
 static void expect_contains_text(const char* text, const char* part) {
   if (std::strstr(text, part) == nullptr) fail_msg("\"%s\" does not contain \"%s\"", text, part);
@@ -27,7 +27,7 @@ static void expect_contains_text(const char* text, const char* part) {
 
 
 static void commands_go_through_the_mailbox_and_get_one_reply_each(void**) {
-  CoreBench b;
+  CoreHarness b;
   std::uint32_t seq = 0;
   char err[firmware::kErrorChars] = "";
   // Static errors come back at once and queue nothing.
@@ -55,7 +55,7 @@ static void commands_go_through_the_mailbox_and_get_one_reply_each(void**) {
 }
 
 static void status_snapshot_reports_state_gait_phase_and_counts(void**) {
-  CoreBench b;
+  CoreHarness b;
   b.walk_a_while(80);
   const firmware::StatusSnapshot s = b.status();
   assert_true(s.state == State::walking);
@@ -76,7 +76,7 @@ static void status_snapshot_reports_state_gait_phase_and_counts(void**) {
 }
 
 static void transient_nacks_within_the_budget_do_not_shut_down(void**) {
-  CoreBench b;
+  CoreHarness b;
   b.walk_a_while(20);
   const int budget = firmware::SafetyConfig{}.i2c_retry_budget;  // crawl6d.toml's default
   b.rig.bus.fail_next(budget, hal::Status::nack);
@@ -86,7 +86,7 @@ static void transient_nacks_within_the_budget_do_not_shut_down(void**) {
 }
 
 static void nacks_past_the_retry_budget_take_the_shutdown_path(void**) {
-  CoreBench b;
+  CoreHarness b;
   b.walk_a_while(20);
   assert_true(b.power.active());
   const int budget = firmware::SafetyConfig{}.i2c_retry_budget;
@@ -115,7 +115,7 @@ static void nacks_past_the_retry_budget_take_the_shutdown_path(void**) {
 }
 
 static void a_dead_bus_is_recorded_in_the_reason(void**) {
-  CoreBench b;
+  CoreHarness b;
   b.walk_a_while(20);
   b.rig.bus.fail_always(hal::Status::io_error);
   b.run(4);
@@ -124,7 +124,7 @@ static void a_dead_bus_is_recorded_in_the_reason(void**) {
 }
 
 static void estop_shuts_down_and_blocks_reset_while_held(void**) {
-  CoreBench b;
+  CoreHarness b;
   b.walk_a_while(30);
   b.estop.set(true);
   b.run(1);
@@ -141,7 +141,7 @@ static void estop_shuts_down_and_blocks_reset_while_held(void**) {
 }
 
 static void an_unreadable_estop_counts_as_pressed_past_its_budget(void**) {
-  CoreBench b;
+  CoreHarness b;
   b.walk_a_while(10);
   b.estop.fail_next(2);
   b.run(3);
@@ -153,7 +153,7 @@ static void an_unreadable_estop_counts_as_pressed_past_its_budget(void**) {
 }
 
 static void a_streak_of_missed_deadlines_takes_the_shutdown_path(void**) {
-  CoreBench b;
+  CoreHarness b;
   b.walk_a_while(10);
   const int limit = firmware::SafetyConfig{}.missed_deadline_limit;  // crawl6d.toml's default
   b.extra_compute_ns = 25'000'000;  // every tick longer than the 20 ms period
@@ -167,7 +167,7 @@ static void a_streak_of_missed_deadlines_takes_the_shutdown_path(void**) {
 }
 
 static void sigterm_parks_at_a_transition_point_then_shuts_down(void**) {
-  CoreBench b;
+  CoreHarness b;
   b.walk_a_while(60);  // entry (50 ticks) then 10 ticks into the cycle: phase 0.1
   b.core.request_terminate();
   const std::int64_t ran = b.run(500);
@@ -189,7 +189,7 @@ static void sigterm_parks_at_a_transition_point_then_shuts_down(void**) {
 static void sigterm_gives_up_after_its_timeout(void**) {
   firmware::CoreConfig c;
   c.safety.terminate_timeout_s = 0.1;
-  CoreBench b(c);
+  CoreHarness b(c);
   assert_true(b.call(Command::simple(CommandKind::stand)).ok);
   b.run(3);
   assert_true(b.call(Command::walk("wave_slow", 40.0)).ok);
@@ -202,7 +202,7 @@ static void sigterm_gives_up_after_its_timeout(void**) {
 }
 
 static void sigterm_while_standing_turns_the_outputs_off_at_once(void**) {
-  CoreBench b;
+  CoreHarness b;
   assert_true(b.call(Command::simple(CommandKind::stand)).ok);
   b.run(5);
   b.core.request_terminate();
@@ -216,7 +216,7 @@ static void sigterm_while_standing_turns_the_outputs_off_at_once(void**) {
 // Lockstep determinism: the same commands on the manual clock give the same register
 // history, bit for bit (style guide: simulation must be deterministic).
 static std::uint64_t run_scenario_hash() {
-  CoreBench b;
+  CoreHarness b;
   std::uint64_t h = 1469598103934665603ull;  // FNV-1a over every tick's channel counts
   auto mix = [&] {
     for (unsigned ch = 0; ch < 16; ++ch) {
@@ -238,7 +238,7 @@ static void the_same_inputs_give_the_same_outputs_bit_for_bit(void**) {
 }
 
 static void power_and_led_follow_the_outputs(void**) {
-  CoreBench b;
+  CoreHarness b;
   b.run(2);
   assert_false(b.power.active());
   assert_false(b.led.active());
@@ -263,7 +263,7 @@ static void power_and_led_follow_the_outputs(void**) {
 }
 
 // Pulse (counts) of every servo channel on the chip, -1 when full off.
-static std::array<int, 6> chip_counts(const CoreBench& b) {
+static std::array<int, 6> chip_counts(const CoreHarness& b) {
   std::array<int, 6> c{};
   for (int i = 0; i < 6; ++i) {
     const unsigned ch = b.rig.cal[i].channel;
@@ -273,7 +273,7 @@ static std::array<int, 6> chip_counts(const CoreBench& b) {
 }
 
 static void relax_turns_exactly_that_channel_full_off_and_hold_drives_it_again(void**) {
-  CoreBench b;
+  CoreHarness b;
   assert_true(b.call(Command::simple(CommandKind::stand)).ok);
   b.run(5);
   const std::array<int, 6> standing = chip_counts(b);
@@ -302,10 +302,10 @@ static void relax_turns_exactly_that_channel_full_off_and_hold_drives_it_again(v
 // CalibrationSet-like copy of the rig's calibrations, for editing.
 struct Cal {
   firmware::ServoCalibration s[6];
-  explicit Cal(const CoreBench& b) { std::copy(b.rig.cal, b.rig.cal + 6, s); }
+  explicit Cal(const CoreHarness& b) { std::copy(b.rig.cal, b.rig.cal + 6, s); }
 };
 
-static firmware::Reply post_cal(CoreBench& b, const Cal& c) {
+static firmware::Reply post_cal(CoreHarness& b, const Cal& c) {
   std::uint32_t seq = 0;
   firmware::Reply r;
   if (!b.core.post_calibration(c.s, &seq, r.message, sizeof r.message)) return r;
@@ -316,7 +316,7 @@ static firmware::Reply post_cal(CoreBench& b, const Cal& c) {
 }
 
 static void a_new_zero_while_jogging_keeps_every_pulse(void**) {
-  CoreBench b;
+  CoreHarness b;
   assert_true(b.call(Command::simple(CommandKind::stand)).ok);
   assert_true(b.call(Command::jog(3, 0.1)).ok);
   b.run(30);
@@ -334,7 +334,7 @@ static void a_new_zero_while_jogging_keeps_every_pulse(void**) {
 }
 
 static void a_new_calibration_while_standing_ramps_within_the_new_limits(void**) {
-  CoreBench b;
+  CoreHarness b;
   assert_true(b.call(Command::simple(CommandKind::stand)).ok);
   b.run(20);
   const std::array<int, 6> before = chip_counts(b);
@@ -373,7 +373,7 @@ static void a_new_calibration_while_standing_ramps_within_the_new_limits(void**)
 }
 
 static void calibrations_that_would_move_a_servo_at_once_are_refused_and_change_nothing(void**) {
-  CoreBench b;
+  CoreHarness b;
   assert_true(b.call(Command::simple(CommandKind::stand)).ok);
   b.run(20);
   const std::array<int, 6> before = chip_counts(b);
@@ -413,7 +413,7 @@ static void calibrations_that_would_move_a_servo_at_once_are_refused_and_change_
 }
 
 static void with_the_outputs_off_a_channel_change_applies_and_stand_uses_it(void**) {
-  CoreBench b;
+  CoreHarness b;
   Cal c(b);
   c.s[1].channel = 12;
   assert_true(post_cal(b, c).ok);
@@ -430,7 +430,7 @@ static void with_the_outputs_off_a_channel_change_applies_and_stand_uses_it(void
 // last pulses. Status must say so (outputs_live) until an all-off is read back, and the core
 // must keep retrying it every tick once the bus is back.
 static void an_all_off_lost_in_a_bus_outage_is_retried_until_the_chip_reads_back_dark(void**) {
-  CoreBench b;
+  CoreHarness b;
   b.walk_a_while(20);
   b.rig.bus.fail_next(40, hal::Status::io_error);  // budget + 1 bursts, the all-offs, then more
   b.run(1);
@@ -456,7 +456,7 @@ static void an_all_off_lost_in_a_bus_outage_is_retried_until_the_chip_reads_back
 
 // Every tick's step of each servo, in counts, while the loop is stalled once for `stall_ns`.
 static int largest_step_counts_across_a_stall(std::int64_t stall_ns) {
-  CoreBench b;
+  CoreHarness b;
   b.walk_a_while(80);
   std::uint16_t before[6];
   for (int i = 0; i < 6; ++i) before[i] = b.rig.chip.off_count(b.rig.cal[i].channel);
@@ -487,7 +487,7 @@ static void a_loop_stall_moves_no_servo_further_than_one_tick_allows(void**) {
 
 // Stalls with good ticks between them reset the streak; the window still counts them.
 static void repeated_stalls_trip_the_overrun_window(void**) {
-  CoreBench b;
+  CoreHarness b;
   b.walk_a_while(20);
   const firmware::SafetyConfig defaults;
   for (int k = 0; k <= defaults.overrun_window_limit && b.core.controller().state() != State::fault; ++k) {
@@ -506,7 +506,7 @@ static void repeated_stalls_trip_the_overrun_window(void**) {
 
 // A person must be able to switch the outputs off at any moment: also while SIGTERM parks.
 static void off_is_taken_while_parking_after_sigterm(void**) {
-  CoreBench b;
+  CoreHarness b;
   b.walk_a_while(60);
   b.core.request_terminate();
   b.run(2);
@@ -523,7 +523,7 @@ static void off_is_taken_while_parking_after_sigterm(void**) {
 
 // Relative jogs resolve against the jog target, not the slewing command: quick repeats add up.
 static void quick_relative_jogs_add_up_against_the_target(void**) {
-  CoreBench b;
+  CoreHarness b;
   assert_true(b.call(Command::simple(CommandKind::stand)).ok);
   b.run(100);
   const double start = b.core.controller().angle_rad()[2];

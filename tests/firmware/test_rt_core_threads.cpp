@@ -4,12 +4,12 @@
 #include <chrono>
 #include <thread>
 
-#include "tests/firmware/core_bench.h"
+#include "tests/firmware/core_harness.h"
 
 using namespace crawl6;
 
 static void status_can_be_read_from_another_thread(void**) {
-  test::CoreBench b;
+  test::CoreHarness b;
   assert_true(b.call(firmware::Command::simple(firmware::CommandKind::stand)).ok);
   const std::int64_t final_tick = 2000;  // call() ran tick 0, run(2000) runs 1..2000
   std::int64_t last_tick = -1;
@@ -31,7 +31,7 @@ static void status_can_be_read_from_another_thread(void**) {
 }
 
 static void commands_can_be_posted_from_another_thread(void**) {
-  test::CoreBench b;
+  test::CoreHarness b;
   std::atomic<bool> go{true};
   int ok_replies = 0, replies = 0;
   std::thread control([&] {

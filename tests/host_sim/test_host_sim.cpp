@@ -35,14 +35,14 @@ test::StepInPlaceFixture& fixture() {
 
 // --- servo model against the chip fake, driven through the real driver -------------------------
 
-struct ServoBench {
+struct ServoHarness {
   hal::sim::ManualClock clock{1'000'000'000};
   hal::sim::SimI2cBus bus;
   hal::sim::Pca9685Fake chip{hal::pca9685::kNominalOscillatorHz, &clock};
   hal::pca9685::Driver driver{bus, clock, hal::pca9685::Config{}};
   host_sim::RobotModel model{robot(), gait::mjcf::MjcfOptions{}};
   host_sim::ServoModelConfig cfg;
-  ServoBench() {
+  ServoHarness() {
     bus.attach(hal::pca9685::kDefaultAddress, &chip);
     assert_int_equal(static_cast<int>(driver.init()), static_cast<int>(hal::Status::ok));
     const firmware::CalibrationSet cal = firmware::default_calibration();
@@ -62,7 +62,7 @@ struct ServoBench {
 
 void servo_ignores_pulses_within_its_deadband_and_follows_larger_ones(void**) {
   host_sim::MujocoErrorScope errors;
-  ServoBench b;
+  ServoHarness b;
   host_sim::ServoModel servos(b.cfg, b.model);
   b.send(0, 1500.0);
   servos.update(b.chip);
@@ -82,7 +82,7 @@ void servo_ignores_pulses_within_its_deadband_and_follows_larger_ones(void**) {
 
 void servo_response_approaches_a_new_setpoint_as_a_first_order_lag(void**) {
   host_sim::MujocoErrorScope errors;
-  ServoBench b;
+  ServoHarness b;
   b.cfg.response_time_s = 0.02;
   host_sim::ServoModel servos(b.cfg, b.model);
   const int a = b.model.index().actuator[0];
@@ -100,7 +100,7 @@ void servo_response_approaches_a_new_setpoint_as_a_first_order_lag(void**) {
   std::printf("after one time constant: %.4f of the step\n", done);
   assert_true(std::abs(done - (1.0 - std::pow(1.0 - 1e-4 / 0.02, 200))) < 1e-9);
   // Without a response time the ctrl is the setpoint at once.
-  ServoBench c;
+  ServoHarness c;
   c.cfg.response_time_s = 0.0;
   host_sim::ServoModel instant(c.cfg, c.model);
   c.send(0, 1600.0);
@@ -110,7 +110,7 @@ void servo_response_approaches_a_new_setpoint_as_a_first_order_lag(void**) {
 
 void servo_side_offset_and_scale_shift_the_setpoint(void**) {
   host_sim::MujocoErrorScope errors;
-  ServoBench b;
+  ServoHarness b;
   b.cfg.servos[2].offset_rad = 2.0 * kDeg;
   b.cfg.servos[2].scale = 1.1;
   host_sim::ServoModel servos(b.cfg, b.model);
@@ -122,7 +122,7 @@ void servo_side_offset_and_scale_shift_the_setpoint(void**) {
 
 void no_pulses_make_the_servo_limp_and_pulses_restore_its_gain(void**) {
   host_sim::MujocoErrorScope errors;
-  ServoBench b;
+  ServoHarness b;
   host_sim::ServoModel servos(b.cfg, b.model);
   const mjModel* m = b.model.model();
   const int a = b.model.index().actuator[4];
@@ -147,7 +147,7 @@ void no_pulses_make_the_servo_limp_and_pulses_restore_its_gain(void**) {
 void pulse_jitter_is_reproducible_from_its_seed(void**) {
   host_sim::MujocoErrorScope errors;
   auto run = [](std::uint64_t seed) {
-    ServoBench b;
+    ServoHarness b;
     b.cfg.pulse_noise_us = 8.0;  // ~0.7 deg: sometimes beyond the deadband
     b.cfg.seed = seed;
     host_sim::ServoModel servos(b.cfg, b.model);

@@ -17,7 +17,7 @@
 #include "hal/sim/pca9685_fake.h"
 #include "hal/sim/sim_i2c_bus.h"
 #include "tests/support/cmocka_cpp.h"
-#include "tests/tools/direct_bench.h"
+#include "tests/tools/direct_harness.h"
 #include "tests/tools/fake_daemon.h"
 #include "tools/ctl/ctl_direct.h"
 #include "units/units.h"
@@ -26,7 +26,7 @@ using crawl6::ctl::CtlEnv;
 using crawl6::ctl::DirectExecutor;
 using crawl6::ctl::DirectOptions;
 using crawl6::ctl::run_ctl;
-using crawl6::test::DirectBench;
+using crawl6::test::DirectHarness;
 using crawl6::test::FakeDaemon;
 using crawl6::test::TempDir;
 namespace sim = crawl6::hal::sim;
@@ -44,7 +44,7 @@ void assert_near(double a, double b, double tol) {
 }  // namespace
 
 static void set_outputs_the_calibrated_pulse_on_the_servos_channel(void**) {
-  DirectBench b;
+  DirectHarness b;
   const auto r = b.ctl({"set", "3", "10"});
   if (r.rc != 0) fail_msg("rc %d: %s", r.rc, r.err.c_str());
   assert_false(b.chip.sleeping());
@@ -56,7 +56,7 @@ static void set_outputs_the_calibrated_pulse_on_the_servos_channel(void**) {
 }
 
 static void a_later_invocation_keeps_the_other_servos_and_jogs_from_the_chip_state(void**) {
-  DirectBench b;
+  DirectHarness b;
   assert_int_equal(b.ctl({"set", "1", "5"}).rc, 0);
   assert_int_equal(b.ctl({"set", "3", "10"}).rc, 0);
   const double servo1_us = b.chip.pulse_us(0);
@@ -71,7 +71,7 @@ static void a_later_invocation_keeps_the_other_servos_and_jogs_from_the_chip_sta
 }
 
 static void jog_in_microseconds_moves_the_pulse_by_that_much(void**) {
-  DirectBench b;
+  DirectHarness b;
   assert_int_equal(b.ctl({"set", "4", "0"}).rc, 0);
   const double before = b.chip.pulse_us(3);
   const auto r = b.ctl({"jog", "4", "--us", "20"});
@@ -81,14 +81,14 @@ static void jog_in_microseconds_moves_the_pulse_by_that_much(void**) {
 }
 
 static void jog_of_a_limp_servo_is_refused_with_what_to_do(void**) {
-  DirectBench b;
+  DirectHarness b;
   const auto r = b.ctl({"jog", "1", "1"});
   assert_int_equal(r.rc, 1);
   assert_string_equal(r.err.c_str(), "crawl6ctl: jog: servo 1 is limp (full off); give it a pulse first: set 1 0\n");
 }
 
 static void jog_beyond_the_joint_limit_is_refused_and_changes_nothing(void**) {
-  DirectBench b;
+  DirectHarness b;
   assert_int_equal(b.ctl({"set", "2", "28"}).rc, 0);
   const double before = b.chip.pulse_us(1);
   const auto r = b.ctl({"jog", "2", "5"});
@@ -99,7 +99,7 @@ static void jog_beyond_the_joint_limit_is_refused_and_changes_nothing(void**) {
 }
 
 static void calib_zero_saves_the_present_pulse_to_the_file_at_once(void**) {
-  DirectBench b;
+  DirectHarness b;
   assert_int_equal(b.ctl({"set", "2", "5"}).rc, 0);
   const double pulse = b.chip.pulse_us(1);
   const auto r = b.ctl({"calib", "zero", "2"});
@@ -118,7 +118,7 @@ static void calib_zero_saves_the_present_pulse_to_the_file_at_once(void**) {
 }
 
 static void off_drives_every_output_full_off(void**) {
-  DirectBench b;
+  DirectHarness b;
   assert_int_equal(b.ctl({"set", "1", "0"}).rc, 0);
   assert_int_equal(b.ctl({"set", "6", "-10"}).rc, 0);
   const auto r = b.ctl({"off"});
@@ -129,7 +129,7 @@ static void off_drives_every_output_full_off(void**) {
 }
 
 static void gait_commands_need_the_daemon(void**) {
-  DirectBench b;
+  DirectHarness b;
   for (const std::vector<std::string>& args :
        {std::vector<std::string>{"walk", "crawl_forward"}, {"stop"}, {"stand"}, {"gaits"}, {"period", "20"}, {"hold", "2"}}) {
     const auto r = b.ctl(args);
@@ -139,7 +139,7 @@ static void gait_commands_need_the_daemon(void**) {
 }
 
 static void relax_turns_one_channel_full_off_and_leaves_the_others(void**) {
-  DirectBench b;
+  DirectHarness b;
   assert_int_equal(b.ctl({"set", "1", "5"}).rc, 0);
   assert_int_equal(b.ctl({"set", "2", "-5"}).rc, 0);
   const std::uint16_t before1 = b.chip.off_count(0);
@@ -153,7 +153,7 @@ static void relax_turns_one_channel_full_off_and_leaves_the_others(void**) {
 }
 
 static void chip_not_left_by_us_starts_all_off_at_our_prescale(void**) {
-  DirectBench b;  // power-on state: asleep, prescale 30
+  DirectHarness b;  // power-on state: asleep, prescale 30
   const auto r = b.ctl({"status"});
   assert_int_equal(r.rc, 0);
   assert_int_equal(b.chip.prescale(), 121);  // 25 MHz / (4096 * 50 Hz) - 1
@@ -162,7 +162,7 @@ static void chip_not_left_by_us_starts_all_off_at_our_prescale(void**) {
 }
 
 static void silent_bus_is_a_hardware_error_exit_4(void**) {
-  DirectBench b;
+  DirectHarness b;
   b.bus.fail_always();
   const auto r = b.ctl({"status"});
   assert_int_equal(r.rc, 4);
@@ -171,7 +171,7 @@ static void silent_bus_is_a_hardware_error_exit_4(void**) {
 }
 
 static void invalid_calibration_file_is_refused_naming_it(void**) {
-  DirectBench b;
+  DirectHarness b;
   std::ofstream(b.calibration) << "[[servo]]\nservo = 1\n";
   const auto r = b.ctl({"status"});
   assert_int_equal(r.rc, 4);

@@ -4,14 +4,14 @@
 #include <string>
 #include <vector>
 
-#include "tests/tools/direct_bench.h"
+#include "tests/tools/direct_harness.h"
 #include "tests/tools/doc_commands.h"
 #include "tests/tools/fake_robot.h"
 // CMocka last: its fail() macro would clash with Driver::fail in the HAL headers.
 #include "tests/support/cmocka_cpp.h"
 
 using crawl6::ctl::CtlEnv;
-using crawl6::test::DirectBench;
+using crawl6::test::DirectHarness;
 using crawl6::test::RobotFixture;
 
 using crawl6::test::documented_commands;
@@ -23,7 +23,7 @@ static void every_documented_command_runs_and_exits_0(void**) {
   // Guards against the extraction silently finding nothing after an edit of the guide.
   assert_true(cmds.size() >= 20);
   RobotFixture daemon;
-  DirectBench board;
+  DirectHarness board;
   board.env.dwell = [](double) {};
   CtlEnv daemon_env;
   daemon_env.dwell = [](double) {};
@@ -32,7 +32,7 @@ static void every_documented_command_runs_and_exits_0(void**) {
     std::ostringstream out, err;
     int rc;
     if (has_word(args, "--direct")) {
-      std::vector<std::string> a(args.begin() + 1, args.end());  // DirectBench adds --direct itself
+      std::vector<std::string> a(args.begin() + 1, args.end());  // DirectHarness adds --direct itself
       const auto r = board.ctl(a);
       rc = r.rc;
       err << r.err;

@@ -1,4 +1,4 @@
-// Test bench around RtCore: wave fixture, PCA9685 rig, sim e-stop/power/LED lines, a Loop on the
+// Test harness around RtCore: wave fixture, PCA9685 rig, sim e-stop/power/LED lines, a Loop on the
 // manual clock, and helpers to post a command and collect its reply.
 //
 // Includes CMocka (for its asserts) last: include this header after every other project header.
@@ -14,7 +14,7 @@
 
 namespace crawl6::test {
 
-struct CoreBench {
+struct CoreHarness {
   WaveFixture f;
   CoreRig rig;
   hal::sim::SimGpioInput estop;
@@ -26,8 +26,8 @@ struct CoreBench {
   std::int64_t extra_compute_ns = 0;  // simulated slow ticks
 
   struct Body final : firmware::LoopBody {
-    CoreBench& b;
-    explicit Body(CoreBench& bench) : b(bench) {}
+    CoreHarness& b;
+    explicit Body(CoreHarness& harness) : b(harness) {}
     bool tick(const firmware::TickInfo& info) override {
       const bool go = b.core.tick(info);
       b.rig.clock.advance_ns(b.extra_compute_ns);
@@ -35,7 +35,7 @@ struct CoreBench {
     }
   } body{*this};
 
-  explicit CoreBench(firmware::CoreConfig c = {})
+  explicit CoreHarness(firmware::CoreConfig c = {})
       : cfg(c), core(f.set, rig.cal, rig.driver, cfg, firmware::SafetyLines{&estop, &power, &led}),
         loop(rig.clock, firmware::LoopConfig{50.0}) {}
 

@@ -29,7 +29,7 @@ using crawl6::ctl::run_ctl;
 
 // One robot's worth of simulated hardware; each run_ctl is a separate "invocation" that opens
 // the chip afresh, as separate crawl6ctl processes would.
-struct DirectBench {
+struct DirectHarness {
   TempDir dir;
   sim::ManualClock clock;
   sim::SimI2cBus bus;
@@ -37,7 +37,7 @@ struct DirectBench {
   std::string calibration = dir.file("calibration.toml");
   CtlEnv env;
 
-  DirectBench() {
+  DirectHarness() {
     bus.attach(0x40, &chip);
     env.open_direct = [this](const DirectOptions& o) {
       return std::make_unique<DirectExecutor>(bus, clock, crawl6::ctl::load_direct_setup(o));
