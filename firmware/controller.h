@@ -116,7 +116,7 @@ class Controller {
   double period_target_s() const { return period_target_s_; }
 
  private:
-  const tables::GaitTable& g() const { return *tables_.gaits[gait_]; }
+  const tables::GaitTable& gait_table() const { return *tables_.gaits[gait_]; }
   // apply() by command; each checks its state first and changes nothing when it refuses.
   bool apply_off(const CoreCommand& c, char* err, std::size_t n);
   bool apply_stand(char* err, std::size_t n);
@@ -130,7 +130,7 @@ class Controller {
   bool resolve_jog(const CoreCommand& c, double* angle_rad, char* err, std::size_t n) const;
   // Joint speed gait `gait` needs at `period_s` (its cycle and its sequences, scaled).
   double slew_needed_rad_per_s(int gait, double period_s) const;
-  double seq_scale() const { return period_s_ / g().default_period_s; }
+  double seq_scale() const { return period_s_ / gait_table().default_period_s; }
   // Progress (cycles since the start transition point) of transition point k in cycle c.
   double transition_progress(std::int64_t c, std::size_t k) const;
   // First transition-point progress >= progress_ that has an exit (need_exit) or any.

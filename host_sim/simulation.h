@@ -26,6 +26,7 @@
 #include "host_sim/mujoco_model.h"
 #include "host_sim/servo_model.h"
 #include "tables/gait_table.h"
+#include "units/units.h"
 
 namespace crawl6::host_sim {
 
@@ -45,7 +46,7 @@ struct SimulationConfig {
   // while outputs are live): no power -> servos limp. false: servos always powered, so after a bus
   // fault the chip's last pulses keep them holding (a pHAT without a power switch).
   bool servo_power_switch = true;
-  double fall_tilt_rad = 30.0 * 3.14159265358979323846 / 180.0;  // base tilt counted as a fall
+  double fall_tilt_rad = units::rad_from_deg(30.0);  // base tilt counted as a fall
   double contact_force_n = 0.1;  // a foot with more floor normal force than this touches
   // A foot is DOWN (support polygon, feet_down) when it touches or its sphere is within this of the
   // floor. The servos' 0.5 deg deadband and the 0.44 deg PWM count at 50 Hz leave a resting stance
@@ -89,17 +90,12 @@ struct Sample {
   std::array<bool, gait::kServoCount> limp{};
   // Closest-edge stability margin of the CoM floor projection for the feet that are down: their
   // support triangle with three (gait/statics.h, thesis Fig. 3.1), the convex hull of all four
-  // with four (support_margin_m); negative outside; NaN with fewer than three.
+  // with four (gait::support_margin_m); negative outside; NaN with fewer than three.
   double margin_m = 0.0;
   // Thesis Fig. 5.3: max over the six foot pairs of | |fi - fj| simulated - |fi - fj| by the
   // forward kinematics of the commanded angles |.
   double foot_space_error_m = 0.0;
 };
-
-// Signed closest-edge margin of p for the convex hull of `count` (3 or 4) floor points: inside, the
-// distance to the nearest hull edge; outside, minus the distance to the hull. Collinear points
-// (no area) count as outside.
-double support_margin_m(const Eigen::Vector2d& p, const Eigen::Vector2d* points, int count);
 
 class Simulation {
  public:

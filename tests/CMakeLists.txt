@@ -30,5 +30,9 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/host_sim/CMakeLists.txt)
   add_subdirectory(host_sim)
 endif()
+# crawl6-gait's progress line (tools/gait).
+if(TARGET crawl6_gait_progress)
+  add_subdirectory(tools/gait)
+endif()
 # The gait table generator and the tables it wrote (tools/tablegen, tables/generated).
 add_subdirectory(tools/tablegen)

@@ -10,7 +10,7 @@
 #include <cstring>
 #include <vector>
 
-#include "tests/firmware/core_bench.h"
+#include "tests/firmware/core_harness.h"
 #include "tests/support/cmocka_cpp.h"  // last: its fail() macro clashes with member names
 
 using namespace crawl6;
@@ -18,7 +18,7 @@ using firmware::CoreCommand;
 using firmware::CommandKind;
 using firmware::State;
 using firmware::CoreStatus;
-using test::CoreBench;
+using test::CoreHarness;
 
 namespace {
 
@@ -54,7 +54,7 @@ void violation(const char* fmt, ...) {
 // never to leave); a channel no servo uses is full off.
 class CheckedChip final : public hal::sim::I2cDevice {
  public:
-  explicit CheckedChip(CoreBench& b) : b_(b) {}
+  explicit CheckedChip(CoreHarness& b) : b_(b) {}
   void on_write(std::uint8_t reg, const std::uint8_t* data, std::size_t len) override {
     b_.rig.chip.on_write(reg, data, len);
     ++writes_;
@@ -92,7 +92,7 @@ class CheckedChip final : public hal::sim::I2cDevice {
   }
 
  private:
-  CoreBench& b_;
+  CoreHarness& b_;
   unsigned writes_ = 0;
 };
 
@@ -117,7 +117,7 @@ State state_of(Mode m) {
 // One scenario: a fresh core on a checked chip, ticked one at a time with every check after
 // each tick.
 struct Scenario {
-  CoreBench b;
+  CoreHarness b;
   CheckedChip chip{b};
   char name[96];
   long prev_pulse[firmware::kServos] = {};  // chip pulse per servo after the previous tick (0 = off)
@@ -138,7 +138,7 @@ struct Scenario {
     const firmware::OutputStage& out = b.core.output();
     const double us_per_count = out.period_us() / hal::pca9685::kCountsPerPeriod;
     const double dead_rad = b.cfg.deadband.deadband_rad + b.cfg.deadband.margin_rad;
-    const double period_s = 1.0 / 50.0;  // CoreBench's loop rate
+    const double period_s = 1.0 / 50.0;  // CoreHarness's loop rate
     for (std::size_t i = 0; i < firmware::kServos; ++i) {
       const double counts_per_rad = out.calibration(i).us_per_rad / us_per_count;
       const double slew_counts = b.cfg.controller.max_slew_rad_per_s * period_s * counts_per_rad;

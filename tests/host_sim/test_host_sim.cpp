@@ -7,7 +7,6 @@
 #include <string>
 
 #include "firmware/calibration_store.h"
-#include "gait/statics.h"
 #include "host_sim/output.h"
 #include "host_sim/scenario.h"
 #include "host_sim/simulation.h"
@@ -33,14 +32,14 @@ test::StepInPlaceFixture& fixture() {
 
 // --- servo model against the chip fake, driven through the real driver -------------------------
 
-struct ServoBench {
+struct ServoHarness {
   hal::sim::ManualClock clock{1'000'000'000};
   hal::sim::SimI2cBus bus;
   hal::sim::Pca9685Fake chip{hal::pca9685::kNominalOscillatorHz, &clock};
   hal::pca9685::Driver driver{bus, clock, hal::pca9685::Config{}};
   host_sim::RobotModel model{robot(), gait::mjcf::MjcfOptions{}};
   host_sim::ServoModelConfig cfg;
-  ServoBench() {
+  ServoHarness() {
     bus.attach(hal::pca9685::kDefaultAddress, &chip);
     assert_int_equal(static_cast<int>(driver.init()), static_cast<int>(hal::Status::ok));
     const firmware::CalibrationSet cal = firmware::default_calibration();
@@ -60,7 +59,7 @@ struct ServoBench {
 
 void servo_ignores_pulses_within_its_deadband_and_follows_larger_ones(void**) {
   host_sim::MujocoErrorScope errors;
-  ServoBench b;
+  ServoHarness b;
   host_sim::ServoModel servos(b.cfg, b.model);
   b.send(0, 1500.0);
   servos.update(b.chip);
@@ -80,7 +79,7 @@ void servo_ignores_pulses_within_its_deadband_and_follows_larger_ones(void**) {
 
 void servo_response_approaches_a_new_setpoint_as_a_first_order_lag(void**) {
   host_sim::MujocoErrorScope errors;
-  ServoBench b;
+  ServoHarness b;
   b.cfg.response_time_s = 0.02;
   host_sim::ServoModel servos(b.cfg, b.model);
   const int a = b.model.index().actuator[0];
@@ -98,7 +97,7 @@ void servo_response_approaches_a_new_setpoint_as_a_first_order_lag(void**) {
   std::printf("after one time constant: %.4f of the step\n", done);
   assert_near(done, 1.0 - std::pow(1.0 - 1e-4 / 0.02, 200), 1e-9);
   // Without a response time the ctrl is the setpoint at once.
-  ServoBench c;
+  ServoHarness c;
   c.cfg.response_time_s = 0.0;
   host_sim::ServoModel instant(c.cfg, c.model);
   c.send(0, 1600.0);
@@ -108,7 +107,7 @@ void servo_response_approaches_a_new_setpoint_as_a_first_order_lag(void**) {
 
 void servo_side_offset_and_scale_shift_the_setpoint(void**) {
   host_sim::MujocoErrorScope errors;
-  ServoBench b;
+  ServoHarness b;
   b.cfg.servos[2].offset_rad = 2.0 * kDeg;
   b.cfg.servos[2].scale = 1.1;
   host_sim::ServoModel servos(b.cfg, b.model);
@@ -120,7 +119,7 @@ void servo_side_offset_and_scale_shift_the_setpoint(void**) {
 
 void no_pulses_make_the_servo_limp_and_pulses_restore_its_gain(void**) {
   host_sim::MujocoErrorScope errors;
-  ServoBench b;
+  ServoHarness b;
   host_sim::ServoModel servos(b.cfg, b.model);
   const mjModel* m = b.model.model();
   const int a = b.model.index().actuator[4];
@@ -145,7 +144,7 @@ void no_pulses_make_the_servo_limp_and_pulses_restore_its_gain(void**) {
 void pulse_jitter_is_reproducible_from_its_seed(void**) {
   host_sim::MujocoErrorScope errors;
   auto run = [](std::uint64_t seed) {
-    ServoBench b;
+    ServoHarness b;
     b.cfg.pulse_noise_us = 8.0;  // ~0.7 deg: sometimes beyond the deadband
     b.cfg.seed = seed;
     host_sim::ServoModel servos(b.cfg, b.model);
@@ -230,25 +229,6 @@ void default_gait_is_the_forward_crawl(void**) {
   assert_string_equal(host_sim::default_gait_name(set).c_str(), "crawl_backward");
   set.gait_count = 1;
   assert_string_equal(host_sim::default_gait_name(set).c_str(), "");
-}
-
-void support_margin_is_the_hull_edge_distance_and_matches_the_statics_triangles(void**) {
-  const Eigen::Vector2d square[4] = {{0.11, 0.11}, {-0.11, 0.11}, {-0.11, -0.11}, {0.11, -0.11}};
-  assert_near(host_sim::support_margin_m({0, 0}, square, 4), 0.11, 1e-12);
-  assert_near(host_sim::support_margin_m({0.10, 0.0}, square, 4), 0.01, 1e-12);
-  assert_near(host_sim::support_margin_m({0.13, 0.0}, square, 4), -0.02, 1e-12);
-  // Three feet: the same closest-edge margin as gait/statics.h, inside and outside, any order.
-  const std::array<Eigen::Vector2d, 3> tri{Eigen::Vector2d(0.11, 0.11), Eigen::Vector2d(-0.11, -0.11),
-                                           Eigen::Vector2d(0.11, -0.11)};
-  const Eigen::Vector2d tri_rev[3] = {tri[2], tri[1], tri[0]};
-  for (const Eigen::Vector2d& p : {Eigen::Vector2d(0.05, -0.02), Eigen::Vector2d(-0.03, 0.04), Eigen::Vector2d(0, 0)}) {
-    const double want = gait::closest_edge_margin_m(p, tri);
-    assert_near(host_sim::support_margin_m(p, tri.data(), 3), want, 1e-12);
-    assert_near(host_sim::support_margin_m(p, tri_rev, 3), want, 1e-12);
-  }
-  // Collinear feet support nothing.
-  const Eigen::Vector2d line[3] = {{0, 0}, {0.1, 0}, {0.2, 0}};
-  assert_true(host_sim::support_margin_m({0.1, 0}, line, 3) <= 0);
 }
 
 // --- hardware in the loop ---------------------------------------------------------------------
@@ -501,7 +481,6 @@ int main() {
       cmocka_unit_test(friction_option_reaches_every_foot_contact),
       cmocka_unit_test(timestep_that_does_not_divide_the_tick_is_rejected_by_name),
       cmocka_unit_test(default_gait_is_the_forward_crawl),
-      cmocka_unit_test(support_margin_is_the_hull_edge_distance_and_matches_the_statics_triangles),
       cmocka_unit_test(standing_holds_with_all_feet_down_and_no_drift),
       cmocka_unit_test(physics_step_hook_sees_every_step_before_it_runs),
       cmocka_unit_test(step_fixture_cycle_lifts_each_foot_stays_upright_and_ends_standing_on_four_feet),
