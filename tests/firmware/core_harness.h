@@ -10,7 +10,7 @@
 #include "hal/sim/sim_gpio.h"
 #include "tests/firmware/core_fixture.h"
 #include "tests/firmware/core_rig.h"
-#include "tests/support/cmocka_cpp.h"
+#include "tests/support/test_helpers.h"
 
 namespace crawl6::test {
 

@@ -138,7 +138,7 @@ inline std::string config_file(const TempDir& d, const std::string& extra = "", 
     const std::size_t at = text.find(key) + key.size();
     text.replace(at, 16, hash);
   }
-  const std::string path = d.path + "/crawl6d.toml";
+  const std::string path = d.path() + "/crawl6d.toml";
   std::ofstream(path) << text << extra;
   return path;
 }
@@ -154,11 +154,11 @@ inline std::string config_with(const TempDir& d, const std::string& from, const 
   return path;
 }
 
-// A daemon on the sim HAL with its calibration file at d.path/calibration.toml (absent at start).
+// A daemon on the sim HAL with its calibration file at d.path()/calibration.toml (absent at start).
 inline pid_t start_sim_daemon(const TempDir& d, const std::string& sock) {
-  const pid_t pid = spawn({"--config", config_file(d), "--calibration", d.path + "/calibration.toml", "--hal", "sim",
+  const pid_t pid = spawn({"--config", config_file(d), "--calibration", d.path() + "/calibration.toml", "--hal", "sim",
                            "--socket", sock, "--no-realtime"},
-                          d.path + "/log");
+                          d.path() + "/log");
   assert_true(wait_for_file(sock, 5000));
   return pid;
 }

@@ -14,7 +14,7 @@
 #include <string>
 
 #include "firmware/config.h"
-#include "tests/support/cmocka_cpp.h"
+#include "tests/support/test_helpers.h"  // last: CMocka's fail() macro
 #include "tests/support/source_tree.h"
 
 namespace io_test {
@@ -22,19 +22,7 @@ namespace io_test {
 using crawl6::test::slurp;
 using crawl6::test::source_dir;
 
-// A fresh directory under /tmp, removed with everything in it.
-struct TempDir {
-  std::string path;
-  TempDir() {
-    char tmpl[] = "/tmp/crawl6-io-XXXXXX";
-    const char* p = mkdtemp(tmpl);
-    if (!p) fail_msg("mkdtemp failed");
-    path = p;
-  }
-  ~TempDir() { (void)!std::system(("rm -rf '" + path + "'").c_str()); }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-};
+using crawl6::test::TempDir;  // tests/support/test_helpers.h
 
 // The ConfigError text of parse(text), or "" when it parses.
 template <typename Parse>

@@ -164,12 +164,12 @@ void shipped_calibration_is_the_default_and_inside_the_robot_joint_limits(void**
 
 void save_replaces_the_file_and_leaves_no_temp(void**) {
   TempDir d;
-  const std::string path = d.path + "/calibration.toml";
+  const std::string path = d.path() + "/calibration.toml";
   spit(path, "old");
   std::string why;
   assert_true(save_calibration(path, awkward_set(), &why));
   assert_true(same(load_calibration(path), awkward_set()));
-  assert_true(no_temp_left(d.path, "calibration.toml"));
+  assert_true(no_temp_left(d.path(), "calibration.toml"));
 }
 
 // A pid that no process has now: a child that exited and was reaped.
@@ -186,16 +186,16 @@ bool exists(const std::string& path) { return access(path.c_str(), F_OK) == 0; }
 // it, but not the temp file of a process that is still running (its save may be under way).
 void temp_files_of_dead_savers_are_removed(void**) {
   TempDir d;
-  const std::string path = d.path + "/calibration.toml";
-  const std::string dead = d.path + "/.calibration.toml.tmp-" + std::to_string(dead_pid());
-  const std::string live = d.path + "/.calibration.toml.tmp-" + std::to_string(getppid());
-  const std::string other = d.path + "/.calibration.toml.tmp-x1";
+  const std::string path = d.path() + "/calibration.toml";
+  const std::string dead = d.path() + "/.calibration.toml.tmp-" + std::to_string(dead_pid());
+  const std::string live = d.path() + "/.calibration.toml.tmp-" + std::to_string(getppid());
+  const std::string other = d.path() + "/.calibration.toml.tmp-x1";
   for (const std::string& f : {dead, live, other}) spit(f, "partial");
   std::string why;
   assert_true(save_calibration(path, awkward_set(), &why));
   assert_false(exists(dead));
   assert_true(exists(live) && exists(other));
-  assert_true(no_temp_left(d.path, "calibration.toml"));
+  assert_true(no_temp_left(d.path(), "calibration.toml"));
 
   spit(dead, "partial");
   const std::vector<std::string> removed = remove_stale_temp_files(path, &why);
@@ -207,7 +207,7 @@ void temp_files_of_dead_savers_are_removed(void**) {
 // A FIFO as the calibration file would block crawl6d's start-up, /dev/zero would never end.
 void the_calibration_file_must_be_a_regular_file(void**) {
   TempDir d;
-  const std::string fifo = d.path + "/calibration.toml";
+  const std::string fifo = d.path() + "/calibration.toml";
   assert_int_equal(mkfifo(fifo.c_str(), 0600), 0);
   for (const std::string& f : {fifo, std::string("/dev/zero")}) {
     try {
@@ -223,7 +223,7 @@ void the_calibration_file_must_be_a_regular_file(void**) {
 // Every failure: false, a reason naming the step, the old file byte for byte, no temp file.
 void check_failed_save(const char* expect_in_why, const CalibrationSet& set = awkward_set()) {
   TempDir d;
-  const std::string path = d.path + "/calibration.toml";
+  const std::string path = d.path() + "/calibration.toml";
   const std::string old = format_calibration(default_calibration());
   spit(path, old);
   std::string why;
@@ -238,7 +238,7 @@ void check_failed_save(const char* expect_in_why, const CalibrationSet& set = aw
     fail();
   }
   assert_string_equal(slurp(path).c_str(), old.c_str());
-  assert_true(no_temp_left(d.path, "calibration.toml"));
+  assert_true(no_temp_left(d.path(), "calibration.toml"));
 }
 
 void failed_write_keeps_the_old_file(void**) {
@@ -264,9 +264,9 @@ void invalid_set_is_never_written(void**) {
   check_failed_save("refusing to save invalid calibration", bad);
   TempDir d;
   std::string why;
-  assert_false(save_calibration(d.path + "/c.toml", bad, &why));
-  assert_int_equal(access((d.path + "/c.toml").c_str(), F_OK), -1);
-  assert_true(no_temp_left(d.path, "c.toml"));
+  assert_false(save_calibration(d.path() + "/c.toml", bad, &why));
+  assert_int_equal(access((d.path() + "/c.toml").c_str(), F_OK), -1);
+  assert_true(no_temp_left(d.path(), "c.toml"));
 }
 
 void save_into_a_missing_directory_says_which(void**) {
@@ -277,7 +277,7 @@ void save_into_a_missing_directory_says_which(void**) {
 
 void directory_fsync_failure_is_reported_after_the_rename(void**) {
   TempDir d;
-  const std::string path = d.path + "/calibration.toml";
+  const std::string path = d.path() + "/calibration.toml";
   std::string why;
   g_fsync_calls = 0;
   g_fail_fsync_call = 1;  // the file fsync passes, the directory fsync fails

@@ -150,7 +150,7 @@ void unreadable_file_is_named(void**) {
 // at most kMaxFileBytes, and the error names the file.
 void only_regular_files_of_bounded_size_are_read(void**) {
   io_test::TempDir d;
-  const std::string fifo = d.path + "/crawl6d.toml";
+  const std::string fifo = d.path() + "/crawl6d.toml";
   assert_int_equal(mkfifo(fifo.c_str(), 0600), 0);
   const auto error_loading = [](const std::string& path) {
     try {
@@ -162,8 +162,8 @@ void only_regular_files_of_bounded_size_are_read(void**) {
   };
   assert_string_equal(error_loading(fifo).c_str(), (fifo + ": is a FIFO, not a regular file").c_str());
   assert_string_equal(error_loading("/dev/zero").c_str(), "/dev/zero: is a character device, not a regular file");
-  assert_string_equal(error_loading(d.path).c_str(), (d.path + ": is a directory, not a regular file").c_str());
-  const std::string big = d.path + "/big.toml";
+  assert_string_equal(error_loading(d.path()).c_str(), (d.path() + ": is a directory, not a regular file").c_str());
+  const std::string big = d.path() + "/big.toml";
   std::ofstream(big) << kRobot << std::string(1 << 20, '#');
   assert_string_equal(error_loading(big).c_str(),
                       (big + ": is larger than 1048576 bytes, the limit for a config or calibration file").c_str());

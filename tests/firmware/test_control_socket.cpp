@@ -99,7 +99,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 ControlSocketOptions options(const TempDir& d) {
   ControlSocketOptions o;
-  o.path = d.path + "/control.sock";
+  o.path = d.path() + "/control.sock";
   o.group = "";
   return o;
 }
@@ -308,9 +308,9 @@ void bad_paths_are_named(void**) {
                       ("control socket " + o.path + ": exists and is not a socket (remove it or pick another path)").c_str());
   assert_string_equal(io_test::slurp(o.path).c_str(), "not a socket");  // left alone
 
-  o.path = d.path + "/missing/control.sock";
+  o.path = d.path() + "/missing/control.sock";
   assert_string_equal(start_error(o).c_str(),
-                      ("control socket " + o.path + ": directory " + d.path +
+                      ("control socket " + o.path + ": directory " + d.path() +
                        "/missing does not exist (systemd creates it with RuntimeDirectory=crawl6)").c_str());
   o.path = "/" + std::string(120, 'p');
   assert_string_equal(start_error(o).c_str(), ("control socket path \"" + o.path + "\" is 121 bytes, allowed 1..106").c_str());
@@ -323,7 +323,7 @@ void bad_paths_are_named(void**) {
 // the case is made by dropping to nobody in a child; group "root" is one nobody is not in.
 void a_group_the_user_may_not_chown_to_is_a_setup_error(void**) {
   TempDir d;
-  ::chmod(d.path.c_str(), 0777);
+  ::chmod(d.path().c_str(), 0777);
   const pid_t pid = ::fork();
   if (pid == 0) {
     if (::getuid() == 0 && (::setgid(65534) != 0 || ::setuid(65534) != 0)) _exit(3);

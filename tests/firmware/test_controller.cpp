@@ -5,7 +5,7 @@
 
 #include "firmware/controller.h"
 #include "tests/firmware/core_fixture.h"
-#include "tests/support/cmocka_cpp.h"  // last: its fail() macro clashes with member names
+#include "tests/support/test_helpers.h"  // last: its fail() macro clashes with member names
 
 using namespace crawl6;
 using firmware::CoreCommand;
@@ -35,7 +35,7 @@ struct ControllerHarness {
       std::memcpy(before, c.angle_rad(), sizeof before);
       c.step(kDt);
       for (int j = 0; j < 6; ++j) {
-        assert_true(std::fabs(c.angle_rad()[j] - before[j]) <= cfg.max_slew_rad_per_s * kDt + 1e-12);
+        assert_near(c.angle_rad()[j], before[j], cfg.max_slew_rad_per_s * kDt + 1e-12);
       }
     }
     return pred() ? max_ticks : -1;
@@ -104,12 +104,12 @@ static void walking_plays_entry_then_the_table_at_the_requested_period(void**) {
   for (int i = 1; i <= 150; ++i) {
     b.c.step(kDt);
     const double phase = i * kDt / 4.0;
-    assert_true(std::fabs(b.c.phase() - tables::wrap_phase(phase)) < 1e-9);
+    assert_near(b.c.phase(), tables::wrap_phase(phase), 1e-9);
     for (int j = 0; j < 6; ++j) {
       // The table interpolant, within its accuracy of the exact curve (24 keyframes).
-      assert_true(std::fabs(b.c.angle_rad()[j] - test::wave_angle_rad(j, phase)) < 1e-3);
+      assert_near(b.c.angle_rad()[j], test::wave_angle_rad(j, phase), 1e-3);
       const double rate = test::wave_rate_per_cycle(j, phase) / 4.0;
-      assert_true(std::fabs(b.c.rate_rad_s()[j] - rate) < 0.02);
+      assert_near(b.c.rate_rad_s()[j], rate, 0.02);
     }
   }
   assert_int_equal(b.c.cycle(), 0);
@@ -168,7 +168,7 @@ static void stop_always_ends_on_a_transition_point_that_has_an_exit(void**) {
     if (!(at0 || at2)) fail_msg("wait %d: exit began at phase %g", wait, ph);
     // ... and it is the next one with an exit: 0 and 0.5 only (1 and 3 have none).
     const double expect = phase_at_stop <= 0.5 + 1e-12 && phase_at_stop > 1e-12 ? 0.5 : 0.0;
-    assert_true(std::fabs(ph - expect) < 1e-12);
+    assert_near(ph, expect, 1e-12);
     b.run_until([&] { return b.c.state() == State::standing; }, 500);
     assert_true(b.pose_is(b.f.set.stand, 0.0));
   }
@@ -327,7 +327,7 @@ static void set_period_eases_the_phase_rate_without_a_jump(void**) {
     prev_phase = b.c.phase();
   }
   assert_true(b.c.period_s() == 10.0);  // arrived (snapped within 1e-4)
-  assert_true(std::fabs(prev_step - kDt / 10.0) < 1e-12);
+  assert_near(prev_step, kDt / 10.0, 1e-12);
   // A stepped period would change the rate by up to 0.63 - 0.126 = 0.5 rad/s in one tick.
   assert_true(worst_rate_change < 0.06);
 }
@@ -339,7 +339,7 @@ static void jog_moves_one_servo_at_jog_speed_and_stand_returns(void**) {
   assert_true(b.c.state() == State::jog);
   const double start1 = b.c.angle_rad()[1];
   b.c.step(kDt);
-  assert_true(std::fabs(b.c.angle_rad()[1] - (start1 + 0.5 * kDt)) < 1e-12);  // 0.5 rad/s
+  assert_near(b.c.angle_rad()[1], (start1 + 0.5 * kDt), 1e-12);  // 0.5 rad/s
   assert_true(b.c.angle_rad()[0] == b.f.set.stand.angle_rad[0]);
   b.run_until([&] { return b.c.angle_rad()[1] == 0.3; }, 200);
   assert_true(b.ok(CoreCommand::jog(5, -0.2)));
@@ -374,7 +374,7 @@ static void parking_runs_on_past_transition_points_without_an_exit(void**) {
   b2.c.begin_park();
   assert_false(b2.c.parked());
   b2.run_until([&] { return b2.c.parked(); }, 200);
-  assert_true(std::fabs(b2.c.phase() - 0.5) < 1e-12);
+  assert_near(b2.c.phase(), 0.5, 1e-12);
   assert_true(b2.pose_is(b2.f.keyframes[12]));
   for (int i = 0; i < 20; ++i) b2.c.step(kDt);
   assert_true(b2.pose_is(b2.f.keyframes[12]));  // holds there
@@ -385,7 +385,7 @@ static void parking_runs_on_past_transition_points_without_an_exit(void**) {
   b4.c.begin_park();
   const int t = b4.run_until([&] { return b4.c.parked(); }, 400);
   assert_true(t >= 178 && t <= 181);  // 0.9 cycle of 4 s at 20 ms
-  assert_true(std::fabs(b4.c.phase() - 0.0) < 1e-12);
+  assert_near(b4.c.phase(), 0.0, 1e-12);
   assert_int_equal(b4.c.cycle(), 1);
   assert_true(b4.pose_is(b4.f.keyframes[0]));
   // ... unless that is beyond the park budget: then the nearest transition point (feet down,
@@ -395,7 +395,7 @@ static void parking_runs_on_past_transition_points_without_an_exit(void**) {
   for (int i = 0; i < 20; ++i) b5.c.step(kDt);
   b5.c.begin_park(2.0);
   b5.run_until([&] { return b5.c.parked(); }, 400);
-  assert_true(std::fabs(b5.c.phase() - 0.25) < 1e-12);
+  assert_near(b5.c.phase(), 0.25, 1e-12);
   assert_true(b5.pose_is(b5.f.keyframes[6]));
   // Standing parks at once.
   ControllerHarness b3;
@@ -430,7 +430,7 @@ static void a_switch_runs_to_a_transition_point_with_an_exit_plays_it_then_the_n
   ControllerHarness b;
   b.to_cycle("wave_slow", 4.0);
   for (int i = 0; i < 20; ++i) b.c.step(kDt);
-  assert_true(std::fabs(b.c.phase() - 0.1) < 1e-9);
+  assert_near(b.c.phase(), 0.1, 1e-9);
   assert_true(b.ok(CoreCommand::walk("wave", 2.0)));
   StageLog log;
   log.note(b.c);
@@ -462,7 +462,7 @@ static void a_switch_runs_to_a_transition_point_with_an_exit_plays_it_then_the_n
   }
   // The exit began on transition point 0 (phase 0), the only one of wave_slow with an exit,
   // and the new gait started from exactly the stand pose.
-  assert_true(std::fabs(log.entries[1].phase - 0.0) < 1e-12);
+  assert_near(log.entries[1].phase, 0.0, 1e-12);
   for (int j = 0; j < 6; ++j) assert_true(log.entries[2].angle[j] == b.f.set.stand.angle_rad[j]);
   // 0.9 cycle (3.6 s) + exit (1 s of table time at 4/8 s per s: 0.5 s) + entry (1 s at 2/2):
   // 5.1 s = 255 ticks, plus a tick or two at the joins.

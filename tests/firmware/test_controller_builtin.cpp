@@ -11,7 +11,7 @@
 
 #include "firmware/controller.h"
 #include "tables/builtin_tables.h"
-#include "tests/support/cmocka_cpp.h"  // last: its fail() macro clashes with member names
+#include "tests/support/test_helpers.h"  // last: its fail() macro clashes with member names
 
 using namespace crawl6;
 using firmware::CoreCommand;
@@ -137,9 +137,9 @@ static void sigterm_parks_on_the_next_transition_point_with_an_exit(void**) {
     r.c.begin_park();  // no budget limit: always the exit point
     assert_true(r.until([&] { return r.c.parked(); }, 20000));
     const std::size_t want = expected_stop(g, at_park);
-    assert_true(std::fabs(r.c.phase() - tp_phase(g, want)) < 1e-12);
+    assert_near(r.c.phase(), tp_phase(g, want), 1e-12);
     const tables::Pose& p = g.keyframes[g.transition_keyframe[want]];
-    for (std::size_t j = 0; j < tables::kJoints; ++j) assert_true(std::fabs(r.c.angle_rad()[j] - p.angle_rad[j]) < 1e-12);
+    for (std::size_t j = 0; j < tables::kJoints; ++j) assert_near(r.c.angle_rad()[j], p.angle_rad[j], 1e-12);
   }, false);
 }
 
@@ -153,7 +153,7 @@ static void a_switch_leaves_through_an_exit_and_enters_the_new_gait_from_the_sta
     const double at_switch = r.c.phase();
     r.ok(CoreCommand::walk(set().gaits[other]->name, set().gaits[other]->default_period_s));
     assert_true(r.until([&] { return r.c.stage() == Stage::exit; }, 20000));
-    assert_true(std::fabs(r.c.phase() - tp_phase(g, expected_stop(g, at_switch))) < 1e-12);
+    assert_near(r.c.phase(), tp_phase(g, expected_stop(g, at_switch)), 1e-12);
     assert_true(r.until([&] { return r.c.gait_index() == other; }, 40000));
     // The new gait starts from the stand pose exactly, then plays its entry.
     for (std::size_t j = 0; j < tables::kJoints; ++j) assert_true(r.c.angle_rad()[j] == set().stand.angle_rad[j]);

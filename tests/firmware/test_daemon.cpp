@@ -46,21 +46,21 @@ void builtin_tables_are_for_the_reference_robot_home_pose(void**) {
 
 void check_config_accepts_the_shipped_files(void**) {
   TempDir d;
-  const std::string log = d.path + "/log";
+  const std::string log = d.path() + "/log";
   assert_int_equal(run_to_exit({"--config", source_dir() + "/firmware/etc/crawl6d.toml", "--calibration",
                                 source_dir() + "/firmware/etc/calibration.toml", "--check-config"},
                                log),
                    0);
   expect_contains(io_test::slurp(log), "crawl6d.toml: OK: i2c /dev/i2c-2 @0x40");
   // A missing calibration file is the first boot: defaults, said so.
-  assert_int_equal(run_to_exit({"--config", config_file(d), "--calibration", d.path + "/none.toml", "--check-config"}, log),
+  assert_int_equal(run_to_exit({"--config", config_file(d), "--calibration", d.path() + "/none.toml", "--check-config"}, log),
                    0);
   expect_contains(io_test::slurp(log), "none.toml does not exist yet: using the uncalibrated defaults");
 }
 
 void bad_inputs_exit_78_with_the_file_and_key(void**) {
   TempDir d;
-  const std::string log = d.path + "/log";
+  const std::string log = d.path() + "/log";
   const std::string cal = source_dir() + "/firmware/etc/calibration.toml";
   assert_int_equal(run_to_exit({"--config", config_file(d, "\n[extra]\nx = 1\n"), "--calibration", cal, "--check-config"}, log),
                    78);
@@ -69,8 +69,8 @@ void bad_inputs_exit_78_with_the_file_and_key(void**) {
       run_to_exit({"--config", config_file(d, "", "0123456789abcdef"), "--calibration", cal, "--check-config"}, log), 78);
   expect_contains(io_test::slurp(log),
                   "robot.description_hash: \"0123456789abcdef\" does not match the compiled gait tables (built for robot");
-  std::ofstream(d.path + "/bad.toml") << "[[servo]]\nservo = 1\n";
-  assert_int_equal(run_to_exit({"--config", config_file(d), "--calibration", d.path + "/bad.toml", "--check-config"}, log), 78);
+  std::ofstream(d.path() + "/bad.toml") << "[[servo]]\nservo = 1\n";
+  assert_int_equal(run_to_exit({"--config", config_file(d), "--calibration", d.path() + "/bad.toml", "--check-config"}, log), 78);
   expect_contains(io_test::slurp(log), "bad.toml: servo: has 1 tables, need exactly 6");
   assert_int_equal(run_to_exit({"--hal", "mujoco", "--check-config"}, log), 105);  // CLI11 ValidationError
   expect_contains(io_test::slurp(log), "--hal");
@@ -80,7 +80,7 @@ void bad_inputs_exit_78_with_the_file_and_key(void**) {
 std::string calibration_with(const TempDir& d, const std::function<void(crawl6::firmware::CalibrationSet&)>& edit) {
   crawl6::firmware::CalibrationSet c = crawl6::firmware::default_calibration();
   edit(c);
-  const std::string path = d.path + "/cal.toml";
+  const std::string path = d.path() + "/cal.toml";
   std::ofstream(path) << crawl6::firmware::format_calibration(c);
   return path;
 }
@@ -90,7 +90,7 @@ std::string calibration_with(const TempDir& d, const std::function<void(crawl6::
 // pose; a FIFO or /dev/zero as the file; an i2c device outside /dev/; a huge line offset.
 void calibrations_and_paths_the_daemon_cannot_use_exit_78(void**) {
   TempDir d;
-  const std::string log = d.path + "/log";
+  const std::string log = d.path() + "/log";
   const std::string cfg = config_file(d);
   const auto check = [&](const std::string& config, const std::string& cal, const std::string& want) {
     assert_int_equal(run_to_exit({"--config", config, "--calibration", cal, "--check-config"}, log), 78);
@@ -105,7 +105,7 @@ void calibrations_and_paths_the_daemon_cannot_use_exit_78(void**) {
   check(cfg, cal, cal + ": servo 5: the stand pose needs -0.261799 rad (-15.00 deg), outside what its calibration drives");
   cal = calibration_with(d, [](Set& c) { c.servos[0].min_angle_rad = -1.5, c.servos[0].max_angle_rad = 1.5; });
   check(cfg, cal, cal + ": servo 1: joint limits min_angle_rad..max_angle_rad [-1.5, 1.5] rad");
-  const std::string fifo = d.path + "/fifo.toml";
+  const std::string fifo = d.path() + "/fifo.toml";
   assert_int_equal(mkfifo(fifo.c_str(), 0600), 0);
   check(cfg, fifo, fifo + ": is a FIFO, not a regular file");
   check(cfg, "/dev/zero", "/dev/zero: is a character device, not a regular file");
@@ -118,14 +118,14 @@ void calibrations_and_paths_the_daemon_cannot_use_exit_78(void**) {
 
 void runs_on_sim_serves_commands_and_stops_on_sigterm(void**) {
   TempDir d;
-  const std::string sock = d.path + "/control.sock";
-  const std::string cal_path = d.path + "/calibration.toml";
-  const std::string log = d.path + "/log";
+  const std::string sock = d.path() + "/control.sock";
+  const std::string cal_path = d.path() + "/calibration.toml";
+  const std::string log = d.path() + "/log";
   // Fake systemd notify socket.
   const int nfd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
   sockaddr_un a{};
   a.sun_family = AF_UNIX;
-  const std::string npath = d.path + "/notify";
+  const std::string npath = d.path() + "/notify";
   std::strcpy(a.sun_path, npath.c_str());
   assert_int_equal(bind(nfd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
   // Read datagrams as systemd does: an unread queue (10 deep) would block the daemon's sender.
@@ -182,11 +182,11 @@ void runs_on_sim_serves_commands_and_stops_on_sigterm(void**) {
   const std::string z = request(sock, "calib zero 3");
   expect_contains(z, "OK servo 3 zero_pulse_us ");
   expect_contains(z, " (in use now; calib save writes it to the file)");
-  assert_true(std::fabs(std::stod(z.substr(std::strlen("OK servo 3 zero_pulse_us "))) - zero2_us) < 1e-3);
+  assert_near(std::stod(z.substr(std::strlen("OK servo 3 zero_pulse_us "))), zero2_us, 1e-3);
   arrive(0);
   assert_string_equal(request(sock, "calib save").c_str(), ("OK saved " + cal_path).c_str());
   const crawl6::firmware::CalibrationSet saved = crawl6::firmware::load_calibration(cal_path);
-  assert_true(std::fabs(saved.servos[2].zero_pulse_us - zero2_us) < 1e-9);
+  assert_near(saved.servos[2].zero_pulse_us, zero2_us, 1e-9);
   assert_true(saved.servos[0].zero_pulse_us == 1500.0);
   assert_string_equal(request(sock, "calib load").c_str(), ("OK loaded " + cal_path + ", in use now").c_str());
   expect_contains(request(sock, "help"), "OK commands: status | gaits");
@@ -222,7 +222,7 @@ void period_changes_while_walking_and_is_refused_otherwise(void**) {
   if (tables.gait_count == 0) return;  // stand-only build: nothing walks (walk's refusal is tested above)
   const crawl6::tables::GaitTable& g = *tables.gaits[0];
   TempDir d;
-  const std::string sock = d.path + "/control.sock";
+  const std::string sock = d.path() + "/control.sock";
   const pid_t pid = start_sim_daemon(d, sock);
   assert_string_equal(request(sock, "period 30").c_str(), "ERR period: not allowed in state off (only while walking)");
   assert_string_equal(request(sock, "stand").c_str(), "OK standing");
@@ -250,7 +250,7 @@ void period_changes_while_walking_and_is_refused_otherwise(void**) {
       sock, [&](const nlohmann::json& j) { return std::fabs(j["period_s"].get<double>() - want) < 1e-9; },
       "reached the new period", 20);
   // Calibration edits wait for standing.
-  const std::string cal = d.path + "/calibration.toml";
+  const std::string cal = d.path() + "/calibration.toml";
   std::string why;
   assert_true(crawl6::firmware::save_calibration(cal, crawl6::firmware::default_calibration(), &why));
   assert_string_equal(request(sock, "calib load").c_str(),
@@ -266,8 +266,8 @@ void period_changes_while_walking_and_is_refused_otherwise(void**) {
 
 void relax_hold_and_live_calibration_over_the_socket(void**) {
   TempDir d;
-  const std::string sock = d.path + "/control.sock";
-  const std::string cal = d.path + "/calibration.toml";
+  const std::string sock = d.path() + "/control.sock";
+  const std::string cal = d.path() + "/calibration.toml";
   const pid_t pid = start_sim_daemon(d, sock);
   assert_string_equal(request(sock, "relax 3").c_str(),
                       "ERR relax: not allowed in state off (only standing still or jogging)");
@@ -310,7 +310,7 @@ void relax_hold_and_live_calibration_over_the_socket(void**) {
   assert_string_equal(request(sock, "calib load").c_str(), ("OK loaded " + cal + ", in use now").c_str());
   s = status(sock);
   const double after_deg = s["commanded_deg"][0].get<double>();
-  assert_true(std::fabs(after_deg - (before_deg - 50 / 636.62 * 180 / M_PI)) < 1e-6);
+  assert_near(after_deg, (before_deg - 50 / 636.62 * 180 / M_PI), 1e-6);
   const nlohmann::json shown_now = nlohmann::json::parse(request(sock, "calib show").substr(3));
   assert_true(shown_now["servos"][0]["zero_pulse_us"].get<double>() == 1550.0);
   // With the outputs off a channel change is fine.
@@ -326,16 +326,16 @@ void relax_hold_and_live_calibration_over_the_socket(void**) {
 // the next start removes.
 void live_calibration_is_checked_like_the_start_and_stale_temps_go(void**) {
   TempDir d;
-  const std::string sock = d.path + "/control.sock";
-  const std::string cal = d.path + "/calibration.toml";
+  const std::string sock = d.path() + "/control.sock";
+  const std::string cal = d.path() + "/calibration.toml";
   const pid_t dead = fork();
   if (dead == 0) _exit(0);
   waitpid(dead, nullptr, 0);
-  const std::string stale = d.path + "/.calibration.toml.tmp-" + std::to_string(dead);
+  const std::string stale = d.path() + "/.calibration.toml.tmp-" + std::to_string(dead);
   std::ofstream(stale) << "[[servo]]\nservo = 1\nchan";
   const pid_t pid = start_sim_daemon(d, sock);
   assert_true(access(stale.c_str(), F_OK) != 0);
-  expect_contains(io_test::slurp(d.path + "/log"), "removed " + stale + ", left by an interrupted calib save");
+  expect_contains(io_test::slurp(d.path() + "/log"), "removed " + stale + ", left by an interrupted calib save");
   assert_string_equal(request(sock, "stand").c_str(), "OK standing");
   wait_status(sock, [](const nlohmann::json& j) { return j["stage"] == "hold"; }, "stood still");
   const std::string shown = request(sock, "calib show");
@@ -365,18 +365,18 @@ void live_calibration_is_checked_like_the_start_and_stale_temps_go(void**) {
 
 void a_second_daemon_on_the_same_socket_refuses_to_start(void**) {
   TempDir d;
-  const std::string sock = d.path + "/control.sock";
-  const std::vector<std::string> args = {"--config", config_file(d), "--calibration", d.path + "/c.toml", "--hal", "sim",
+  const std::string sock = d.path() + "/control.sock";
+  const std::vector<std::string> args = {"--config", config_file(d), "--calibration", d.path() + "/c.toml", "--hal", "sim",
                                          "--socket", sock, "--no-realtime"};
-  const pid_t first = spawn(args, d.path + "/log1");
+  const pid_t first = spawn(args, d.path() + "/log1");
   assert_true(wait_for_file(sock, 5000));
-  assert_int_equal(run_to_exit(args, d.path + "/log2"), 1);
-  expect_contains(io_test::slurp(d.path + "/log2"), "another process is listening on it (is crawl6d already running?)");
+  assert_int_equal(run_to_exit(args, d.path() + "/log2"), 1);
+  expect_contains(io_test::slurp(d.path() + "/log2"), "another process is listening on it (is crawl6d already running?)");
   // SIGINT while standing: parked (stand is a rest pose), outputs off, clean exit.
   assert_string_equal(request(sock, "stand").c_str(), "OK standing");
   kill(first, SIGINT);
   assert_int_equal(wait_exit(first, 5000), 0);
-  const std::string log = io_test::slurp(d.path + "/log1");
+  const std::string log = io_test::slurp(d.path() + "/log1");
   expect_contains(log, "Interrupt: stopping at the next transition point");
   expect_contains(log, "loop ended after ");
   expect_contains(log, "(SIGTERM: outputs off)");
@@ -386,22 +386,22 @@ void a_second_daemon_on_the_same_socket_refuses_to_start(void**) {
 // restart): here the socket's directory does not exist.
 void a_socket_the_daemon_cannot_create_exits_78(void**) {
   TempDir d;
-  const std::string sock = d.path + "/missing/control.sock";
-  assert_int_equal(run_to_exit({"--config", config_file(d), "--calibration", d.path + "/c.toml", "--hal", "sim",
+  const std::string sock = d.path() + "/missing/control.sock";
+  assert_int_equal(run_to_exit({"--config", config_file(d), "--calibration", d.path() + "/c.toml", "--hal", "sim",
                                 "--socket", sock, "--no-realtime"},
-                               d.path + "/log"),
+                               d.path() + "/log"),
                    78);
-  expect_contains(io_test::slurp(d.path + "/log"), "/missing does not exist");
+  expect_contains(io_test::slurp(d.path() + "/log"), "/missing does not exist");
 }
 
 // The shutdown path end to end: persistent NACKs past the retry budget -> fault, outputs off,
 // reason in status; commands that need outputs are refused until off clears it.
 void injected_nacks_take_the_shutdown_path_and_show_in_status(void**) {
   TempDir d;
-  const std::string sock = d.path + "/control.sock";
-  const pid_t pid = spawn({"--config", config_file(d), "--calibration", d.path + "/c.toml", "--hal", "sim", "--socket",
+  const std::string sock = d.path() + "/control.sock";
+  const pid_t pid = spawn({"--config", config_file(d), "--calibration", d.path() + "/c.toml", "--hal", "sim", "--socket",
                            sock, "--no-realtime", "--sim-nack-after", "20"},
-                          d.path + "/log");
+                          d.path() + "/log");
   assert_true(wait_for_file(sock, 5000));
   assert_string_equal(request(sock, "stand").c_str(), "OK standing");
   nlohmann::json s;
@@ -427,13 +427,13 @@ void injected_nacks_take_the_shutdown_path_and_show_in_status(void**) {
   expect_contains(request(sock, "off"), "not confirmed every channel off");
   kill(pid, SIGTERM);
   assert_int_equal(wait_exit(pid, 5000), 0);
-  expect_contains(io_test::slurp(d.path + "/log"), "sim: every I2C transfer after the next 20 NACKs");
-  expect_contains(io_test::slurp(d.path + "/log"), "outputs NOT confirmed off: the PCA9685 may still drive the servos");
+  expect_contains(io_test::slurp(d.path() + "/log"), "sim: every I2C transfer after the next 20 NACKs");
+  expect_contains(io_test::slurp(d.path() + "/log"), "outputs NOT confirmed off: the PCA9685 may still drive the servos");
   // The knob is for the simulation only.
-  assert_int_equal(run_to_exit({"--config", config_file(d), "--calibration", d.path + "/c.toml", "--sim-nack-after", "3"},
-                               d.path + "/log2"),
+  assert_int_equal(run_to_exit({"--config", config_file(d), "--calibration", d.path() + "/c.toml", "--sim-nack-after", "3"},
+                               d.path() + "/log2"),
                    78);
-  expect_contains(io_test::slurp(d.path + "/log2"), "--sim-nack-after needs --hal sim");
+  expect_contains(io_test::slurp(d.path() + "/log2"), "--sim-nack-after needs --hal sim");
 }
 
 // --hal linux takes the same exclusive flock on the i2c-dev node as crawl6ctl --direct.
@@ -446,14 +446,14 @@ void linux_hal_refuses_a_bus_locked_by_another_process(void**) {
   assert_int_equal(flock(fd, LOCK_EX | LOCK_NB), 0);
   std::string text = io_test::slurp(config_file(d));
   text.replace(text.find("/dev/i2c-2"), 10, dev);
-  std::ofstream(d.path + "/c.toml") << text;
-  const int rc = run_to_exit({"--config", d.path + "/c.toml", "--calibration", d.path + "/cal.toml", "--socket",
-                              d.path + "/s.sock", "--no-realtime"},
-                             d.path + "/log");
+  std::ofstream(d.path() + "/c.toml") << text;
+  const int rc = run_to_exit({"--config", d.path() + "/c.toml", "--calibration", d.path() + "/cal.toml", "--socket",
+                              d.path() + "/s.sock", "--no-realtime"},
+                             d.path() + "/log");
   close(fd);
   unlink(dev.c_str());
   assert_int_equal(rc, 1);
-  expect_contains(io_test::slurp(d.path + "/log"),
+  expect_contains(io_test::slurp(d.path() + "/log"),
                   dev + " is locked by another process (crawl6ctl --direct or another crawl6d); stop it first");
 }
 

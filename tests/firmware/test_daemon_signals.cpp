@@ -71,14 +71,14 @@ void each_signal_while_walking_parks_then_turns_the_outputs_off_or_is_ignored(vo
     Case& c = *cases.back();
     c.sig = sig;
     c.ignored = ignored;
-    c.sock = c.d.path + "/control.sock";
+    c.sock = c.d.path() + "/control.sock";
     c.pid = start_sim_daemon(c.d, c.sock);
     c.walked = stand_and_walk(c.sock);
   }
   for (auto& c : cases) assert_int_equal(kill(c->pid, c->sig), 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   for (auto& c : cases) {
-    const std::string log = io_test::slurp(c->d.path + "/log");
+    const std::string log = io_test::slurp(c->d.path() + "/log");
     if (c->ignored) {
       const nlohmann::json s = status(c->sock);  // still serving, still walking
       if (s["state"] != (c->walked ? "walking" : "standing") || s["outputs_on"] != true) {
@@ -93,7 +93,7 @@ void each_signal_while_walking_parks_then_turns_the_outputs_off_or_is_ignored(vo
   }
   for (auto& c : cases) {
     const int rc = wait_exit(c->pid, 40000);
-    const std::string log = io_test::slurp(c->d.path + "/log");
+    const std::string log = io_test::slurp(c->d.path() + "/log");
     if (rc != 0) fail_msg("%s: exit %d; log:\n%s", strsignal(c->sig), rc, log.c_str());
     if (access(c->sock.c_str(), F_OK) == 0) fail_msg("%s left the socket file behind", strsignal(c->sig));
     expect_contains(log, c->ignored ? "Terminated: stopping at the next transition point"
@@ -108,7 +108,7 @@ void each_signal_while_walking_parks_then_turns_the_outputs_off_or_is_ignored(vo
 // restart on the same config and socket path replaces it and comes up off, outputs off.
 void sigkill_while_walking_then_a_restart_replaces_the_stale_socket_and_comes_up_off(void**) {
   TempDir d;
-  const std::string sock = d.path + "/control.sock";
+  const std::string sock = d.path() + "/control.sock";
   const pid_t first = start_sim_daemon(d, sock);
   stand_and_walk(sock);
   assert_int_equal(kill(first, SIGKILL), 0);
@@ -116,15 +116,15 @@ void sigkill_while_walking_then_a_restart_replaces_the_stale_socket_and_comes_up
   assert_int_equal(access(sock.c_str(), F_OK), 0);  // stale: kill -9 runs no clean-up
   assert_false(wait_serving(sock, 50));             // and nobody listens on it
 
-  const pid_t second = spawn({"--config", d.path + "/crawl6d.toml", "--calibration", d.path + "/calibration.toml",
+  const pid_t second = spawn({"--config", d.path() + "/crawl6d.toml", "--calibration", d.path() + "/calibration.toml",
                               "--hal", "sim", "--socket", sock, "--no-realtime"},
-                             d.path + "/log2");
-  if (!wait_serving(sock, 5000)) fail_msg("restart not serving; its log:\n%s", io_test::slurp(d.path + "/log2").c_str());
+                             d.path() + "/log2");
+  if (!wait_serving(sock, 5000)) fail_msg("restart not serving; its log:\n%s", io_test::slurp(d.path() + "/log2").c_str());
   const nlohmann::json s = status(sock);
   assert_string_equal(s["state"].get<std::string>().c_str(), "off");
   assert_false(s["outputs_on"].get<bool>());
   assert_string_equal(s["shutdown_reason"].get<std::string>().c_str(), "");
-  expect_contains(io_test::slurp(d.path + "/log2"), "ready: ");
+  expect_contains(io_test::slurp(d.path() + "/log2"), "ready: ");
   // And it walks again; off first, so SIGTERM has nothing to park.
   stand_and_walk(sock);
   assert_string_equal(request(sock, "off").c_str(), "OK outputs off");

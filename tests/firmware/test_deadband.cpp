@@ -5,7 +5,7 @@
 #include <functional>
 
 #include "firmware/deadband.h"
-#include "tests/support/cmocka_cpp.h"  // last: its fail() macro clashes with member names
+#include "tests/support/test_helpers.h"  // last: its fail() macro clashes with member names
 
 using namespace crawl6;
 using firmware::DeadbandServoModel;
@@ -177,7 +177,7 @@ static void a_resting_servo_never_hunts(void**) {
   // The target stepped 0.42 counts at the stop: one move to the closer reachable count
   // (306, error 0.63 < 1.37), then silence.
   assert_true(changes_after_stop <= 1);
-  assert_true(std::fabs(servo.setpoint_counts() - 305.37) <= 1.0 + 1e-9);
+  assert_near(servo.setpoint_counts(), 305.37, 1.0 + 1e-9);
 }
 
 static void shaped_staircase_is_centred_where_naive_lags(void**) {
@@ -192,7 +192,7 @@ static void shaped_staircase_is_centred_where_naive_lags(void**) {
   // runs from +0.5 down to -1.5: it trails by half a count on average.
   assert_true(rn.mean < -0.4 && rn.mean > -0.6);
   assert_true(rn.max_abs > 1.4);
-  assert_true(std::fabs(rs.mean) < 0.15);
+  assert_near(rs.mean, 0.0, 0.15);
   assert_true(rs.max_abs <= 1.0 + v + 1e-9);  // S/2 plus one tick of motion
   assert_true(rs.max_abs < rn.max_abs);
   assert_int_equal(rs.ignored, 0);  // every changed command was a real step
@@ -207,7 +207,7 @@ static void reversals_keep_the_error_within_half_a_step(void**) {
   const Run rs = drive(shaped, kDb50Hz, wave, 2000);
   const Run rn = drive(naive, kDb50Hz, wave, 2000);
   assert_true(rs.max_abs <= 1.0 + 0.2 + 1e-9);
-  assert_true(std::fabs(rs.mean) < 0.1);
+  assert_near(rs.mean, 0.0, 0.1);
   assert_true(rs.max_abs < rn.max_abs);
   assert_int_equal(rs.ignored, 0);
 }
@@ -218,7 +218,7 @@ static void fast_motion_leads_by_half_a_tick(void**) {
   const Run rs = drive(shaped, kDb50Hz, [](double t) { return 100.0 + 5.3 * t / 0.02; }, 200);
   // 5.3 counts per tick: centred over each tick the error stays within +-2.65 (+0.5 rounding).
   assert_true(rs.max_abs <= 3.15 + 1e-9);
-  assert_true(std::fabs(rs.mean) < 0.3);
+  assert_near(rs.mean, 0.0, 0.3);
 }
 
 static void synchronous_steps_are_taken_in_the_same_ticks(void**) {
@@ -238,7 +238,7 @@ static void synchronous_steps_are_taken_in_the_same_ticks(void**) {
   for (int i = 0; i < kGroup; ++i) {
     assert_int_equal(together.servo[i].ignored, 0);  // every changed command was a real step
     // Centred, no bias: the common lead keeps each staircase on its own trajectory.
-    assert_true(std::fabs(together.servo[i].mean) < 0.15);
+    assert_near(together.servo[i].mean, 0.0, 0.15);
     // A step tick's step leaves at most 3/4 S; a servo's own step waits at most S/2 + S/4.
     assert_true(together.servo[i].max_abs <= 1.5 + 0.23 + 1e-9);
   }
@@ -279,7 +279,7 @@ static void synchronous_quantisation_adds_no_bias(void**) {
     }
   }
   assert_true(worst < 0.2);
-  assert_true(std::fabs(sum / runs) < 0.05);
+  assert_near(sum / runs, 0.0, 0.05);
 }
 
 static void group_leaves_unused_servos_untouched(void**) {

@@ -10,7 +10,7 @@
 #include "firmware/loop.h"
 #include "firmware/timing_stats.h"
 #include "hal/sim/manual_clock.h"
-#include "tests/support/cmocka_cpp.h"  // last: its fail() macro clashes with member names
+#include "tests/support/test_helpers.h"  // last: its fail() macro clashes with member names
 
 using namespace crawl6;
 using firmware::TickInfo;
@@ -111,7 +111,7 @@ static void an_overrun_skips_missed_deadlines_and_hands_the_time_to_dt(void**) {
   assert_int_equal(r.ticks[6].missed_streak, 1);
   assert_int_equal(r.ticks[6].overruns, 1);
   assert_int_equal(r.ticks[6].deadline_ns, r.ticks[5].deadline_ns + 3 * kPeriod);
-  assert_true(std::fabs(r.ticks[6].dt_s - 0.06) < 1e-12);
+  assert_near(r.ticks[6].dt_s, 0.06, 1e-12);
   assert_int_equal(r.ticks[7].missed_streak, 0);  // one good tick clears the streak
   assert_true(r.ticks[7].dt_s == 0.02);
 }

@@ -8,7 +8,7 @@
 
 #include "firmware/output_stage.h"
 #include "tests/firmware/core_rig.h"
-#include "tests/support/cmocka_cpp.h"  // last: its fail() macro clashes with member names
+#include "tests/support/test_helpers.h"  // last: its fail() macro clashes with member names
 
 using namespace crawl6;
 
@@ -31,7 +31,7 @@ static void each_write_is_one_burst_over_the_channel_span(void**) {
     assert_false(r.chip.full_off(r.cal[i].channel));
     // Rest, first command: nearest count, so within half a count of the calibration line.
     const double want_us = firmware::angle_to_pulse_us(r.cal[i], angles[i]);
-    assert_true(std::fabs(r.chip.pulse_us(r.cal[i].channel) - want_us) <= 0.5 * out.period_us() / 4096 + 1e-9);
+    assert_near(r.chip.pulse_us(r.cal[i].channel), want_us, 0.5 * out.period_us() / 4096 + 1e-9);
   }
 }
 
@@ -122,7 +122,7 @@ static void a_failed_burst_is_reported_and_the_next_one_is_unshaped(void**) {
   const double b[6] = {0.101, 0.101, 0.101, 0.101, 0.101, 0.101};
   assert_true(out.write(b, kZeroRates, 0.02) == hal::Status::ok);
   const double want_us = firmware::angle_to_pulse_us(r.cal[0], 0.101);
-  assert_true(std::fabs(r.chip.pulse_us(r.cal[0].channel) - want_us) <= 0.5 * out.period_us() / 4096 + 1e-9);
+  assert_near(r.chip.pulse_us(r.cal[0].channel), want_us, 0.5 * out.period_us() / 4096 + 1e-9);
 }
 
 // A window narrower than one count is refused whether the outputs are on or off, saying why

@@ -8,7 +8,7 @@
 #include <cstring>
 
 #include "tests/firmware/core_harness.h"
-#include "tests/support/cmocka_cpp.h"  // last: its fail() macro clashes with member names
+#include "tests/support/test_helpers.h"  // last: its fail() macro clashes with member names
 
 using namespace crawl6;
 using firmware::CoreCommand;
@@ -19,11 +19,6 @@ using test::CoreHarness;
 static void expect_contains_text(const char* text, const char* part) {
   if (std::strstr(text, part) == nullptr) fail_msg("\"%s\" does not contain \"%s\"", text, part);
 }
-#define assert_near_tol(a, b, tol)                                                                        \
-  do {                                                                                                    \
-    const double a_ = (a), b_ = (b);                                                                      \
-    if (!(std::fabs(a_ - b_) <= (tol))) fail_msg("%s = %.12g, expected %.12g +- %g", #a, a_, b_, (double)(tol)); \
-  } while (0)
 
 
 static void commands_go_through_the_mailbox_and_get_one_reply_each(void**) {
@@ -65,7 +60,7 @@ static void status_snapshot_reports_state_gait_phase_and_counts(void**) {
   assert_true(s.period_s == 2.0);
   for (int i = 0; i < 6; ++i) {
     assert_int_equal(s.counts[i], b.rig.chip.off_count(b.rig.cal[i].channel));
-    assert_true(std::fabs(s.commanded_angle_rad[i] - b.core.controller().angle_rad()[i]) < 1e-15);
+    assert_near(s.commanded_angle_rad[i], b.core.controller().angle_rad()[i], 1e-15);
   }
   assert_true(s.period_error.samples > 0);
   assert_string_equal(s.fault_reason, "");
@@ -178,7 +173,7 @@ static void sigterm_parks_at_a_transition_point_then_shuts_down(void**) {
   // The last commanded pose is transition point 2 (phase 0.5, keyframe 12) exactly: point 1
   // (0.25) is nearer but the wave has no exit there.
   for (int j = 0; j < 6; ++j) {
-    assert_true(std::fabs(b.core.controller().angle_rad()[j] - b.f.keyframes[12].angle_rad[j]) < 1e-12);
+    assert_near(b.core.controller().angle_rad()[j], b.f.keyframes[12].angle_rad[j], 1e-12);
   }
   // Done: any further tick ends the loop at once and writes nothing.
   b.rig.bus.set_logging(true);
@@ -325,7 +320,7 @@ static void a_new_zero_while_jogging_keeps_every_pulse(void**) {
   Cal c(b);
   c.s[2].zero_pulse_us = firmware::angle_to_pulse_us(b.rig.cal[2], b.core.controller().angle_rad()[2]);
   assert_true(post_cal(b, c).ok);
-  assert_true(std::fabs(b.core.controller().angle_rad()[2]) < 1e-9);  // same pulse, now called 0
+  assert_near(b.core.controller().angle_rad()[2], 0.0, 1e-9);  // same pulse, now called 0
   for (int t = 0; t < 50; ++t) {
     b.run(1);
     if (chip_counts(b) != before) fail_msg("tick %d: a pulse changed after the new zero", t);
@@ -367,7 +362,7 @@ static void a_new_calibration_while_standing_ramps_within_the_new_limits(void**)
                 prev[0] - before[0]);
   // Arrived at the stand pose as the new calibration puts it.
   const double want_us = firmware::angle_to_pulse_us(c.s[0], b.f.set.stand.angle_rad[0]);
-  assert_true(std::fabs(b.rig.chip.pulse_us(c.s[0].channel) - want_us) <= 1.5 * b.core.output().period_us() / 4096);
+  assert_near(b.rig.chip.pulse_us(c.s[0].channel), want_us, 1.5 * b.core.output().period_us() / 4096);
   assert_true(prev[0] - before[0] >= 20);
   assert_true(b.core.controller().stage() == firmware::Stage::hold);
 }
@@ -557,7 +552,7 @@ static void quick_relative_jogs_add_up_against_the_target(void**) {
   const double step = 0.02;
   for (int k = 0; k < 8; ++k) assert_true(b.call(CoreCommand::jog_by(3, step)).ok);  // one tick apart
   b.run(200);
-  assert_near_tol(b.core.controller().angle_rad()[2], start + 8 * step, 1e-9);
+  assert_near(b.core.controller().angle_rad()[2], start + 8 * step, 1e-9);
   const firmware::CoreReply over = b.call(CoreCommand::jog_by(3, 1.0));
   assert_false(over.ok);
   expect_contains_text(over.message, "would reach");

@@ -22,7 +22,7 @@ struct FakeSystemd {
   int fd = -1;
   std::string path;
   FakeSystemd() {
-    path = dir.path + "/notify";
+    path = dir.path() + "/notify";
     fd = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
     sockaddr_un a{};
     a.sun_family = AF_UNIX;

@@ -71,7 +71,7 @@ std::string write_unit(const TempDir& d, const std::string& text, const std::str
   const std::string ctl = "/usr/bin/crawl6ctl";
   const std::size_t post = t.find("ExecStopPost=" + ctl);
   if (post != std::string::npos) t.replace(post + 13, ctl.size(), CRAWL6CTL_PATH);
-  const std::string path = d.path + "/" + name;
+  const std::string path = d.path() + "/" + name;
   std::ofstream(path) << t;
   return path;
 }
@@ -133,13 +133,13 @@ void exec_stop_post_turns_the_outputs_off_through_crawl6ctl_direct(void**) {
   std::string cfg = io_test::slurp(io_test::source_dir() + "/firmware/etc/crawl6d.toml");
   cfg.replace(cfg.find("device = \"/dev/i2c-2\""), std::string("device = \"/dev/i2c-2\"").size(),
               "device = \"" + fake_bus + "\"");
-  std::ofstream(d.path + "/crawl6d.toml") << cfg;
+  std::ofstream(d.path() + "/crawl6d.toml") << cfg;
   std::string cmd = post;
   cmd.replace(cmd.find("/usr/bin/crawl6ctl"), std::string("/usr/bin/crawl6ctl").size(), CRAWL6CTL_PATH);
   cmd.replace(cmd.find("/etc/crawl6/crawl6d.toml"), std::string("/etc/crawl6/crawl6d.toml").size(),
-              d.path + "/crawl6d.toml");
+              d.path() + "/crawl6d.toml");
   int rc = -1;
-  const std::string out = run(cmd + " --socket " + d.path + "/none.sock 2>&1", &rc);
+  const std::string out = run(cmd + " --socket " + d.path() + "/none.sock 2>&1", &rc);
   ::unlink(fake_bus.c_str());
   assert_int_equal(rc, 4);
   expect_contains(out, fake_bus);

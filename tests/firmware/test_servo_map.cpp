@@ -5,7 +5,7 @@
 #include <string>
 
 #include "firmware/servo_map.h"
-#include "tests/support/cmocka_cpp.h"
+#include "tests/support/test_helpers.h"
 
 using namespace crawl6::firmware;
 
@@ -33,7 +33,7 @@ void angle_pulse_round_trip_is_exact_inside_limits(void**) {
     c.direction = dir;
     for (double a = -0.5; a <= 0.5; a += 0.01) {
       const double p = angle_to_pulse_us(c, a);
-      assert_true(std::fabs(pulse_us_to_angle_rad(c, p) - a) < 1e-12);
+      assert_near(pulse_us_to_angle_rad(c, p), a, 1e-12);
     }
   }
   assert_true(angle_to_pulse_us(cal(), 0.1) < 1480);  // direction -1: pulse falls
@@ -41,7 +41,7 @@ void angle_pulse_round_trip_is_exact_inside_limits(void**) {
 
 void joint_limits_apply_before_pulse_limits(void**) {
   ServoCalibration c = cal();
-  assert_true(std::fabs(angle_to_pulse_us(c, 2.0) - (1480 - 600 * 0.5236)) < 1e-9);
+  assert_near(angle_to_pulse_us(c, 2.0), (1480 - 600 * 0.5236), 1e-9);
   c.us_per_rad = 1500;  // now the pulse limit is tighter than the joint limit
   assert_true(angle_to_pulse_us(c, 0.5) == 900);
   assert_true(angle_to_pulse_us(c, -0.5) == 2100);
@@ -53,7 +53,7 @@ void counts_round_to_nearest_within_half_a_count(void**) {
   const double per_count = kPeriod50HzUs / 4096;
   for (double p = 950; p < 2050; p += 0.37) {
     const std::uint16_t n = pulse_us_to_counts(c, p, kPeriod50HzUs);
-    assert_true(std::fabs(counts_to_pulse_us(n, kPeriod50HzUs) - p) <= per_count / 2 + 1e-9);
+    assert_near(counts_to_pulse_us(n, kPeriod50HzUs), p, per_count / 2 + 1e-9);
   }
 }
 
@@ -151,9 +151,9 @@ void effective_limits_are_the_angles_of_the_count_window(void**) {
     const double ends[2] = {angle_to_pulse_us(c, e.min_angle_rad), angle_to_pulse_us(c, e.max_angle_rad)};
     for (double p : ends) {
       assert_true(p >= 1300 && p <= 1600);
-      assert_true(std::fabs(p / per_count - std::round(p / per_count)) < 1e-9);  // whole counts
+      assert_near(p / per_count, std::round(p / per_count), 1e-9);  // whole counts
     }
-    assert_true(std::fabs(std::fabs(e.max_angle_rad - e.min_angle_rad) * 600 - (hi - lo) * per_count) < 1e-9);
+    assert_near(std::fabs(e.max_angle_rad - e.min_angle_rad) * 600, (hi - lo) * per_count, 1e-9);
   }
 }
 

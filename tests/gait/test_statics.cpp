@@ -90,19 +90,19 @@ void closest_edge_margin_is_signed_distance(void** /*state*/) {
 
 void support_margin_is_the_hull_edge_distance_and_matches_the_triangles(void** /*state*/) {
   const Vector2d square[4] = {{0.11, 0.11}, {-0.11, 0.11}, {-0.11, -0.11}, {0.11, -0.11}};
-  assert_true(std::fabs(support_margin_m({0, 0}, square, 4) - 0.11) < 1e-12);
-  assert_true(std::fabs(support_margin_m({0.10, 0.0}, square, 4) - 0.01) < 1e-12);
-  assert_true(std::fabs(support_margin_m({0.13, 0.0}, square, 4) + 0.02) < 1e-12);
+  assert_near(support_margin_m({0, 0}, square, 4), 0.11, 1e-12);
+  assert_near(support_margin_m({0.10, 0.0}, square, 4), 0.01, 1e-12);
+  assert_near(support_margin_m({0.13, 0.0}, square, 4), -0.02, 1e-12);
   // Three feet: the same margin as closest_edge_margin_m, inside and outside, any order.
   const std::array<Vector2d, 3> tri{Vector2d(0.11, 0.11), Vector2d(-0.11, -0.11), Vector2d(0.11, -0.11)};
   const Vector2d tri_rev[3] = {tri[2], tri[1], tri[0]};
   for (const Vector2d& p : {Vector2d(0.05, -0.02), Vector2d(-0.03, 0.04), Vector2d(0, 0)}) {
     const double want = closest_edge_margin_m(p, tri);
-    assert_true(std::fabs(support_margin_m(p, tri.data(), 3) - want) < 1e-12);
-    assert_true(std::fabs(support_margin_m(p, tri_rev, 3) - want) < 1e-12);
+    assert_near(support_margin_m(p, tri.data(), 3), want, 1e-12);
+    assert_near(support_margin_m(p, tri_rev, 3), want, 1e-12);
     // A fourth foot inside that triangle does not widen the support.
     const Vector2d with_inner[4] = {tri[1], Vector2d(0.06, -0.06), tri[0], tri[2]};
-    assert_true(std::fabs(support_margin_m(p, with_inner, 4) - want) < 1e-12);
+    assert_near(support_margin_m(p, with_inner, 4), want, 1e-12);
   }
   // Collinear feet support nothing.
   const Vector2d line[3] = {{0, 0}, {0.1, 0}, {0.2, 0}};

@@ -1,6 +1,8 @@
 // The crawl6ctl command lines of docs/calibration.md, for the tests that run them.
 #pragma once
 
+#include "tests/support/source_tree.h"
+
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -13,9 +15,7 @@ namespace crawl6::test {
 // Lines starting "crawl6ctl " inside ```sh blocks, split into words without the program name
 // (a trailing "# ..." dropped). Throws when the guide cannot be read.
 inline std::vector<std::vector<std::string>> documented_commands() {
-  const char* src = std::getenv("CRAWL6_SOURCE_DIR");
-  if (!src) throw std::runtime_error("CRAWL6_SOURCE_DIR is not set");
-  const std::string path = std::string(src) + "/docs/calibration.md";
+  const std::string path = source_dir() + "/docs/calibration.md";
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot read " + path);
   std::vector<std::vector<std::string>> cmds;

@@ -1,6 +1,8 @@
 // In-test stand-in for crawl6d's control socket: records request lines, answers from a script.
 #pragma once
 
+#include "tests/support/test_helpers.h"
+
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -22,27 +24,7 @@
 
 namespace crawl6::test {
 
-// A fresh directory under $TMPDIR (or /tmp), removed with everything in it at destruction.
-class TempDir {
- public:
-  TempDir() {
-    const char* base = std::getenv("TMPDIR");
-    std::string tmpl = std::string(base && *base ? base : "/tmp") + "/crawl6ctl-test-XXXXXX";
-    if (!::mkdtemp(tmpl.data())) throw std::runtime_error("mkdtemp failed");
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ignored;  // a leftover temp dir must not fail the test
-    std::filesystem::remove_all(path_, ignored);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const std::string& path() const { return path_; }
-  std::string file(const std::string& name) const { return path_ + "/" + name; }
-
- private:
-  std::string path_;
-};
+// TempDir: tests/support/test_helpers.h
 
 // Reply script: request line -> reply line (no '\n'). Two magic replies let tests break
 // framing on purpose: kSilent sends nothing (client must time out), kClose hangs up.

@@ -37,10 +37,6 @@ namespace {
 
 using crawl6::units::kPi;
 
-void assert_near(double a, double b, double tol) {
-  if (std::fabs(a - b) > tol) fail_msg("%.6f is not within %.6f of %.6f", a, tol, b);
-}
-
 }  // namespace
 
 static void set_outputs_the_calibrated_pulse_on_the_servos_channel(void**) {

@@ -43,7 +43,7 @@ class Daemon {
     // builds and sanitizers, and late ticks are test_rt_core's subject, not this one's.
     std::string cfg_text;
     {
-      std::ifstream in(std::string(std::getenv("CRAWL6_SOURCE_DIR")) + "/firmware/etc/crawl6d.toml");
+      std::ifstream in(crawl6::test::source_dir() + "/firmware/etc/crawl6d.toml");
       cfg_text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
     }
     for (const std::string key : {"overrun_streak_limit = ", "overrun_window_limit = "}) {

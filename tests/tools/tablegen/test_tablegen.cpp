@@ -12,7 +12,7 @@
 #include "tables/builtin_tables.h"
 #include "tables/interpolate.h"
 #include "tests/gait/gait_test_support.h"
-#include "tests/support/cmocka_cpp.h"
+#include "tests/support/test_helpers.h"
 #include "tests/support/source_tree.h"
 
 #include "tools/tablegen/tablegen.h"
@@ -169,7 +169,7 @@ void compiled_gaits_stay_within_0_01_deg_of_the_ik(void**) {
     for (auto& foot : next) foot = m.land(foot);
     const auto yaw = [](const crawl6::gait::IkResult& r) { return std::atan2(r.base.rotation(1, 0), r.base.rotation(0, 0)); };
     const double turned = yaw(tg::stance_of(f.kin, next, "next TP0")) - yaw(tg::stance_of(f.kin, g.initial_feet_m, "TP0"));
-    assert_true(std::fabs(turned - t.rotation_rad) < 1e-9);
+    assert_near(turned, t.rotation_rad, 1e-9);
     assert_true(worst_deg <= 0.0105);
   }
 }
@@ -266,7 +266,7 @@ void direct_route_reaches_an_off_grid_layout_or_says_why_not(void**) {
   assert_false(s.poses.empty());
   assert_true(s.min_margin_m >= 0.0);
   const crawl6::gait::IkResult want = tg::stance_of(f.kin, target, "target");
-  for (int j = 0; j < 6; ++j) assert_true(std::fabs(s.poses.back()[j] - want.q_rad[j]) < 1e-7);
+  for (int j = 0; j < 6; ++j) assert_near(s.poses.back()[j], want.q_rad[j], 1e-7);
   std::array<search::Vec2, 4> far = f.sel.home_feet_m;
   far[1].x -= 0.12;  // beyond the leg's reach
   why.clear();

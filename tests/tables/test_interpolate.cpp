@@ -3,7 +3,7 @@
 
 #include "tables/interpolate.h"
 #include "tests/firmware/core_fixture.h"
-#include "tests/support/cmocka_cpp.h"  // last: its fail() macro clashes with member names
+#include "tests/support/test_helpers.h"  // last: its fail() macro clashes with member names
 
 using namespace crawl6;
 using tables::JointSample;
@@ -14,14 +14,14 @@ static void passes_through_every_keyframe_exactly(void**) {
   for (std::size_t k = 0; k < test::kWaveKeyframes; ++k) {
     tables::sample_gait(f.wave, static_cast<double>(k) / test::kWaveKeyframes, &s);
     for (std::size_t j = 0; j < tables::kJoints; ++j) {
-      assert_true(std::fabs(s.angle_rad[j] - f.keyframes[k].angle_rad[j]) < 1e-15);
+      assert_near(s.angle_rad[j], f.keyframes[k].angle_rad[j], 1e-15);
     }
   }
   // Phase 1 and -1 wrap to keyframe 0.
   tables::sample_gait(f.wave, 1.0, &s);
-  assert_true(std::fabs(s.angle_rad[0] - f.keyframes[0].angle_rad[0]) < 1e-15);
+  assert_near(s.angle_rad[0], f.keyframes[0].angle_rad[0], 1e-15);
   tables::sample_gait(f.wave, -1.0, &s);
-  assert_true(std::fabs(s.angle_rad[3] - f.keyframes[0].angle_rad[3]) < 1e-15);
+  assert_near(s.angle_rad[3], f.keyframes[0].angle_rad[3], 1e-15);
 }
 
 static void value_and_slope_are_continuous_across_keyframes_and_the_wrap(void**) {
@@ -33,9 +33,9 @@ static void value_and_slope_are_continuous_across_keyframes_and_the_wrap(void**)
     tables::sample_gait(f.wave, ph - eps, &left);
     tables::sample_gait(f.wave, ph + eps, &right);
     for (std::size_t j = 0; j < tables::kJoints; ++j) {
-      assert_true(std::fabs(left.angle_rad[j] - right.angle_rad[j]) < 1e-8);
+      assert_near(left.angle_rad[j], right.angle_rad[j], 1e-8);
       // A kink would show as an O(1) jump in slope; C1 leaves O(eps * curvature).
-      assert_true(std::fabs(left.rate[j] - right.rate[j]) < 1e-5);
+      assert_near(left.rate[j], right.rate[j], 1e-5);
     }
   }
 }
@@ -50,7 +50,7 @@ static void rate_is_the_derivative_of_the_angle(void**) {
     tables::sample_gait(f.wave, ph, &m);
     for (std::size_t j = 0; j < tables::kJoints; ++j) {
       const double fd = (b.angle_rad[j] - a.angle_rad[j]) / (2 * h);
-      assert_true(std::fabs(fd - m.rate[j]) < 1e-6);
+      assert_near(fd, m.rate[j], 1e-6);
     }
   }
 }
@@ -89,7 +89,7 @@ static void sequence_starts_and_ends_on_its_poses_at_rest(void**) {
   test::WaveFixture f;
   JointSample s;
   const double dur = tables::sequence_duration_s(f.entry);
-  assert_true(std::fabs(dur - 1.0) < 1e-15);
+  assert_near(dur, 1.0, 1e-15);
   tables::sample_sequence(f.entry, 0.0, &s);
   for (std::size_t j = 0; j < tables::kJoints; ++j) {
     assert_true(s.angle_rad[j] == f.entry_poses[0].angle_rad[j]);
@@ -97,18 +97,18 @@ static void sequence_starts_and_ends_on_its_poses_at_rest(void**) {
   }
   tables::sample_sequence(f.entry, dur, &s);
   for (std::size_t j = 0; j < tables::kJoints; ++j) {
-    assert_true(std::fabs(s.angle_rad[j] - f.entry_poses[2].angle_rad[j]) < 1e-15);
-    assert_true(std::fabs(s.rate[j]) < 1e-15);
+    assert_near(s.angle_rad[j], f.entry_poses[2].angle_rad[j], 1e-15);
+    assert_near(s.rate[j], 0.0, 1e-15);
   }
   // Middle pose exact, slope continuous across it; clamped beyond the ends.
   tables::sample_sequence(f.entry, 0.5, &s);
-  assert_true(std::fabs(s.angle_rad[2] - f.entry_poses[1].angle_rad[2]) < 1e-15);
+  assert_near(s.angle_rad[2], f.entry_poses[1].angle_rad[2], 1e-15);
   JointSample l, r;
   tables::sample_sequence(f.entry, 0.5 - 1e-9, &l);
   tables::sample_sequence(f.entry, 0.5 + 1e-9, &r);
-  assert_true(std::fabs(l.rate[4] - r.rate[4]) < 1e-5);
+  assert_near(l.rate[4], r.rate[4], 1e-5);
   tables::sample_sequence(f.entry, 7.0, &s);
-  assert_true(std::fabs(s.angle_rad[1] - f.entry_poses[2].angle_rad[1]) < 1e-15);
+  assert_near(s.angle_rad[1], f.entry_poses[2].angle_rad[1], 1e-15);
   tables::sample_sequence(f.entry, -3.0, &s);
   assert_true(s.angle_rad[1] == f.entry_poses[0].angle_rad[1]);
 }
@@ -121,16 +121,16 @@ static void sequence_end_tangents_are_the_given_rates(void**) {
     start[j] = 0.1 * j;
     // Rate of the exact curve at phase 0 over the 2 s default period; a central difference over
     // 1/24 cycle underestimates it by 1 - sin(h)/h = 1.1% of 0.63 rad/s.
-    assert_true(std::fabs(end[j] - test::wave_rate_per_cycle(j, 0.0) / 2.0) < 0.012 * 0.63);
+    assert_near(end[j], test::wave_rate_per_cycle(j, 0.0) / 2.0, 0.012 * 0.63);
   }
   JointSample s;
   const double dur = tables::sequence_duration_s(f.entry);
   tables::sample_sequence(f.entry, 0.0, &s, start, end);
-  for (int j = 0; j < 6; ++j) assert_true(std::fabs(s.rate[j] - start[j]) < 1e-12);
+  for (int j = 0; j < 6; ++j) assert_near(s.rate[j], start[j], 1e-12);
   tables::sample_sequence(f.entry, dur, &s, start, end);
   for (int j = 0; j < 6; ++j) {
-    assert_true(std::fabs(s.rate[j] - end[j]) < 1e-12);
-    assert_true(std::fabs(s.angle_rad[j] - f.entry_poses[2].angle_rad[j]) < 1e-15);  // poses still exact
+    assert_near(s.rate[j], end[j], 1e-12);
+    assert_near(s.angle_rad[j], f.entry_poses[2].angle_rad[j], 1e-15);  // poses still exact
   }
 }
 
@@ -145,7 +145,7 @@ static void slew_moves_at_most_one_step_per_call(void**) {
   double cur[3] = {0.0, 1.0, 0.5};
   const double tgt[3] = {1.0, 0.0, 0.52};
   assert_false(tables::slew_toward(cur, tgt, 0.1, 3));
-  assert_true(std::fabs(cur[0] - 0.1) < 1e-15 && std::fabs(cur[1] - 0.9) < 1e-15 && cur[2] == 0.52);
+  assert_near(cur[0], 0.1, 1e-15 && std::fabs(cur[1] - 0.9) < 1e-15 && cur[2] == 0.52);
   for (int i = 0; i < 20; ++i) tables::slew_toward(cur, tgt, 0.1, 3);
   assert_true(tables::slew_toward(cur, tgt, 0.1, 3));
   assert_true(cur[0] == 1.0 && cur[1] == 0.0);
