@@ -47,7 +47,7 @@ double max_rate_of_sequence(const tables::PoseSequence* s, const double* start_r
   JointSample js;
   for (std::size_t i = 0; i <= samples; ++i) {
     sample_sequence(*s, dur * static_cast<double>(i) / static_cast<double>(samples), &js, start_rate, end_rate);
-    for (double r : js.rate) worst = std::max(worst, std::fabs(r));
+    for (double r : js.rate_rad_per_arg) worst = std::max(worst, std::fabs(r));
   }
   return worst;
 }

@@ -40,7 +40,7 @@ void sample_periodic(const Pose* keyframes, std::size_t n, double phase, JointSa
     double v, d;
     hermite(p0.angle_rad[j], p1.angle_rad[j], m0, m1, u, &v, &d);
     out->angle_rad[j] = v;
-    out->rate[j] = d * dn;  // d/du -> d/dphase
+    out->rate_rad_per_arg[j] = d * dn;  // d/du -> d/dphase
   }
 }
 
@@ -66,14 +66,14 @@ void sample_sequence(const PoseSequence& s, double t_s, JointSample* out, const 
     double v, d;
     hermite(p0.angle_rad[j], p1.angle_rad[j], m0, m1, u, &v, &d);
     out->angle_rad[j] = v;
-    out->rate[j] = d / s.segment_s;
+    out->rate_rad_per_arg[j] = d / s.segment_s;
   }
 }
 
 void gait_rate_at_keyframe(const GaitTable& g, std::size_t k, double* rate_rad_s) {
   JointSample js;
   sample_gait(g, static_cast<double>(k) / static_cast<double>(g.keyframe_count), &js);
-  for (std::size_t j = 0; j < kJoints; ++j) rate_rad_s[j] = js.rate[j] / g.default_period_s;
+  for (std::size_t j = 0; j < kJoints; ++j) rate_rad_s[j] = js.rate_rad_per_arg[j] / g.default_period_s;
 }
 
 double max_rate_per_cycle(const GaitTable& g) {
@@ -83,7 +83,7 @@ double max_rate_per_cycle(const GaitTable& g) {
   JointSample js;
   for (std::size_t i = 0; i < samples; ++i) {
     sample_gait(g, static_cast<double>(i) / static_cast<double>(samples), &js);
-    for (double r : js.rate) worst = std::max(worst, std::fabs(r));
+    for (double r : js.rate_rad_per_arg) worst = std::max(worst, std::fabs(r));
   }
   return worst;
 }

@@ -14,7 +14,9 @@ namespace crawl6::tables {
 // Joint angles and their rates at one instant.
 struct JointSample {
   double angle_rad[kJoints];
-  double rate[kJoints];  // d angle / d (phase or time), see the function
+  // d angle / d (the sampled argument): rad per cycle from sample_periodic (phase), rad/s
+  // from sample_sequence (time).
+  double rate_rad_per_arg[kJoints];
 };
 
 // Wraps any phase into [0, 1).

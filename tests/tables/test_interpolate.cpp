@@ -35,7 +35,7 @@ static void value_and_slope_are_continuous_across_keyframes_and_the_wrap(void**)
     for (std::size_t j = 0; j < tables::kJoints; ++j) {
       assert_near(left.angle_rad[j], right.angle_rad[j], 1e-8);
       // A kink would show as an O(1) jump in slope; C1 leaves O(eps * curvature).
-      assert_near(left.rate[j], right.rate[j], 1e-5);
+      assert_near(left.rate_rad_per_arg[j], right.rate_rad_per_arg[j], 1e-5);
     }
   }
 }
@@ -50,7 +50,7 @@ static void rate_is_the_derivative_of_the_angle(void**) {
     tables::sample_gait(f.wave, ph, &m);
     for (std::size_t j = 0; j < tables::kJoints; ++j) {
       const double fd = (b.angle_rad[j] - a.angle_rad[j]) / (2 * h);
-      assert_near(fd, m.rate[j], 1e-6);
+      assert_near(fd, m.rate_rad_per_arg[j], 1e-6);
     }
   }
 }
@@ -93,12 +93,12 @@ static void sequence_starts_and_ends_on_its_poses_at_rest(void**) {
   tables::sample_sequence(f.entry, 0.0, &s);
   for (std::size_t j = 0; j < tables::kJoints; ++j) {
     assert_true(s.angle_rad[j] == f.entry_poses[0].angle_rad[j]);
-    assert_true(s.rate[j] == 0.0);
+    assert_true(s.rate_rad_per_arg[j] == 0.0);
   }
   tables::sample_sequence(f.entry, dur, &s);
   for (std::size_t j = 0; j < tables::kJoints; ++j) {
     assert_near(s.angle_rad[j], f.entry_poses[2].angle_rad[j], 1e-15);
-    assert_near(s.rate[j], 0.0, 1e-15);
+    assert_near(s.rate_rad_per_arg[j], 0.0, 1e-15);
   }
   // Middle pose exact, slope continuous across it; clamped beyond the ends.
   tables::sample_sequence(f.entry, 0.5, &s);
@@ -106,7 +106,7 @@ static void sequence_starts_and_ends_on_its_poses_at_rest(void**) {
   JointSample l, r;
   tables::sample_sequence(f.entry, 0.5 - 1e-9, &l);
   tables::sample_sequence(f.entry, 0.5 + 1e-9, &r);
-  assert_near(l.rate[4], r.rate[4], 1e-5);
+  assert_near(l.rate_rad_per_arg[4], r.rate_rad_per_arg[4], 1e-5);
   tables::sample_sequence(f.entry, 7.0, &s);
   assert_near(s.angle_rad[1], f.entry_poses[2].angle_rad[1], 1e-15);
   tables::sample_sequence(f.entry, -3.0, &s);
@@ -126,10 +126,10 @@ static void sequence_end_tangents_are_the_given_rates(void**) {
   JointSample s;
   const double dur = tables::sequence_duration_s(f.entry);
   tables::sample_sequence(f.entry, 0.0, &s, start, end);
-  for (int j = 0; j < 6; ++j) assert_near(s.rate[j], start[j], 1e-12);
+  for (int j = 0; j < 6; ++j) assert_near(s.rate_rad_per_arg[j], start[j], 1e-12);
   tables::sample_sequence(f.entry, dur, &s, start, end);
   for (int j = 0; j < 6; ++j) {
-    assert_near(s.rate[j], end[j], 1e-12);
+    assert_near(s.rate_rad_per_arg[j], end[j], 1e-12);
     assert_near(s.angle_rad[j], f.entry_poses[2].angle_rad[j], 1e-15);  // poses still exact
   }
 }
@@ -174,9 +174,9 @@ static void a_reversed_sequence_samples_bit_for_bit_as_its_reversed_copy(void**)
       tables::sample_sequence(reversed, t, &a, rates ? start_rate : nullptr, rates ? end_rate : nullptr);
       tables::sample_sequence(stored, t, &b, rates ? start_rate : nullptr, rates ? end_rate : nullptr);
       for (std::size_t j = 0; j < tables::kJoints; ++j) {
-        if (a.angle_rad[j] != b.angle_rad[j] || a.rate[j] != b.rate[j]) {
-          fail_msg("t %.6f joint %zu: reversed %.17g (%.17g), copy %.17g (%.17g)", t, j, a.angle_rad[j], a.rate[j],
-                   b.angle_rad[j], b.rate[j]);
+        if (a.angle_rad[j] != b.angle_rad[j] || a.rate_rad_per_arg[j] != b.rate_rad_per_arg[j]) {
+          fail_msg("t %.6f joint %zu: reversed %.17g (%.17g), copy %.17g (%.17g)", t, j, a.angle_rad[j], a.rate_rad_per_arg[j],
+                   b.angle_rad[j], b.rate_rad_per_arg[j]);
         }
       }
     }
