@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <string>
 
 #include "tests/firmware/core_harness.h"
 #include "tests/support/test_helpers.h"  // last: its fail() macro clashes with member names
@@ -427,12 +428,17 @@ static void with_the_outputs_off_a_channel_change_applies_and_stand_uses_it(void
 static void an_all_off_lost_in_a_bus_outage_is_retried_until_the_chip_reads_back_dark(void**) {
   CoreHarness b;
   b.walk_a_while(20);
-  b.rig.bus.fail_next(40, hal::Status::io_error);  // budget + 1 bursts, the all-offs, then more
+  b.rig.bus.fail_next(40, hal::Status::nack);  // budget + 1 bursts, the all-offs, then more
   b.run(1);
   int ticks = 1;
   while (b.core.controller().state() != State::fault && ticks < 20) ticks += static_cast<int>(b.run(1));
   assert_true(b.core.controller().state() == State::fault);
   expect_contains_text(b.core.safety().reason(), "all-off write also failed");
+  // The whole reason survives (it used to be cut at 127 characters, mid-word).
+  const std::string reason = b.core.safety().reason();
+  print_message("reason (%zu chars): %s\n", reason.size(), reason.c_str());
+  assert_true(reason.size() > 127);
+  assert_true(reason.back() == ')');
   assert_false(b.all_dark());           // the chip drives the last pulses...
   assert_true(b.status().outputs_live);  // ...and status says so
   // reset/off while the bus is still dead change the state, not the chip: still reported live.
