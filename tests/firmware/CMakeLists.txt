@@ -15,6 +15,9 @@ crawl6_add_test(test_controller_builtin SOURCES test_controller_builtin.cpp
 crawl6_add_test(test_calibration_limits SOURCES test_calibration_limits.cpp
                 LIBS crawl6_firmware_core crawl6_firmware_config
                      $<IF:$<TARGET_EXISTS:crawl6_tables_builtin>,crawl6_tables_builtin,crawl6d_stand_only_tables>)
+# The daemon's request handler in process, the core ticked by a second thread.
+crawl6_add_test(test_command_handler SOURCES test_command_handler.cpp HOST_ONLY
+                LIBS crawl6_firmware_daemon crawl6_hal_sim)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_rt_core_threads.cpp)
   crawl6_add_test(test_rt_core_threads SOURCES test_rt_core_threads.cpp
                   LIBS crawl6_firmware_core crawl6_hal_sim)
