@@ -393,13 +393,7 @@ std::string format_summary(const Summary& s, bool with_timing) {
     std::snprintf(line, sizeof line,
                   "speed:    %.1f s simulated in %.2f s wall (real-time factor %.2fx) and %.2f s CPU (%.2fx on one core)",
                   s.sim_s, s.wall_s, s.wall_s > 0 ? s.sim_s / s.wall_s : 0.0, s.cpu_s, s.cpu_s > 0 ? s.sim_s / s.cpu_s : 0.0);
-    os << line;
-    const double rtf = s.cpu_s > 0 ? s.sim_s / s.cpu_s : 0.0;
-    if (std::abs(s.timestep_s - 1e-4) < 1e-12) {
-      std::snprintf(line, sizeof line, "; goal >= %.0fx on one core at 1e-4 s: %s", kRealTimeGoal,
-                    rtf >= kRealTimeGoal ? "met" : "NOT met");
-      os << line;
-    }
+    os << line;  // the 1e-4 s speed goal is judged by bench_sim (make bench), not in every summary
     os << "\n";
   }
   return os.str();

@@ -52,7 +52,6 @@ struct SimArgs {
   double friction = 0.3;
   double timestep_s = 1e-4;
   std::vector<std::string> offsets;
-  bool from_home = true;
   std::string out_dir = "build/sim-out";
   bool realtime = false;
   bool no_plots = false;
@@ -84,9 +83,6 @@ void add_options(CLI::App& app, SimArgs& a) {
       ->capture_default_str()
       ->check(CLI::Range(1e-6, 2e-3));
   app.add_option("--servo-offset", a.offsets, "SERVO=DEG: servo-side horn offset (miscalibration), repeatable");
-  app.add_flag("--from-home,!--no-from-home", a.from_home,
-               "start standing at the home pose and enter the gait through its entry sequence (the only start "
-               "the daemon has)");
   app.add_option("--out", a.out_dir, "output directory (CSV, summary, plots)")->capture_default_str();
   app.add_flag("--realtime", a.realtime, "pace the simulation to the wall clock (results are identical)");
   app.add_flag("--no-plots", a.no_plots, "skip the gnuplot PNGs");
@@ -127,7 +123,7 @@ void add_options(CLI::App& app, SimArgs& a) {
                "Esc or closing the window ends the run early (outputs still written, the summary says so)");
 }
 
-// --view, --frames, --video and --no-from-home against this build and host, checked before anything
+// --view, --frames and --video against this build and host, checked before anything
 // runs; reads CRAWL6_SIM_VIEW_CLOSE_AT into a->view_close_at_s. False after printing why.
 bool output_options_usable(SimArgs* a) {
   if (a->view) {
@@ -171,12 +167,6 @@ bool output_options_usable(SimArgs* a) {
     std::fprintf(stderr,
                  "crawl6-sim: --video is not available on this host: ffmpeg is not installed (apt-get install "
                  "ffmpeg); --frames alone writes the PNGs\n");
-    return false;
-  }
-  if (!a->from_home) {
-    std::fprintf(stderr,
-                 "crawl6-sim: --no-from-home is not supported: crawl6d enters every gait from the stand pose through "
-                 "the gait's entry sequence, so the simulation does too\n");
     return false;
   }
   return true;
