@@ -119,13 +119,7 @@ inline nlohmann::json status(const std::string& sock) {
   return nlohmann::json::parse(r.substr(3));
 }
 
-inline void expect_contains(const std::string& text, const std::string& part) {
-  if (text.find(part) == std::string::npos) {
-    print_error("\"%s\"\n does not contain \"%s\"\n", text.c_str(), part.c_str());
-    fail();
-  }
-}
-
+// expect_contains: tests/support/test_helpers.h
 inline std::string config_file(const TempDir& d, const std::string& extra = "", const std::string& hash = "") {
   std::string text = io_test::slurp(source_dir() + "/firmware/etc/crawl6d.toml");
   // The test shares 2 cores with builds: tolerate late ticks instead of tripping the

@@ -17,9 +17,6 @@ using firmware::CommandKind;
 using firmware::State;
 using test::CoreHarness;
 
-static void expect_contains_text(const char* text, const char* part) {
-  if (std::strstr(text, part) == nullptr) fail_msg("\"%s\" does not contain \"%s\"", text, part);
-}
 
 
 static void commands_go_through_the_mailbox_and_get_one_reply_each(void**) {
@@ -433,7 +430,7 @@ static void an_all_off_lost_in_a_bus_outage_is_retried_until_the_chip_reads_back
   int ticks = 1;
   while (b.core.controller().state() != State::fault && ticks < 20) ticks += static_cast<int>(b.run(1));
   assert_true(b.core.controller().state() == State::fault);
-  expect_contains_text(b.core.safety().reason(), "all-off write also failed");
+  expect_contains(b.core.safety().reason(), "all-off write also failed");
   // The whole reason survives (it used to be cut at 127 characters, mid-word).
   const std::string reason = b.core.safety().reason();
   print_message("reason (%zu chars): %s\n", reason.size(), reason.c_str());
@@ -561,7 +558,7 @@ static void quick_relative_jogs_add_up_against_the_target(void**) {
   assert_near(b.core.controller().angle_rad()[2], start + 8 * step, 1e-9);
   const firmware::CoreReply over = b.call(CoreCommand::jog_by(3, 1.0));
   assert_false(over.ok);
-  expect_contains_text(over.message, "would reach");
+  expect_contains(over.message, "would reach");
 }
 
 int main() {

@@ -46,10 +46,6 @@ std::string value_of(const std::string& key) {
 }
 
 // Runs a shell command, returns its combined output; *rc gets the exit status.
-void expect_contains(const std::string& text, const std::string& part) {
-  if (text.find(part) == std::string::npos) fail_msg("\"%s\" does not contain \"%s\"", text.c_str(), part.c_str());
-}
-
 std::string run(const std::string& cmd, int* rc) {
   std::string out;
   FILE* p = popen((cmd + " 2>&1").c_str(), "r");

@@ -56,6 +56,14 @@ inline void assert_near_at(double a, double b, double tol, const char* a_text, c
   _fail(file, line);
 }
 
+// `part` occurs in `text`, else a CMocka failure at the caller's file:line showing both.
+inline void expect_contains_at(const std::string& text, const std::string& part, const char* file, int line) {
+  if (text.find(part) != std::string::npos) return;
+  print_error("ERROR: \"%s\"\n does not contain \"%s\"\n", text.c_str(), part.c_str());
+  _fail(file, line);
+}
+
 }  // namespace crawl6::test
 
+#define expect_contains(text, part) ::crawl6::test::expect_contains_at((text), (part), __FILE__, __LINE__)
 #define assert_near(a, b, tol) ::crawl6::test::assert_near_at((a), (b), (tol), #a, #b, __FILE__, __LINE__)
