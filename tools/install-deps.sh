@@ -5,7 +5,8 @@ set -eu
 HOST_PKGS="make cmake ninja-build g++ pkg-config dpkg-dev libeigen3-dev libgpiod-dev libi2c-dev libcmocka-dev \
 libmujoco-dev nlohmann-json3-dev libcli11-dev libtomlplusplus-dev libsystemd-dev \
 crossbuild-essential-armhf qemu-user gnuplot-nox systemd file libegl-dev libegl-mesa0 zlib1g-dev \
-lintian ffmpeg valgrind libglfw3-dev xvfb xauth clang libclang-rt-14-dev"
+lintian ffmpeg valgrind libglfw3-dev xvfb xauth clang libclang-rt-14-dev \
+libopenmpi-dev openmpi-bin libnlopt-cxx-dev"
 ARMHF_PKGS="libgpiod-dev:armhf libi2c-dev:armhf libcmocka-dev:armhf libsystemd-dev:armhf \
 libtomlplusplus-dev:armhf"
 
