@@ -299,7 +299,7 @@ class Supervisor {
         terminating_ = true;
         log_line(name + ": stopping at the next transition point, then outputs off");
         notifier_.stopping("stopping: parking at the next transition point");
-        core_.request_terminate();
+        core_.request_terminate(static_cast<int>(si.ssi_signo));
       }
     }
   }

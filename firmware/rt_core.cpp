@@ -1,6 +1,8 @@
 // The tick of crawl6d: safety triggers, queued commands, controller step, one output burst.
 #include "firmware/rt_core.h"
 
+#include <string.h>
+
 #include <algorithm>
 #include <cstdio>
 
@@ -161,16 +163,20 @@ bool RtCore::tick(const TickInfo& info) {
   controller_.step(dt_s);
 
   if (terminating_ && (controller_.parked() || info.wake_ns >= terminate_deadline_ns_)) {
+    // sigabbrev_np (glibc >= 2.32) is a table lookup: no allocation on the loop thread.
+    const char* abbrev = sigabbrev_np(terminate_signo_.load(std::memory_order_relaxed));
+    const char* sig = abbrev ? abbrev : "TERM";
+    char why[kReasonChars];
     if (controller_.state() == State::off && terminate_while_moving_) {
-      safety_.shutdown("SIGTERM: outputs off by an off command while parking");
+      std::snprintf(why, sizeof why, "SIG%s: outputs off by an off command while parking", sig);
     } else if (controller_.parked()) {
-      safety_.shutdown(terminate_while_moving_ ? "SIGTERM: stopped at a transition point" : "SIGTERM: outputs off");
+      std::snprintf(why, sizeof why, "SIG%s: %s", sig,
+                    terminate_while_moving_ ? "stopped at a transition point" : "outputs off");
     } else {
-      char why[kReasonChars];
-      std::snprintf(why, sizeof why, "SIGTERM: no transition point reached within %g s",
+      std::snprintf(why, sizeof why, "SIG%s: no transition point reached within %g s", sig,
                     config_.safety.terminate_timeout_s);
-      safety_.shutdown(why);
     }
+    safety_.shutdown(why);
     enter_fault();
     finished_ = true;
   }

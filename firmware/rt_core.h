@@ -144,7 +144,11 @@ class RtCore final : public LoopBody {
   // --- any thread, async-signal-safe (one atomic store) ---
   // SIGTERM: park at the next transition point within terminate_timeout_s, then shut down
   // through the safety path; tick() then returns false and the loop ends.
-  void request_terminate() { terminate_.store(true, std::memory_order_release); }
+  // `signo` only names the signal in the shutdown reason ("SIGINT: outputs off").
+  void request_terminate(int signo = 15) {
+    terminate_signo_.store(signo, std::memory_order_relaxed);
+    terminate_.store(true, std::memory_order_release);
+  }
 
   // --- loop thread ---
   bool tick(const TickInfo& info) override;
@@ -174,6 +178,7 @@ class RtCore final : public LoopBody {
   TripleBuffer<CoreStatus> status_;
   std::uint32_t next_seq_ = 1;  // control thread only
   std::atomic<bool> terminate_{false};
+  std::atomic<int> terminate_signo_{15};
   bool terminating_ = false;
   bool terminate_while_moving_ = false;  // walking/stopping when SIGTERM came
   std::int64_t terminate_deadline_ns_ = 0;

@@ -379,7 +379,7 @@ void a_second_daemon_on_the_same_socket_refuses_to_start(void**) {
   const std::string log = io_test::slurp(d.path() + "/log1");
   expect_contains(log, "Interrupt: stopping at the next transition point");
   expect_contains(log, "loop ended after ");
-  expect_contains(log, "(SIGTERM: outputs off)");
+  expect_contains(log, "(SIGINT: outputs off)");
 }
 
 // A start-up failure only a config or system change can fix exits 78 (the unit then does not

@@ -98,8 +98,10 @@ void each_signal_while_walking_parks_then_turns_the_outputs_off_or_is_ignored(vo
     if (access(c->sock.c_str(), F_OK) == 0) fail_msg("%s left the socket file behind", strsignal(c->sig));
     expect_contains(log, c->ignored ? "Terminated: stopping at the next transition point"
                                     : std::string(strsignal(c->sig)) + ": stopping at the next transition point");
-    expect_contains(log, c->walked ? "ticks; outputs off (SIGTERM: stopped at a transition point)"
-                                   : "ticks; outputs off (SIGTERM: outputs off)");
+    // The reason names the signal that started the stop (SIGTERM for the ignored ones).
+    const std::string sig = std::string("SIG") + sigabbrev_np(c->ignored ? SIGTERM : c->sig);
+    expect_contains(log, "ticks; outputs off (" + sig +
+                             (c->walked ? ": stopped at a transition point)" : ": outputs off)"));
     if (c->sig == SIGTERM) expect_contains(log, "Interrupt: already stopping");
   }
 }

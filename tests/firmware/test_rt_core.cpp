@@ -1,9 +1,11 @@
 // Tests of firmware/rt_core + safety: mailbox and replies, status, the one shutdown path on
 // injected NACK / e-stop / overrun streak / SIGTERM, GPIO power and LED.
-#include <cstdio>
+#include <signal.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
@@ -204,6 +206,16 @@ static void sigterm_while_standing_turns_the_outputs_off_at_once(void**) {
   assert_string_equal(b.core.safety().reason(), "SIGTERM: outputs off");
   assert_true(b.all_dark());
   assert_false(b.power.active());
+}
+
+// The reason names the signal that asked for the stop, not always SIGTERM.
+static void the_shutdown_reason_names_the_signal(void**) {
+  CoreHarness b;
+  assert_true(b.call(CoreCommand::simple(CommandKind::stand)).ok);
+  b.run(5);
+  b.core.request_terminate(SIGINT);
+  assert_int_equal(b.run(10), 1);
+  assert_string_equal(b.core.safety().reason(), "SIGINT: outputs off");
 }
 
 // Lockstep determinism: the same commands on the manual clock give the same register
@@ -574,6 +586,7 @@ int main() {
       cmocka_unit_test(sigterm_parks_at_a_transition_point_then_shuts_down),
       cmocka_unit_test(sigterm_gives_up_after_its_timeout),
       cmocka_unit_test(sigterm_while_standing_turns_the_outputs_off_at_once),
+      cmocka_unit_test(the_shutdown_reason_names_the_signal),
       cmocka_unit_test(the_same_inputs_give_the_same_outputs_bit_for_bit),
       cmocka_unit_test(power_and_led_follow_the_outputs),
       cmocka_unit_test(relax_turns_exactly_that_channel_full_off_and_hold_drives_it_again),
