@@ -8,6 +8,7 @@ add_library(crawl6_gait_search STATIC
   sample_eval.cpp
   stance_solver.cpp
   path_eval.cpp
+  robustness.cpp
 )
 target_include_directories(crawl6_gait_search PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crawl6_gait_search PUBLIC crawl6_gait crawl6_eigen Threads::Threads)

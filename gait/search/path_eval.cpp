@@ -218,12 +218,16 @@ void parallel_for(size_t count, int threads, const std::function<void(size_t)>& 
 
 namespace {
 
-void sort_paths(std::vector<PathResult>* v) {
-  std::stable_sort(v->begin(), v->end(), [](const PathResult& x, const PathResult& y) {
-    if (x.feasible != y.feasible) return x.feasible;
-    if (x.avg_margin_m != y.avg_margin_m) return x.avg_margin_m > y.avg_margin_m;
-    return x.initial < y.initial;
-  });
+// Robustness of every feasible path (when ranked by it), then the ranking.
+void rank_paths(const Kinematics& kin, const PathOptions& opt, int threads, std::vector<PathResult>* v) {
+  if (opt.ranking == PathRanking::robust) {
+    parallel_for(v->size(), threads, [&](size_t i) {
+      PathResult& p = (*v)[i];
+      if (p.feasible) p.robustness = evaluate_robustness(kin, p, opt.robustness);
+    });
+  }
+  std::stable_sort(v->begin(), v->end(),
+                   [&](const PathResult& x, const PathResult& y) { return ranks_before(x, y, opt.ranking); });
 }
 
 // Smallest SP margin of the next foot over the three rotated transitions of a spin, or -inf when
@@ -294,7 +298,7 @@ SpinSearch search_spin(const Kinematics& kin, const ConfigTable& t, const GaitSe
     out.paths[i].initial = I;
     out.paths[i].transition_margin_m = margin[order[i]];
   });
-  sort_paths(&out.paths);
+  rank_paths(kin, opt, threads, &out.paths);
   return out;
 }
 
@@ -490,12 +494,29 @@ SpinRefinement refine_spin(const Kinematics& kin, const std::array<Vec2, kFeet>&
     out.evaluations += slots[i].evals;
     if (slots[i].f.score > slots[best].f.score) best = i;
   }
+  if (ro.pick == PathRanking::robust) {
+    // Every feasible optimum simulated in full and ranked robustly; ties go to the lower start.
+    std::vector<PathResult> cand(slots.size());
+    parallel_for(slots.size(), threads, [&](size_t i) {
+      if (!slots[i].f.feasible) return;
+      std::array<Vec2, kFeet> f;
+      CycleMotion mo;
+      unpack(slots[i].x, &f, &mo);
+      cand[i] = evaluate_cycle(kin, f, gait, mo, opt);
+      cand[i].initial = static_cast<uint32_t>(i);
+      if (cand[i].feasible) cand[i].robustness = evaluate_robustness(kin, cand[i], opt.robustness);
+    });
+    for (size_t i = 0; i < slots.size(); ++i)
+      if (slots[i].f.feasible && cand[i].feasible && (!cand[best].feasible || ranks_before(cand[i], cand[best], PathRanking::robust)))
+        best = i;
+  }
   std::array<Vec2, kFeet> feet;
   CycleMotion m;
   unpack(slots[best].x, &feet, &m);
   out.found = slots[best].f.feasible;
   out.worst_margin_m = slots[best].f.score;
   out.best = evaluate_cycle(kin, feet, gait, m, opt);
+  if (ro.pick == PathRanking::robust && out.best.feasible) out.best.robustness = evaluate_robustness(kin, out.best, opt.robustness);
   const TransitionMargins tm = transition_margins(kin, feet, gait, m);
   out.best.transition_margin_m = static_cast<float>(tm.lift_m);
   out.touchdown_margin_m = tm.touchdown_m;
@@ -516,7 +537,7 @@ std::vector<PathResult> evaluate_paths(const Kinematics& kin, const ConfigTable&
     out[i].initial = cands[i].initial;
     out[i].transition_margin_m = cands[i].margin_m;
   });
-  sort_paths(&out);
+  rank_paths(kin, opt, threads, &out);
   return out;
 }
 

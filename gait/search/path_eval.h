@@ -16,6 +16,7 @@
 #include "gait/kinematics.h"
 #include "gait/search/config_table.h"
 #include "gait/search/grid.h"
+#include "gait/search/robustness.h"
 #include "gait/search/sample_eval.h"
 
 namespace crawl6::gait::search {
@@ -62,6 +63,10 @@ struct PathOptions {
   double stance_tolerance_m = 1e-6;     // stance feet may not move more than this
   double required_avg_margin_m = 0.02;  // Table 3.2 (reported, not a failure)
   SolveOptions ik;
+  // How evaluate_paths / search_spin order their candidates. robust: each feasible path also gets
+  // evaluate_robustness (PathResult::robustness), which costs ~13 forward kinematics per sample.
+  PathRanking ranking = PathRanking::robust;
+  RobustnessOptions robustness;
 };
 
 struct PathSample {
@@ -92,6 +97,7 @@ struct PathResult {
   double max_stance_drift_m = 0.0;
   double closure_error_rad = 0.0;       // max |q(T) - q(0)|: the cycle repeats without a jump
   bool meets_avg_margin = false;
+  CycleRobustness robustness;           // filled when ranked robustly (evaluated = true)
   std::vector<PathSample> samples;      // the joint trajectory, cycle_phase ascending
 };
 
@@ -100,7 +106,8 @@ PathResult evaluate_cycle(const Kinematics& kin, const std::array<Vec2, kFeet>& 
                           const GaitSequence& gait, const CycleMotion& motion, const PathOptions& opt);
 
 // The best `k` candidates of the sample evaluation for (gait, a), each simulated over one cycle,
-// sorted by average margin (descending, ties by index); deterministic for any thread count.
+// sorted by opt.ranking (ranks_before: nominal = average margin descending; ties by index);
+// deterministic for any thread count.
 std::vector<PathResult> evaluate_paths(const Kinematics& kin, const ConfigTable& t, const GaitSequence& gait,
                                        const StepVector& a, int k, const PathOptions& opt, int threads,
                                        double lift_height_m = 0.03);
@@ -149,6 +156,9 @@ struct SpinRefineOptions {
   // on the spot (no displacement per cycle); otherwise it circles the centre.
   bool centre_on_body = false;
   uint64_t seed = 1;
+  // Which start's optimum is returned: nominal = the best objective; robust = every feasible
+  // optimum simulated with the caller's PathOptions and ranked by ranks_before (robustly).
+  PathRanking pick = PathRanking::nominal;
 };
 struct SpinRefinement {
   PathResult best;                 // simulated with the caller's PathOptions; transition_margin_m =
