@@ -6,4 +6,5 @@ endif()
 add_library(crawl6_gait_progress STATIC progress.cpp)
 target_include_directories(crawl6_gait_progress PUBLIC ${PROJECT_SOURCE_DIR})
 add_executable(crawl6-gait crawl6_gait.cpp path_commands.cpp)
-target_link_libraries(crawl6-gait PRIVATE crawl6_gait_search crawl6_gait_progress crawl6_cli11)
+# crawl6_tablegen: the selection file and the robustness report of `crawl6-gait robustness`.
+target_link_libraries(crawl6-gait PRIVATE crawl6_gait_search crawl6_gait_progress crawl6_tablegen crawl6_cli11)

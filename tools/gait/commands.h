@@ -19,6 +19,7 @@ struct PathsArgs {
   int samples_per_part = 20;
   double lift_height_m = 0.03;
   int trajectories = 1;  // write the joint trajectory of this many best paths
+  std::string ranking = "robust";  // search::PathRanking: robust or nominal
 };
 
 struct SpinArgs {
@@ -32,6 +33,14 @@ struct SpinArgs {
   int refine_starts = 0;  // > 0: also refine off the grid from this many starts per angle (refine_spin)
   std::string objective = "cycle";  // refine_spin objective: cycle, liftoff, lift or transitions
   bool centre_on_body = false;        // refine: rotate about the base at TP0 (turn on the spot)
+  std::string ranking = "robust";     // search::PathRanking of the layouts and of the refined starts
+};
+
+// The robustness report of a selection file's gaits (tools/tablegen/robustness_report.h).
+struct RobustnessArgs {
+  std::string robot = "gait/robots/reference.json", selection = "tables/selection.json";
+  double servo_error_deg = 1.0;
+  double edge_threshold_mm = 0.0;
 };
 
 struct PlotArgs {
@@ -44,9 +53,11 @@ struct PlotArgs {
 void add_path_options(CLI::App* cmd, PathsArgs* a);
 void add_spin_options(CLI::App* cmd, SpinArgs* a);
 void add_plot_options(CLI::App* cmd, PlotArgs* a);
+void add_robustness_options(CLI::App* cmd, RobustnessArgs* a);
 int run_paths(const PathsArgs& a);
 int run_spin(const SpinArgs& a);
 int run_plot(const PlotArgs& a);
+int run_robustness(const RobustnessArgs& a);
 
 // Shared helpers (crawl6_gait.cpp).
 crawl6::gait::search::ConfigTable load_checked(const std::string& path, const std::string& robot_path);

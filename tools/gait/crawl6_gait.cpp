@@ -262,6 +262,10 @@ int main(int argc, char** argv) {
   SpinArgs spa;
   CLI::App* spin = app.add_subcommand("spin", "spinning gaits (5.1.2), both directions");
   add_spin_options(spin, &spa);
+  RobustnessArgs ra;
+  CLI::App* robust = app.add_subcommand(
+      "robustness", "the margin of each gait of a selection file under servo-angle errors (default +-1 deg on all six)");
+  add_robustness_options(robust, &ra);
   PlotArgs pla;
   CLI::App* plot = app.add_subcommand("plot", "PNG figures with gnuplot");
   add_plot_options(plot, &pla);
@@ -274,6 +278,7 @@ int main(int argc, char** argv) {
     if (paths->parsed()) return run_paths(pa);
     if (spin->parsed()) return run_spin(spa);
     if (plot->parsed()) return run_plot(pla);
+    if (robust->parsed()) return run_robustness(ra);
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "crawl6-gait: %s\n", e.what());

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -16,6 +17,8 @@
 #include "gait/search/path_eval.h"
 #include "gait/search/sample_eval.h"
 #include "tools/gait/commands.h"
+#include "tools/tablegen/robustness_report.h"
+#include "tools/tablegen/selection_json.h"
 #include "units/units.h"
 
 namespace search = crawl6::gait::search;
@@ -59,14 +62,21 @@ std::string feet_of(const search::PathResult& p) {
 int report_paths(const std::vector<search::PathResult>& paths, const std::string& csv, const char* title) {
   std::ofstream out = open_out(csv);
   out << "rank,initial,beta_rad,centre_x_m,centre_y_m,feasible,avg_margin_m,avg_margin_tip_zero_m,min_margin_m,tipping_fraction,"
-         "transition_margin_m,min_clearance_m,closure_error_rad,meets_avg_margin,feet,failure\n";
+         "transition_margin_m,min_clearance_m,closure_error_rad,meets_avg_margin,robust_worst_margin_m,robust_min_liftoff_margin_m,"
+         "edge_lifts,feet,failure\n";
   int feasible = 0, meets = 0;
   for (size_t i = 0; i < paths.size(); ++i) {
     const search::PathResult& p = paths[i];
     out << i + 1 << ',' << p.initial << ',' << p.motion.beta_rad << ',' << p.motion.centre_m.x << ','
         << p.motion.centre_m.y << ',' << p.feasible << ',' << p.avg_margin_m << ',' << p.avg_margin_tip_zero_m
         << ',' << p.min_margin_m << ',' << p.tipping_fraction << ',' << p.transition_margin_m << ','
-        << p.min_clearance_m << ',' << p.closure_error_rad << ',' << p.meets_avg_margin << ",\"" << feet_of(p)
+        << p.min_clearance_m << ',' << p.closure_error_rad << ',' << p.meets_avg_margin << ',';
+    if (p.robustness.evaluated)
+      out << p.robustness.robust_worst_margin_m << ',' << p.robustness.robust_min_liftoff_margin_m << ','
+          << p.robustness.edge_lifts;
+    else
+      out << ",,";
+    out << ",\"" << feet_of(p)
         << "\",\"" << p.failure << "\"\n";
     feasible += p.feasible;
     meets += p.feasible && p.meets_avg_margin;
@@ -87,6 +97,10 @@ int report_paths(const std::vector<search::PathResult>& paths, const std::string
                 i + 1, p.feasible ? "ok  " : "FAIL", p.avg_margin_m, p.avg_margin_tip_zero_m, p.min_margin_m,
                 100 * p.tipping_fraction, p.closure_error_rad, feet_of(p).c_str(), p.failure.empty() ? "" : ": ",
                 p.failure.c_str());
+    if (p.robustness.evaluated)
+      std::printf("     under +-1 deg: worst margin %.4f m, lift-off >= %.4f m (nominal %.4f m), %d edge lift(s)\n",
+                  p.robustness.robust_worst_margin_m, p.robustness.robust_min_liftoff_margin_m,
+                  p.robustness.min_liftoff_margin_m, p.robustness.edge_lifts);
   }
   if (best_tip_zero >= 0) {
     std::printf("  best with tipping counted as zero: rank %d, %.4f m\n", best_tip_zero + 1,
@@ -96,10 +110,20 @@ int report_paths(const std::vector<search::PathResult>& paths, const std::string
   return paths.empty() || !paths[0].feasible ? -1 : 0;
 }
 
-search::PathOptions path_options(int samples_per_part) {
+search::PathOptions path_options(int samples_per_part, const std::string& ranking) {
   search::PathOptions o;
   o.samples_per_part = samples_per_part;
+  if (!search::parse_ranking(ranking.c_str(), &o.ranking))
+    throw std::invalid_argument("--ranking: robust or nominal, got \"" + ranking + "\"");
   return o;
+}
+
+void add_ranking_option(CLI::App* c, std::string* ranking) {
+  c->add_option("--ranking", *ranking,
+                "candidate order: robust (fewest feet lifting with the CoM on an edge under +-1 deg servo errors, "
+                "then the worst margin under +-1 deg, then the nominal worst margin) or nominal (average margin)")
+      ->check(CLI::IsMember({"robust", "nominal"}))
+      ->capture_default_str();
 }
 
 void run_gnuplot(const std::string& script) {
@@ -123,6 +147,7 @@ void add_path_options(CLI::App* c, PathsArgs* a) {
       ->check(CLI::Range(0, 100000));
   c->add_option("--threads", a->threads, "threads")->check(CLI::Range(1, 64));
   c->add_option("--out-dir", a->out_dir, "where paths.csv and trajectory_*.csv go");
+  add_ranking_option(c, &a->ranking);
 }
 
 void add_spin_options(CLI::App* c, SpinArgs* a) {
@@ -151,6 +176,17 @@ void add_spin_options(CLI::App* c, SpinArgs* a) {
               "instead of a free centre");
   c->add_option("--threads", a->threads, "threads")->check(CLI::Range(1, 64));
   c->add_option("--out-dir", a->out_dir, "where spin_*.csv go");
+  add_ranking_option(c, &a->ranking);
+}
+
+void add_robustness_options(CLI::App* c, RobustnessArgs* a) {
+  c->add_option("--robot", a->robot, "robot description the selection was made for")->check(CLI::ExistingFile)->capture_default_str();
+  c->add_option("--selection", a->selection, "selection file (crawl6-tablegen select)")->check(CLI::ExistingFile)->capture_default_str();
+  c->add_option("--servo-error-deg", a->servo_error_deg, "half-width of the error box on every servo")
+      ->check(CLI::Range(1e-3, 10.0))->capture_default_str();
+  c->add_option("--edge-threshold-mm", a->edge_threshold_mm,
+                "a foot lifts on an edge when its lift-off margin under the error box is below this")
+      ->check(CLI::Range(-50.0, 50.0))->capture_default_str();
 }
 
 void add_plot_options(CLI::App* c, PlotArgs* a) {
@@ -170,7 +206,7 @@ int run_paths(const PathsArgs& a) {
   const search::GaitSequence gait = search::parse_gait(a.gait);
   const search::StepVector step = parse_step(a.step);
   make_dir(a.out_dir);
-  const auto paths = search::evaluate_paths(kin, t, gait, step, a.k, path_options(a.samples_per_part), a.threads,
+  const auto paths = search::evaluate_paths(kin, t, gait, step, a.k, path_options(a.samples_per_part, a.ranking), a.threads,
                                             a.lift_height_m);
   char title[120];
   std::snprintf(title, sizeof title, "paths of gait %s, step (%.4f, %.4f) m, h = %.3f m", a.gait.c_str(),
@@ -204,7 +240,7 @@ int run_spin(const SpinArgs& a) {
     std::vector<double> betas;
     for (double deg : a.beta_deg) betas.push_back(units::rad_from_deg(d.sign * deg));
     const search::SpinSearch s = search::search_spin(kin, t, search::parse_gait(d.gait), betas, centres, a.k,
-                                                     path_options(a.samples_per_part), a.threads, a.lift_height_m);
+                                                     path_options(a.samples_per_part, a.ranking), a.threads, a.lift_height_m);
     char title[200];
     std::snprintf(title, sizeof title, "spin %s [%s]: %zu angles x %zu centres x layouts = %llu trials, %llu with "
                   "feasible transitions", d.name, d.gait, betas.size(), centres.size(),
@@ -223,6 +259,7 @@ int run_spin(const SpinArgs& a) {
     search::SpinRefineOptions ro;
     ro.starts = a.refine_starts;
     ro.centre_on_body = a.centre_on_body;
+    search::parse_ranking(a.ranking.c_str(), &ro.pick);
     ro.objective = a.objective == "lift"          ? search::SpinObjective::lift
                    : a.objective == "transitions" ? search::SpinObjective::transitions
                    : a.objective == "liftoff"     ? search::SpinObjective::liftoff
@@ -231,7 +268,7 @@ int run_spin(const SpinArgs& a) {
     for (double beta : betas) {
       const search::SpinRefinement r =
           search::refine_spin(kin, t.id.grid.feet_xy_m(centre), search::parse_gait(d.gait), beta, ro,
-                              path_options(a.samples_per_part), a.threads, a.lift_height_m);
+                              path_options(a.samples_per_part, a.ranking), a.threads, a.lift_height_m);
       std::printf("refined (%s) %s [%s] beta %.3f deg: %s, objective %.4f m (lift-off %.4f, touch-down %.4f), "
                   "%llu evaluations\n",
                   a.objective.c_str(), d.name, d.gait, units::deg_from_rad(beta), r.found ? "feasible" : "none feasible", r.worst_margin_m,
@@ -248,6 +285,32 @@ int run_spin(const SpinArgs& a) {
     }
   }
   return 0;
+}
+
+int run_robustness(const RobustnessArgs& a) {
+  namespace tg = crawl6::tools::tablegen;
+  const crawl6::gait::Kinematics kin(crawl6::gait::load_robot_description(a.robot));
+  std::ifstream in(a.selection, std::ios::binary);
+  if (!in) throw std::runtime_error(a.selection + ": cannot open");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const tg::Selection sel = tg::selection_from_json(text, a.selection);
+  if (sel.robot_hash != kin.description().content_hash)
+    throw std::runtime_error(a.selection + ": robot_hash " + sel.robot_hash + " is not that of " + a.robot + " (" +
+                             kin.description().content_hash + ")");
+  search::RobustnessOptions opt;
+  opt.servo_error_rad = units::rad_from_deg(a.servo_error_deg);
+  opt.edge_lift_threshold_m = a.edge_threshold_mm * 1e-3;
+  int failed = 0;
+  for (const tg::GaitSpec& g : sel.gaits) {
+    std::string why;
+    const search::CycleRobustness r = tg::gait_robustness(kin, g, opt, &why);
+    std::printf("%s\n", tg::robustness_line(g.name, r, opt).c_str());
+    if (!r.evaluated) {
+      std::printf("  %s\n", why.c_str());
+      ++failed;
+    }
+  }
+  return failed ? 1 : 0;
 }
 
 namespace {

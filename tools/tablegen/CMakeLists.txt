@@ -4,7 +4,7 @@ if(CMAKE_CROSSCOMPILING)
 endif()
 add_library(crawl6_tablegen STATIC
   search_driver.cpp selection_json.cpp routes_grid.cpp routes_direct.cpp routes_play.cpp keyframes.cpp generate.cpp
-  emit_cpp.cpp)
+  emit_cpp.cpp robustness_report.cpp)
 target_include_directories(crawl6_tablegen PUBLIC ${PROJECT_SOURCE_DIR})
 # tables/ only: the format and the daemon's own interpolation, not the firmware.
 target_link_libraries(crawl6_tablegen PUBLIC crawl6_gait_search crawl6_tables PRIVATE crawl6_json)

@@ -61,6 +61,13 @@ int main(int argc, char** argv) {
   sel->add_option("--out", selection, "selection file to write")->capture_default_str();
   sel->add_option("--k", k, "candidates simulated per gait")->check(CLI::Range(1, 10000))->capture_default_str();
   sel->add_option("--threads", threads, "threads")->check(CLI::Range(1, 64));
+  std::string ranking = "robust";
+  sel->add_option("--ranking", ranking,
+                  "candidate order: robust (fewest feet lifting with the CoM on an edge under +-1 deg servo errors, "
+                  "then the worst margin under +-1 deg, then the nominal worst margin) or nominal (the thesis: "
+                  "average margin)")
+      ->check(CLI::IsMember({"robust", "nominal"}))
+      ->capture_default_str();
 
   CLI::App* gen = app.add_subcommand("generate", "write (or --check) the C++ gait tables from the selection");
   gen->add_option("--robot", robot, "robot description JSON")->check(CLI::ExistingFile)->capture_default_str();
@@ -82,11 +89,15 @@ int main(int argc, char** argv) {
       const crawl6::gait::search::ConfigTable table = crawl6::gait::search::load_table(configs, lo);
       const std::vector<tg::GaitRequest> wanted = tg::requests_from_json(read_file(requests), requests);
       std::vector<std::string> notes;
+      crawl6::gait::search::parse_ranking(ranking.c_str(), &gopt.ranking);
       const tg::Selection s = tg::select_gaits(kin, table, wanted, k, threads, gopt, &notes);
       for (const auto& n : notes) std::cerr << "crawl6-tablegen: " << n << "\n";
-      for (const auto& g : s.gaits)
+      std::cerr << "ranking: " << ranking << "\n";
+      for (const auto& g : s.gaits) {
         std::cerr << "  " << g.name << ": average margin " << g.avg_margin_m * 1e3 << " mm, min " << g.min_margin_m * 1e3
                   << " mm\n";
+        std::cerr << "    " << tg::robustness_line(g.name, g.robustness, gopt.robustness) << "\n";
+      }
       write_file(selection, tg::selection_to_json(s));
       std::cerr << "wrote " << selection << " (" << s.gaits.size() << " gaits)\n";
       return 0;

@@ -49,6 +49,10 @@ struct GaitSpec {
   // From the search, for the record (not needed to regenerate).
   double avg_margin_m = 0.0;
   double min_margin_m = 0.0;
+  // How `select` ranked the candidates, and the chosen cycle's robustness to servo errors
+  // (evaluated = false when the selection file has none).
+  search::PathRanking ranking = search::PathRanking::nominal;
+  search::CycleRobustness robustness;
 };
 
 // How the swing feet of the gait move (input of search::evaluate_cycle).
@@ -96,6 +100,10 @@ struct GenerateOptions {
   // of the targets and limits tried (docs/measurements.md).
   double lift_slide_target_m = 0.004;
   double max_lift_slide_m = 0.035;
+  // select: candidate order (search::ranks_before) and the servo-error box of the robust ranking
+  // and of the report. Not part of the search hash: generate does not read them.
+  search::PathRanking ranking = search::PathRanking::robust;
+  search::RobustnessOptions robustness;
 };
 
 }  // namespace crawl6::tools::tablegen

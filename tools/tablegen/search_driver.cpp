@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "tools/tablegen/robustness_report.h"
 #include "tools/tablegen/routes.h"
 
 namespace crawl6::tools::tablegen {
@@ -66,6 +67,7 @@ std::vector<search::PathResult> spin_paths(const Kinematics& kin, const Selectio
     throw std::invalid_argument(r.name + ": [1,2,3,4] turns anticlockwise (beta > 0), [1,4,3,2] clockwise");
   search::SpinRefineOptions ro;
   ro.centre_on_body = true;  // turn on the spot: the base does not circle a distant centre
+  ro.pick = opt.ranking;     // robust: of the starts' optima, the one least hurt by servo errors
   const search::SpinRefinement ref =
       search::refine_spin(kin, sel.home_feet_m, seq, r.beta_deg * kPi / 180.0, ro, popt, threads);
   std::vector<search::PathResult> paths{ref.best};
@@ -160,7 +162,9 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
     centre.fill(table.id.grid.n / 2);
     sel.home_feet_m = table.id.grid.feet_xy_m(centre);
   }
-  const search::PathOptions popt;
+  search::PathOptions popt;
+  popt.ranking = opt.ranking;
+  popt.robustness = opt.robustness;
   for (const GaitRequest& r : requests) {
     const search::GaitSequence seq = search::parse_gait(r.sequence);
     const std::vector<search::PathResult> paths =
@@ -172,6 +176,10 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
       continue;
     }
     GaitSpec g = spec_of(r, seq, *best, table.id.grid);
+    g.ranking = opt.ranking;
+    std::string why;
+    g.robustness = gait_robustness(kin, g, opt.robustness, &why);
+    if (!g.robustness.evaluated) note(notes, g.name + ": robustness not evaluated: " + why);
     plan_routes(kin, table, sel, best->motion, opt, &g, notes);
     if (g.routes[0].empty()) {
       note(notes, r.name + ": left out, it has no entry route");

@@ -14,6 +14,38 @@ using nlohmann::json;
 
 namespace {
 
+// For the record: how the gait was ranked and how its margin stands servo errors.
+json robustness_to_json(const GaitSpec& g) {
+  const search::CycleRobustness& r = g.robustness;
+  return {{"ranking", search::ranking_name(g.ranking)},
+          {"nominal_worst_margin_m", r.nominal_worst_margin_m},
+          {"robust_worst_margin_m", r.robust_worst_margin_m},
+          {"tipping_fraction", r.tipping_fraction},
+          {"robust_tipping_fraction", r.robust_tipping_fraction},
+          {"liftoff_margin_m", r.liftoff_margin_m},
+          {"robust_liftoff_margin_m", r.robust_liftoff_margin_m},
+          {"edge_lifts", r.edge_lifts},
+          {"worst_servo", r.worst_servo},
+          {"worst_phase", r.worst_phase}};
+}
+
+void robustness_from_json(const json& j, GaitSpec* g) {
+  if (!j.is_object()) return;
+  search::CycleRobustness& r = g->robustness;
+  if (j.contains("ranking") && j["ranking"].is_string())
+    search::parse_ranking(j["ranking"].get<std::string>().c_str(), &g->ranking);
+  r.nominal_worst_margin_m = j.value("nominal_worst_margin_m", 0.0);
+  r.robust_worst_margin_m = j.value("robust_worst_margin_m", 0.0);
+  r.tipping_fraction = j.value("tipping_fraction", 0.0);
+  r.robust_tipping_fraction = j.value("robust_tipping_fraction", 0.0);
+  r.liftoff_margin_m = j.value("liftoff_margin_m", r.liftoff_margin_m);
+  r.robust_liftoff_margin_m = j.value("robust_liftoff_margin_m", r.robust_liftoff_margin_m);
+  r.edge_lifts = j.value("edge_lifts", 0);
+  r.worst_servo = j.value("worst_servo", 0);
+  r.worst_phase = j.value("worst_phase", 0.0);
+  r.evaluated = true;
+}
+
 json gait_to_json(const GaitSpec& g) {
   json feet = json::array();
   for (const auto& f : g.initial_feet_m) feet.push_back({f.x, f.y});
@@ -25,6 +57,7 @@ json gait_to_json(const GaitSpec& g) {
             {"lift_height_m", g.lift_height_m},
             {"period_s", {{"default", g.default_period_s}, {"min", g.min_period_s}, {"max", g.max_period_s}}},
             {"search", {{"avg_margin_m", g.avg_margin_m}, {"min_margin_m", g.min_margin_m}}}};
+  if (g.robustness.evaluated) j["search"]["robustness"] = robustness_to_json(g);
   const search::CycleMotion motion = motion_of(g);
   if (motion.slides(0) || motion.slides(1) || motion.slides(2) || motion.slides(3)) {  // written only when used, so gaits without slides keep their entries
     json sl = json::array();
@@ -203,6 +236,7 @@ Selection selection_from_json(const std::string& text_in, const std::string& sou
     if (e.contains("search")) {
       g.avg_margin_m = e["search"].value("avg_margin_m", 0.0);
       g.min_margin_m = e["search"].value("min_margin_m", 0.0);
+      if (e["search"].contains("robustness")) robustness_from_json(e["search"]["robustness"], &g);
     }
     if (!e.contains("routes") || !e["routes"].is_array() || e["routes"].size() != 4)
       throw std::runtime_error(w + ".routes: four lists of foot moves (home -> transition point k)");

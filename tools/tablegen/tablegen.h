@@ -13,12 +13,14 @@
 //   keyframes.h       fewest keyframes within the interpolation budget
 //   generate.h        generate: cycles, keyframes, sequences of a selection
 //   emit_cpp.h        the C++ table source
+//   robustness_report.h  a selected gait's margin under servo errors, and its report line
 #pragma once
 
 #include "tools/tablegen/emit_cpp.h"
 #include "tools/tablegen/gait_spec.h"
 #include "tools/tablegen/generate.h"
 #include "tools/tablegen/keyframes.h"
+#include "tools/tablegen/robustness_report.h"
 #include "tools/tablegen/routes.h"
 #include "tools/tablegen/search_driver.h"
 #include "tools/tablegen/selection_json.h"

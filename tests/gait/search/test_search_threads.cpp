@@ -108,17 +108,23 @@ void real_ik_records_do_not_depend_on_thread_count(void**) {
 void path_ranking_does_not_depend_on_thread_count(void**) {
   const ConfigTable t = synthetic_table(5, 21);
   const GaitSequence g{1, 3, 4, 2};
-  PathOptions quick;
-  quick.samples_per_part = 3;
-  const auto a = evaluate_paths(kin(), t, g, StepVector{1, 0}, 3, quick, 1);
-  const auto b = evaluate_paths(kin(), t, g, StepVector{1, 0}, 3, quick, 2);
-  assert_int_equal(a.size(), 3);
-  assert_int_equal(b.size(), 3);
-  for (size_t i = 0; i < a.size(); ++i) {
-    assert_int_equal(a[i].initial, b[i].initial);
-    assert_true(a[i].avg_margin_m == b[i].avg_margin_m);
-    assert_string_equal(a[i].failure.c_str(), b[i].failure.c_str());
-    if (i > 0 && a[i].feasible == a[i - 1].feasible) assert_true(a[i - 1].avg_margin_m >= a[i].avg_margin_m);
+  for (PathRanking ranking : {PathRanking::nominal, PathRanking::robust}) {
+    PathOptions quick;
+    quick.samples_per_part = 3;
+    quick.ranking = ranking;
+    const auto a = evaluate_paths(kin(), t, g, StepVector{1, 0}, 3, quick, 1);
+    const auto b = evaluate_paths(kin(), t, g, StepVector{1, 0}, 3, quick, 2);
+    assert_int_equal(a.size(), 3);
+    assert_int_equal(b.size(), 3);
+    for (size_t i = 0; i < a.size(); ++i) {
+      assert_int_equal(a[i].initial, b[i].initial);
+      assert_true(a[i].avg_margin_m == b[i].avg_margin_m);
+      assert_true(a[i].robustness.robust_worst_margin_m == b[i].robustness.robust_worst_margin_m);
+      assert_string_equal(a[i].failure.c_str(), b[i].failure.c_str());
+      if (i > 0) assert_false(ranks_before(a[i], a[i - 1], ranking));
+      if (ranking == PathRanking::nominal && i > 0 && a[i].feasible == a[i - 1].feasible)
+        assert_true(a[i - 1].avg_margin_m >= a[i].avg_margin_m);
+    }
   }
 }
 
