@@ -190,6 +190,7 @@ CycleRobustness evaluate_robustness(const Kinematics& kin, const PathResult& pat
     out.robust_min_liftoff_margin_m = std::min(out.robust_min_liftoff_margin_m, out.robust_liftoff_margin_m[k]);
     out.edge_lifts += out.robust_liftoff_margin_m[k] < opt.edge_lift_threshold_m;
   }
+  out.edge_lift_threshold_m = opt.edge_lift_threshold_m;
   out.tipping_fraction = static_cast<double>(tipping) / path.samples.size();
   out.robust_tipping_fraction = swing > 0 ? static_cast<double>(robust_tipping) / swing : 0.0;
   out.evaluated = true;
@@ -215,7 +216,11 @@ bool ranks_before(const PathResult& x, const PathResult& y, PathRanking ranking)
   if (ranking == PathRanking::robust && x.robustness.evaluated && y.robustness.evaluated) {
     const CycleRobustness& a = x.robustness;
     const CycleRobustness& b = y.robustness;
-    if (a.edge_lifts != b.edge_lifts) return a.edge_lifts < b.edge_lifts;
+    // Edge lifts, graded: the worst lift-off margin under the box, capped at the threshold (every
+    // candidate that lifts all feet clear of it ties here).
+    const double la = std::min(a.robust_min_liftoff_margin_m, a.edge_lift_threshold_m);
+    const double lb = std::min(b.robust_min_liftoff_margin_m, b.edge_lift_threshold_m);
+    if (la != lb) return la > lb;
     if (a.robust_worst_margin_m != b.robust_worst_margin_m) return a.robust_worst_margin_m > b.robust_worst_margin_m;
     if (x.min_margin_m != y.min_margin_m) return x.min_margin_m > y.min_margin_m;
   }

@@ -75,6 +75,7 @@ struct CycleRobustness {
   std::array<double, kFeet> robust_liftoff_margin_m{};  // ... under the error box
   double min_liftoff_margin_m = 0.0, robust_min_liftoff_margin_m = 0.0;
   int edge_lifts = 0;                    // steps whose robust lift-off margin < the threshold
+  double edge_lift_threshold_m = 0.0;    // RobustnessOptions::edge_lift_threshold_m used
   int worst_servo = 0;                   // 1..6: largest |dm/dq| at the robust worst sample
   double worst_phase = 0.0;              // cycle phase of the robust worst sample
 };
@@ -87,7 +88,9 @@ CycleRobustness evaluate_robustness(const Kinematics& kin, const PathResult& pat
 // How candidate paths are ordered (evaluate_paths, search_spin, tablegen select).
 enum class PathRanking {
   nominal,  // the thesis: average signed margin over the cycle
-  robust,   // fewest edge lifts, then worst margin under the error box, then nominal worst margin
+  robust,   // the worst lift-off margin under the error box (capped at the edge-lift threshold, so
+            // every candidate clear of it ties), then the worst margin of the whole cycle under the
+            // box, then the nominal worst margin, then the nominal ranking
 };
 const char* ranking_name(PathRanking r);
 // "nominal" / "robust"; false for anything else.

@@ -120,8 +120,8 @@ search::PathOptions path_options(int samples_per_part, const std::string& rankin
 
 void add_ranking_option(CLI::App* c, std::string* ranking) {
   c->add_option("--ranking", *ranking,
-                "candidate order: robust (fewest feet lifting with the CoM on an edge under +-1 deg servo errors, "
-                "then the worst margin under +-1 deg, then the nominal worst margin) or nominal (average margin)")
+                "candidate order: robust (the worst lift-off margin under +-1 deg servo errors up to 0 mm, then the "
+                "worst margin of the cycle under +-1 deg, then the nominal worst margin) or nominal (average margin)")
       ->check(CLI::IsMember({"robust", "nominal"}))
       ->capture_default_str();
 }

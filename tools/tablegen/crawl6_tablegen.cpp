@@ -63,10 +63,15 @@ int main(int argc, char** argv) {
   sel->add_option("--threads", threads, "threads")->check(CLI::Range(1, 64));
   std::string ranking = "robust";
   sel->add_option("--ranking", ranking,
-                  "candidate order: robust (fewest feet lifting with the CoM on an edge under +-1 deg servo errors, "
-                  "then the worst margin under +-1 deg, then the nominal worst margin) or nominal (the thesis: "
-                  "average margin)")
+                  "candidate order: robust (the worst lift-off margin under +-1 deg servo errors up to "
+                  "--edge-threshold-mm, then the worst margin of the cycle under +-1 deg, then the nominal worst "
+                  "margin) or nominal (the thesis: average margin)")
       ->check(CLI::IsMember({"robust", "nominal"}))
+      ->capture_default_str();
+  double edge_mm = gopt.robustness.edge_lift_threshold_m * 1e3;
+  sel->add_option("--edge-threshold-mm", edge_mm,
+                  "robust ranking: a foot lifting with a margin under +-1 deg below this lifts on an edge")
+      ->check(CLI::Range(-50.0, 50.0))
       ->capture_default_str();
 
   CLI::App* gen = app.add_subcommand("generate", "write (or --check) the C++ gait tables from the selection");
@@ -90,6 +95,7 @@ int main(int argc, char** argv) {
       const std::vector<tg::GaitRequest> wanted = tg::requests_from_json(read_file(requests), requests);
       std::vector<std::string> notes;
       crawl6::gait::search::parse_ranking(ranking.c_str(), &gopt.ranking);
+      gopt.robustness.edge_lift_threshold_m = edge_mm * 1e-3;
       const tg::Selection s = tg::select_gaits(kin, table, wanted, k, threads, gopt, &notes);
       for (const auto& n : notes) std::cerr << "crawl6-tablegen: " << n << "\n";
       std::cerr << "ranking: " << ranking << "\n";

@@ -169,12 +169,19 @@ void ranking_keys(void**) {
   a.avg_margin_m = 0.010;  // a wins nominally
   b.avg_margin_m = 0.005;
   a.robustness.evaluated = b.robustness.evaluated = true;
+  a.robustness.robust_min_liftoff_margin_m = 0.003;  // both lift every foot clear of the threshold
+  b.robustness.robust_min_liftoff_margin_m = 0.001;
   a.robustness.robust_worst_margin_m = -0.008;  // b wins robustly
   b.robustness.robust_worst_margin_m = -0.004;
   assert_true(ranks_before(a, b, PathRanking::nominal));
   assert_true(ranks_before(b, a, PathRanking::robust));
-  b.robustness.edge_lifts = 1;  // ... unless b lifts a foot on an edge
+  b.robustness.robust_min_liftoff_margin_m = -0.001;  // ... unless b lifts a foot on an edge
   assert_true(ranks_before(a, b, PathRanking::robust));
+  a.robustness.robust_min_liftoff_margin_m = -0.002;  // both on an edge: the less deep one wins
+  assert_true(ranks_before(b, a, PathRanking::robust));
+  a.robustness.edge_lift_threshold_m = b.robustness.edge_lift_threshold_m = -0.005;  // both clear of -5 mm
+  assert_true(ranks_before(b, a, PathRanking::robust));
+  a.robustness.robust_min_liftoff_margin_m = b.robustness.robust_min_liftoff_margin_m;
   b.robustness.edge_lifts = 0;
   b.robustness.robust_worst_margin_m = a.robustness.robust_worst_margin_m;  // tie: nominal worst margin
   a.min_margin_m = -0.001;
