@@ -2,6 +2,7 @@
 // the interpolation budget holds at phases the keyframes never saw, bad selection and requests
 // files are refused by field, routes are checked.
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -70,6 +71,31 @@ const tg::GeneratedSet& regenerated() {
                         f.sel_text);
   }();
   return set;
+}
+
+// The robustness select recorded is that of the selected cycle (recomputed from the spec), the file
+// keeps every field it was written with, and the committed selection was ranked robustly.
+void the_recorded_robustness_is_the_selected_cycles(void**) {
+  Fixture& f = fixture();
+  assert_true(tg::selection_to_json(f.sel) == f.sel_text);
+  for (const tg::GaitSpec& g : f.sel.gaits) {
+    assert_true(g.robustness.evaluated);
+    assert_true(g.ranking == crawl6::gait::search::PathRanking::robust);
+    std::string why;
+    const crawl6::gait::search::CycleRobustness r = tg::gait_robustness(f.kin, g, {}, &why);
+    if (!r.evaluated) fail_msg("%s: %s", g.name.c_str(), why.c_str());
+    assert_near(r.nominal_worst_margin_m, g.robustness.nominal_worst_margin_m, 1e-12);
+    assert_near(r.robust_worst_margin_m, g.robustness.robust_worst_margin_m, 1e-12);
+    assert_near(r.tipping_fraction, g.robustness.tipping_fraction, 1e-12);
+    for (int k = 0; k < 4; ++k) {
+      assert_near(r.liftoff_margin_m[k], g.robustness.liftoff_margin_m[k], 1e-12);
+      assert_near(r.robust_liftoff_margin_m[k], g.robustness.robust_liftoff_margin_m[k], 1e-12);
+    }
+    assert_int_equal(r.edge_lifts, g.robustness.edge_lifts);
+    assert_near(r.nominal_worst_margin_m, g.min_margin_m, 1e-9);  // the search's own minimum
+    assert_true(r.robust_worst_margin_m < r.nominal_worst_margin_m);
+    std::printf("  %s\n", tg::robustness_line(g.name, r, {}).c_str());
+  }
 }
 
 void committed_tables_regenerate_bit_for_bit(void**) {
@@ -281,6 +307,7 @@ void direct_route_reaches_an_off_grid_layout_or_says_why_not(void**) {
 int main(int argc, char** argv) {
   const struct CMUnitTest regenerate[] = {
       cmocka_unit_test(committed_tables_regenerate_bit_for_bit),
+      cmocka_unit_test(the_recorded_robustness_is_the_selected_cycles),
       cmocka_unit_test(an_exit_that_retraces_the_entry_is_stored_once_and_played_reversed),
   };
   const struct CMUnitTest tests[] = {
