@@ -17,7 +17,7 @@ endforeach()
 set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mujoco_inc_existing}")
 
 # Reusable parts (model, servo model, lockstep simulation, metrics, outputs): the tests link these.
-add_library(crawl6_host_sim STATIC mujoco_model.cpp servo_model.cpp simulation.cpp scenario.cpp output.cpp)
+add_library(crawl6_host_sim STATIC mujoco_model.cpp servo_model.cpp simulation.cpp planned_support.cpp scenario.cpp output.cpp)
 target_include_directories(crawl6_host_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crawl6_host_sim PUBLIC crawl6_mjcf crawl6_gait crawl6_firmware_core crawl6_firmware_config
                       crawl6_hal_sim crawl6_tables mujoco::mujoco crawl6_eigen)
@@ -62,3 +62,6 @@ if(TARGET crawl6d_stand_only_tables)
 else()
   message(STATUS "crawl6-sim: firmware/ defines no table set target (crawl6d_stand_only_tables); not built")
 endif()
+
+# Monte-Carlo campaigns (crawl6-campaign, Open MPI): host_sim/campaign/.
+add_subdirectory(campaign)

@@ -54,7 +54,7 @@ void write_csv(const Simulation& sim, const std::string& path) {
   for (int k = 1; k <= gait::kServoCount; ++k) {
     std::fprintf(f, ",servo%d_cmd_deg,servo%d_setpoint_deg,servo%d_actual_deg,servo%d_limp", k, k, k, k);
   }
-  std::fprintf(f, ",feet_down,margin_m,foot_space_error_m\n");
+  std::fprintf(f, ",feet_down,margin_m,foot_space_error_m,planned_down,planned_tilt_deg,tilt_excess_deg,body_clearance_m\n");
   const double deg = units::kDegPerRad;
   for (const Sample& s : sim.samples()) {
     std::fprintf(f, "%.4f,%lld,%s,%s,%lld,%.6f,%d,%.7f,%.7f,%.7f,%.4f,%.4f,%.4f,%.7f,%.7f,%.7f", s.t_s,
@@ -69,7 +69,10 @@ void write_csv(const Simulation& sim, const std::string& path) {
       std::fprintf(f, ",%.5f,%.5f,%.5f,%d", s.cmd_rad[k] * deg, s.setpoint_rad[k] * deg, s.actual_rad[k] * deg,
                    s.limp[k] ? 1 : 0);
     }
-    std::fprintf(f, ",%d,%.7f,%.7f\n", s.feet_down, s.margin_m, s.foot_space_error_m);
+    // planned_down: one digit per foot, 1 = the plan has it down (e.g. 1011: foot 2 lifts).
+    std::fprintf(f, ",%d,%.7f,%.7f,%d%d%d%d,%.4f,%.4f,%.7f\n", s.feet_down, s.margin_m, s.foot_space_error_m,
+                 s.planned_down[0] ? 1 : 0, s.planned_down[1] ? 1 : 0, s.planned_down[2] ? 1 : 0, s.planned_down[3] ? 1 : 0,
+                 s.planned_tilt_rad * deg, s.tilt_excess_rad * deg, s.body_clearance_m);
   }
   const bool bad = std::ferror(f) != 0;
   if (std::fclose(f) != 0 || bad) throw io_error("cannot write", path);

@@ -1,6 +1,8 @@
 // Scenario runner and run summary of the host simulation.
 #include "host_sim/scenario.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -261,17 +263,26 @@ void add_foot_figures(const std::vector<Sample>& v, double foot_radius_m, Summar
   }
 }
 
-// Base tilt and falls over every sample; the support margin over the samples with live outputs.
-void add_stability_figures(const std::vector<Sample>& v, double fall_tilt_rad, Summary* out) {
+// The fall test over every sample; the support margin over the samples with live outputs; tipping
+// and unplanned lifts while walking.
+void add_stability_figures(const std::vector<Sample>& v, const SimulationConfig& config, double foot_radius_m,
+                           double tick_s, Summary* out) {
   double margin_sum = 0.0;
   std::int64_t margin_n = 0;
   out->min_margin_m = std::numeric_limits<double>::infinity();
-  bool tilted = false;
+  out->min_body_clearance_m = std::numeric_limits<double>::infinity();
+  out->fall_tilt_excess_rad = config.fall_tilt_excess_rad;
+  bool falling = false;
+  std::array<bool, gait::kLegCount> lifted{};
   for (const Sample& s : v) {
     out->max_tilt_rad = std::max(out->max_tilt_rad, s.tilt_rad);
-    const bool now_tilted = s.tilt_rad > fall_tilt_rad;
-    if (now_tilted && !tilted) ++out->falls;
-    tilted = now_tilted;
+    if (!std::isnan(s.tilt_excess_rad)) out->max_tilt_excess_rad = std::max(out->max_tilt_excess_rad, s.tilt_excess_rad);
+    out->min_body_clearance_m = std::min(out->min_body_clearance_m, s.body_clearance_m);
+    const bool body_contact = s.body_clearance_m < config.body_contact_clearance_m;
+    out->body_contact_samples += body_contact ? 1 : 0;
+    const bool now_falling = body_contact || s.tilt_excess_rad > config.fall_tilt_excess_rad;
+    if (now_falling && !falling) ++out->falls;
+    falling = now_falling;
     if (!s.outputs_live) continue;
     if (s.feet_down >= 3) {
       out->min_margin_m = std::min(out->min_margin_m, s.margin_m);
@@ -279,6 +290,20 @@ void add_stability_figures(const std::vector<Sample>& v, double fall_tilt_rad, S
       ++margin_n;
     } else {
       ++out->samples_under_3_feet;
+    }
+    const bool walking = s.state == firmware::State::walking || s.state == firmware::State::stopping;
+    if (!walking) continue;
+    out->walk_s += tick_s;
+    if (s.feet_down < 3 || s.margin_m < 0) {
+      out->tipping_s += tick_s;
+      if (s.feet_down >= 3) out->tipping_depth_m = std::max(out->tipping_depth_m, -s.margin_m);
+    }
+    for (int leg = 0; leg < gait::kLegCount; ++leg) {
+      const double rise_m = s.foot_m[leg][2] - foot_radius_m;
+      const bool now_lifted = s.planned_down[leg] && rise_m > kUnplannedLiftM;
+      if (now_lifted && !lifted[leg]) ++out->unplanned_lifts;
+      if (now_lifted) out->max_unplanned_lift_m = std::max(out->max_unplanned_lift_m, rise_m);
+      lifted[leg] = now_lifted;
     }
   }
   if (margin_n == 0) out->min_margin_m = std::numeric_limits<double>::quiet_NaN();
@@ -330,15 +355,15 @@ Summary summarize(const Simulation& sim, const ScenarioConfig& sc) {
   }
   out.cycles = cycle_figures(v, cycle_bounds(v));
   add_run_displacement(v, &out);
-  add_foot_figures(v, sim.config().robot.rod.foot_radius_m, &out);
-  add_stability_figures(v, sim.config().fall_tilt_rad, &out);
+  add_foot_figures(v, sim.physics_robot().rod.foot_radius_m, &out);
+  add_stability_figures(v, sim.config(), sim.physics_robot().rod.foot_radius_m, sim.tick_period_s(), &out);
   add_tracking_figures(v, &out);
   return out;
 }
 
 std::string format_summary(const Summary& s, bool with_timing) {
   std::ostringstream os;
-  char line[256];
+  char line[512];
   os << "scenario: " << s.scenario << "\n";
   os << "result:   " << (s.completed ? "completed" : "NOT completed") << ", daemon " << s.end_state;
   if (!s.fault_reason.empty()) os << ", shutdown reason: " << s.fault_reason;
@@ -379,8 +404,20 @@ std::string format_summary(const Summary& s, bool with_timing) {
   std::snprintf(line, sizeof line, "margin:   min %.1f mm, avg %.1f mm (live samples with >= 3 feet down; %lld with fewer)\n",
                 mm(s.min_margin_m), mm(s.avg_margin_m), static_cast<long long>(s.samples_under_3_feet));
   os << line;
-  std::snprintf(line, sizeof line, "falls:    %d (max base tilt %.2f deg)\n", s.falls, units::deg_from_rad(s.max_tilt_rad));
+  std::snprintf(line, sizeof line,
+                "falls:    %d (base > %.0f deg from the planned attitude or body on the floor): max %.2f deg from the "
+                "plan, body %.1f mm above the floor at the lowest (%lld samples in contact); max base tilt %.2f deg\n",
+                s.falls, units::deg_from_rad(s.fall_tilt_excess_rad), units::deg_from_rad(s.max_tilt_excess_rad),
+                mm(s.min_body_clearance_m), static_cast<long long>(s.body_contact_samples), units::deg_from_rad(s.max_tilt_rad));
   os << line;
+  if (s.walk_s > 0) {
+    std::snprintf(line, sizeof line,
+                  "tipping:  %.2f s of %.1f s walking (%.1f%%) with the CoM outside the feet down, %.1f mm deep at "
+                  "most; %d unplanned foot lifts (highest %.1f mm)\n",
+                  s.tipping_s, s.walk_s, 100.0 * s.tipping_s / s.walk_s, mm(s.tipping_depth_m), s.unplanned_lifts,
+                  mm(s.max_unplanned_lift_m));
+    os << line;
+  }
   std::snprintf(line, sizeof line, "tracking: max |commanded - actual| %.2f deg (servo %d)", units::deg_from_rad(s.max_tracking_error_rad),
                 s.max_tracking_servo);
   os << line;

@@ -64,8 +64,24 @@ struct Summary {
   double max_sink_m = 0.0;        // deepest foot penetration below its radius
   double min_margin_m = 0.0, avg_margin_m = 0.0;  // over samples with >= 3 feet down while live
   std::int64_t samples_under_3_feet = 0;          // live samples with fewer than three feet down
-  int falls = 0;                  // episodes of base tilt beyond SimulationConfig::fall_tilt_rad
-  double max_tilt_rad = 0.0;
+  // The fall test, over every sample (also after a fault, when the robot is limp): episodes with
+  // the base more than SimulationConfig::fall_tilt_excess_rad away from the attitude the gait plans
+  // (Sample::tilt_excess_rad) or the body within body_contact_clearance_m of the floor.
+  int falls = 0;
+  std::int64_t body_contact_samples = 0;  // samples with the body that close to the floor
+  double min_body_clearance_m = 0.0;      // lowest non-foot point of the body over the run
+  double max_tilt_excess_rad = 0.0;       // largest deviation from the planned attitude
+  double fall_tilt_excess_rad = 0.0;      // the threshold used (copied from the config)
+  double max_tilt_rad = 0.0;              // largest base tilt from the vertical (planned or not)
+  // Tipping while walking (live samples in the walking or stopping state): the CoM outside the
+  // polygon of the feet that are down (Sample::margin_m < 0, or fewer than three feet down).
+  double walk_s = 0.0;
+  double tipping_s = 0.0;
+  double tipping_depth_m = 0.0;  // deepest: the CoM's largest distance outside (0 = never outside)
+  // Feet the plan has down but that are more than kUnplannedLiftM above the floor while walking:
+  // episodes (rising edges, per foot) and the highest such lift.
+  int unplanned_lifts = 0;
+  double max_unplanned_lift_m = 0.0;
   double max_tracking_error_rad = 0.0;  // |commanded - actual| over live, non-limp samples
   int max_tracking_servo = 0;           // 1..6
   double max_foot_space_error_m = 0.0;  // while walking (stage cycle); NaN when not walking
@@ -77,6 +93,10 @@ struct Summary {
   double cpu_s = 0.0;   // CPU time of the simulation loop's thread; not deterministic either
   double timestep_s = 0.0;  // physics time step (the speed goal, >= 4x on one core, is at 1e-4 s)
 };
+
+// A foot the plan has down counts as lifted when its sphere is this far above the floor (a planned
+// step lifts 10..30 mm; a resting stance hovers up to ~3 mm, see SimulationConfig::foot_down_gap_m).
+inline constexpr double kUnplannedLiftM = 0.005;
 
 // Speed goal: the full simulation at a 1e-4 s time step at least this many times real time
 // on one core (thread CPU time).

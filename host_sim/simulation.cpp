@@ -15,6 +15,7 @@
 #include "firmware/core_config.h"
 #include "firmware/config.h"
 #include "gait/statics.h"
+#include "host_sim/planned_support.h"
 #include "units/units.h"
 
 namespace crawl6::host_sim {
@@ -33,6 +34,19 @@ double thread_cpu_s() {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// The model options for the physics description: with a separate (perturbed) one, its own standing
+// placement and the base height that puts its lowest foot on the floor.
+gait::mjcf::MjcfOptions physics_options(const SimulationConfig& c) {
+  gait::mjcf::MjcfOptions o = c.mjcf;
+  if (!c.physics_robot || o.placement || o.base_pose || !std::isnan(o.base_height_m)) return o;
+  const gait::RobotDescription& phys = *c.physics_robot;
+  o.placement = gait::mjcf::standing_placement(phys);
+  double lowest_m = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& f : o.placement->foot_centre_m) lowest_m = std::min(lowest_m, f.z());
+  o.base_height_m = phys.rod.foot_radius_m - lowest_m;
+  return o;
 }
 
 }  // namespace
@@ -62,7 +76,7 @@ Simulation::Simulation(const SimulationConfig& config, const tables::TableSet& t
     : config_(config),
       tables_(tables),
       kin_(config.robot),
-      robot_(config.robot, config.mjcf),
+      robot_(config.physics_robot ? *config.physics_robot : config.robot, physics_options(config)),
       chip_(hal::pca9685::kNominalOscillatorHz, &clock_),
       driver_(bus_, clock_, chip_config(config.pwm_freq_hz)) {
   std::string why;
@@ -88,8 +102,23 @@ Simulation::Simulation(const SimulationConfig& config, const tables::TableSet& t
   if (!(config_.foot_down_gap_m >= 0 && config_.foot_down_gap_m <= 0.01)) {
     throw std::invalid_argument("SimulationConfig.foot_down_gap_m must be within [0, 0.01] m");
   }
-  if (!(config_.fall_tilt_rad > 0 && config_.fall_tilt_rad < kPi)) {
-    throw std::invalid_argument("SimulationConfig.fall_tilt_rad must be within (0, pi)");
+  if (!(config_.fall_tilt_excess_rad > 0 && config_.fall_tilt_excess_rad < kPi)) {
+    throw std::invalid_argument("SimulationConfig.fall_tilt_excess_rad must be within (0, pi)");
+  }
+  if (!(config_.body_contact_clearance_m >= 0 && config_.body_contact_clearance_m <= 0.05)) {
+    throw std::invalid_argument("SimulationConfig.body_contact_clearance_m must be within [0, 0.05] m");
+  }
+  if (!(std::abs(config_.floor_tilt_rad) <= units::rad_from_deg(60.0))) {
+    throw std::invalid_argument("SimulationConfig.floor_tilt_rad must be within [-60, 60] deg");
+  }
+  if (config_.floor_tilt_rad != 0.0) {
+    // Gravity of the same magnitude, turned away from -z toward the downhill azimuth.
+    mjModel* m = robot_.model();
+    const double g = std::sqrt(m->opt.gravity[0] * m->opt.gravity[0] + m->opt.gravity[1] * m->opt.gravity[1] +
+                               m->opt.gravity[2] * m->opt.gravity[2]);
+    m->opt.gravity[0] = g * std::sin(config_.floor_tilt_rad) * std::cos(config_.floor_tilt_azimuth_rad);
+    m->opt.gravity[1] = g * std::sin(config_.floor_tilt_rad) * std::sin(config_.floor_tilt_azimuth_rad);
+    m->opt.gravity[2] = -g * std::cos(config_.floor_tilt_rad);
   }
   servos_ = std::make_unique<ServoModel>(config_.servos, robot_);
 
@@ -181,7 +210,7 @@ void Simulation::accumulate_sliding(double dt_s) {
       if (d->contact[c].geom1 == ix.foot_geom[leg] || d->contact[c].geom2 == ix.foot_geom[leg]) touching[leg] = true;
     }
   }
-  const double r_m = config_.robot.rod.foot_radius_m;
+  const double r_m = physics_robot().rod.foot_radius_m;
   for (int leg = 0; leg < gait::kLegCount; ++leg) {
     if (!touching[leg]) continue;
     mjtNum v[6];  // world frame at the sphere centre: angular, then linear
@@ -189,6 +218,22 @@ void Simulation::accumulate_sliding(double dt_s) {
     // omega x (0, 0, -r) = (-r omega_y, r omega_x, 0)
     slid_m_[leg] += std::hypot(v[3] - r_m * v[1], v[4] + r_m * v[0]) * dt_s;
   }
+}
+
+double Simulation::body_clearance_m(const Eigen::Matrix3d& rot_wb) const {
+  const mjModel* m = robot_.model();
+  const mjData* d = robot_.data();
+  const ModelIndex& ix = robot_.index();
+  double lowest_m = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < m->nsite; ++i) {
+    if (std::find(ix.foot_site.begin(), ix.foot_site.end(), i) != ix.foot_site.end()) continue;
+    lowest_m = std::min(lowest_m, d->site_xpos[3 * i + 2]);
+  }
+  const double base_z_m = d->qpos[ix.base_qpos + 2];
+  for (const gait::ServoDescription& servo : physics_robot().servos) {
+    lowest_m = std::min(lowest_m, base_z_m + rot_wb.row(2).dot(servo.axis_point_m));
+  }
+  return lowest_m;
 }
 
 void Simulation::record() {
@@ -220,7 +265,7 @@ void Simulation::record() {
     feet_xy[leg] = Eigen::Vector2d(f[0], f[1]);
     s.foot_force_n[leg] = robot_.foot_normal_force_n(leg);
     s.contact[leg] = s.foot_force_n[leg] > config_.contact_force_n;
-    s.down[leg] = s.contact[leg] || f[2] - config_.robot.rod.foot_radius_m < config_.foot_down_gap_m;
+    s.down[leg] = s.contact[leg] || f[2] - physics_robot().rod.foot_radius_m < config_.foot_down_gap_m;
     s.feet_down += s.down[leg] ? 1 : 0;
     s.foot_slid_m[leg] = slid_m_[leg];
   }
@@ -242,6 +287,14 @@ void Simulation::record() {
   // Desired foot shape: FK of the commanded angles, warm-started from the previous tick's.
   const gait::FkResult fk = kin_.forward(cmd, fk_warm_valid_ ? &fk_warm_ : nullptr);
   if (fk.report.converged) {
+    std::array<Eigen::Vector3d, gait::kLegCount> feet_b, feet_prev_b;
+    for (int leg = 0; leg < gait::kLegCount; ++leg) {
+      feet_b[leg] = fk.legs[leg].foot_centre_m;
+      feet_prev_b[leg] = fk_warm_.legs[leg].foot_centre_m;
+    }
+    const PlannedSupport plan =
+        planned_support(feet_b, fk_warm_valid_ ? &feet_prev_b : nullptr, config_.foot_down_gap_m, planned_lifted_);
+    planned_lifted_ = plan.lifted;
     fk_warm_ = fk;
     fk_warm_valid_ = true;
     double worst_m = 0.0;
@@ -255,9 +308,16 @@ void Simulation::record() {
       }
     }
     s.foot_space_error_m = worst_m;
+    s.planned_down = plan.down;
+    s.planned_tilt_rad = plan.tilt_rad;
+    s.tilt_excess_rad = tilt_excess_rad(plan, rot.row(2).transpose());
   } else {
     s.foot_space_error_m = std::numeric_limits<double>::quiet_NaN();
+    planned_lifted_ = -1;
+    s.planned_tilt_rad = std::numeric_limits<double>::quiet_NaN();
+    s.tilt_excess_rad = std::numeric_limits<double>::quiet_NaN();
   }
+  s.body_clearance_m = body_clearance_m(rot);
   samples_.push_back(s);
   if (on_sample_) on_sample_(samples_.back());
 }

@@ -10,8 +10,11 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "firmware/loop.h"
 #include "firmware/rt_core.h"
@@ -31,7 +34,13 @@
 namespace crawl6::host_sim {
 
 struct SimulationConfig {
+  // The robot the daemon, its tables and its kinematics were built for (must match the tables).
   gait::RobotDescription robot;
+  // The robot the physics simulates, when it differs from `robot` (e.g. a Monte-Carlo campaign's
+  // link-length, mass and CoM errors: the daemon keeps its nominal tables and kinematics while the
+  // MuJoCo model is built from this one). Empty = `robot`. When set, the base starts at the height
+  // that puts the lowest foot of its standing placement on the floor (its feet need not be planar).
+  std::optional<gait::RobotDescription> physics_robot;
   gait::mjcf::MjcfOptions mjcf;  // timestep, friction, kp, force limit, ... (free base, floor)
   // The daemon's calibration (what crawl6d would load); default: the shipped default calibration.
   std::array<firmware::ServoCalibration, gait::kServoCount> daemon_calibration;
@@ -46,7 +55,23 @@ struct SimulationConfig {
   // while outputs are live): no power -> servos limp. false: servos always powered, so after a bus
   // fault the chip's last pulses keep them holding (a pHAT without a power switch).
   bool servo_power_switch = true;
-  double fall_tilt_rad = units::rad_from_deg(30.0);  // base tilt counted as a fall
+  // Floor tilt: gravity turned by floor_tilt_rad away from -z, its horizontal part pointing to the
+  // world azimuth floor_tilt_azimuth_rad (= the downhill direction of a floor tilted that much; the
+  // floor stays the plane z = 0, so heights and contacts keep their meaning).
+  double floor_tilt_rad = 0.0;
+  double floor_tilt_azimuth_rad = 0.0;
+  // Fall test (Sample::tilt_excess_rad, body_clearance_m): the base turned further than this from
+  // the attitude the gait plans (the commanded angles' forward kinematics standing on the feet the
+  // plan has down), or a part of the body other than a foot within body_contact_clearance_m of the
+  // floor. 20 deg: nominal walks deviate from the plan by up to ~13 deg when the robot stands on the
+  // other "bottom" triangle of the commanded stance (the lifted foot's diagonal rises instead of it:
+  // Summary's unplanned lifts and tipping count that), a robot that falls over reaches tens of
+  // degrees (docs/measurements.md).
+  double fall_tilt_excess_rad = units::rad_from_deg(20.0);
+  // Body-floor contact: a servo axis point on the base or a bar's pin (the MuJoCo model's non-foot
+  // sites) closer to the floor than this. The model has no colliding body geoms (only the feet
+  // collide), so this is a geometric test; 5 mm covers the pins' and servo cases' half thickness.
+  double body_contact_clearance_m = 0.005;
   double contact_force_n = 0.1;  // a foot with more floor normal force than this touches
   // A foot is DOWN (support polygon, feet_down) when it touches or its sphere is within this of the
   // floor. The servos' 0.5 deg deadband and the 0.44 deg PWM count at 50 Hz leave a resting stance
@@ -95,6 +120,15 @@ struct Sample {
   // Thesis Fig. 5.3: max over the six foot pairs of | |fi - fj| simulated - |fi - fj| by the
   // forward kinematics of the commanded angles |.
   double foot_space_error_m = 0.0;
+  // The plan at this tick, from the forward kinematics of the commanded angles (host_sim/
+  // planned_support.h): which feet it has down and the base tilt it implies standing on them.
+  std::array<bool, gait::kLegCount> planned_down{};
+  double planned_tilt_rad = 0.0;
+  // Angle between the planned attitude and the simulated one (the support plane's normal vs the
+  // floor's, both in B): the fall test's tilt. NaN when the forward kinematics did not converge.
+  double tilt_excess_rad = 0.0;
+  // Lowest non-foot point of the body (servo axis points on the base, bar pins) above the floor.
+  double body_clearance_m = 0.0;
 };
 
 class Simulation {
@@ -145,6 +179,10 @@ class Simulation {
   const SimulationConfig& config() const { return config_; }
   const tables::TableSet& tables() const { return tables_; }
   const gait::Kinematics& kinematics() const { return kin_; }
+  // The description the physics simulates (SimulationConfig::physics_robot, else robot).
+  const gait::RobotDescription& physics_robot() const {
+    return config_.physics_robot ? *config_.physics_robot : config_.robot;
+  }
   firmware::RtCore& core() { return *core_; }
   const firmware::RtCore& core() const { return *core_; }
   RobotModel& robot() { return robot_; }
@@ -164,6 +202,7 @@ class Simulation {
   };
   void physics(std::int64_t from_ns, std::int64_t to_ns);
   void accumulate_sliding(double dt_s);
+  double body_clearance_m(const Eigen::Matrix3d& rot_wb) const;
   void record();
 
   SimulationConfig config_;
@@ -190,6 +229,7 @@ class Simulation {
   std::array<double, gait::kLegCount> slid_m_{};
   gait::FkResult fk_warm_;
   bool fk_warm_valid_ = false;
+  int planned_lifted_ = -1;  // PlannedSupport::lifted of the last sample
   firmware::CoreReply last_reply_;
   std::vector<std::string> refused_;
   std::vector<Sample> samples_;
