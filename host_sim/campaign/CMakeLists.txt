@@ -8,7 +8,7 @@ if(NOT CRAWL6_WITH_MPI OR NOT TARGET crawl6_tables_builtin)
   return()
 endif()
 add_executable(crawl6-campaign campaign_main.cpp)
-target_link_libraries(crawl6-campaign PRIVATE crawl6_campaign crawl6_gait_progress crawl6_cli11 crawl6_tables_builtin
+target_link_libraries(crawl6-campaign PRIVATE crawl6_campaign crawl6_cli11 crawl6_tables_builtin
                       MPI::MPI_C)
 # The C API from C++: without this mpi.h pulls in the deprecated C++ bindings (not linked).
 target_compile_definitions(crawl6-campaign PRIVATE CRAWL6_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}" OMPI_SKIP_MPICXX=1

@@ -405,6 +405,20 @@ bool write_plots(const std::string& dir, const CampaignParams& p, const std::vec
 
 }  // namespace
 
+std::string format_progress(std::uint64_t done, std::uint64_t total, double elapsed_s) {
+  char buf[160];
+  const double pct = total ? 100.0 * static_cast<double>(done) / static_cast<double>(total) : 100.0;
+  const double per_min = elapsed_s > 0 ? 60.0 * static_cast<double>(done) / elapsed_s : 0.0;
+  int n = std::snprintf(buf, sizeof buf, "runs %llu/%llu  %5.1f%%  %.1f runs/min", static_cast<unsigned long long>(done),
+                        static_cast<unsigned long long>(total), pct, per_min);
+  if (done > 0 && done < total && per_min > 0) {
+    const long long eta_s = std::llround(60.0 * static_cast<double>(total - done) / per_min);
+    std::snprintf(buf + n, sizeof buf - static_cast<std::size_t>(n), "  ETA %lld:%02lld:%02lld", eta_s / 3600,
+                  eta_s / 60 % 60, eta_s % 60);
+  }
+  return buf;
+}
+
 std::string write_outputs(const std::string& dir, const CampaignParams& p, const std::vector<std::string>& rows,
                           bool no_plots, std::string* plots_why) {
   make_directories(dir);

@@ -78,6 +78,9 @@ class Checkpoint {
 // True when path exists (the campaign resumes from it).
 bool file_exists(const std::string& path);
 
+// "runs 12/60  20.0%  3.1 runs/min  ETA 15:29" (pure, for tests); no ETA before the first run.
+std::string format_progress(std::uint64_t done, std::uint64_t total, double elapsed_s);
+
 // runs.csv (header + rows in task order), summary.txt (per gait: success rate and the median,
 // 10th/90th percentile and worst of each metric) and, unless no_plots, plots.gp + hist_<gait>.png
 // (gnuplot). Rows must cover every task. Returns the summary text; *plots_why says why plots are

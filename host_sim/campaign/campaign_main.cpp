@@ -23,7 +23,6 @@
 #include "host_sim/campaign/campaign.h"
 #include "host_sim/output.h"
 #include "tables/builtin_tables.h"
-#include "tools/gait/progress.h"
 
 namespace {
 
@@ -130,7 +129,7 @@ class Coordinator {
   Coordinator(const CampaignParams& p, const gait::RobotDescription& robot, const std::vector<Task>& todo,
               Checkpoint& ckpt, int ranks, bool progress)
       : p_(p), robot_(robot), todo_(todo.begin(), todo.end()), ckpt_(ckpt), ranks_(ranks),
-        progress_(progress ? stderr : nullptr, "runs", todo.size(), progress && isatty(2)) {}
+        progress_(progress), tty_(isatty(2) == 1), start_(std::chrono::steady_clock::now()), last_(start_) {}
 
   void run() {
     const std::size_t total = todo_.size();
@@ -166,15 +165,31 @@ class Coordinator {
         ++done;
         busy = true;
       }
-      progress_.update(done);
+      show_progress(done, total, false);
       if (!busy) std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
     worker.join();
     if (error_) std::rethrow_exception(error_);
-    progress_.finish(done);
+    show_progress(done, total, true);
   }
 
  private:
+  // On stderr: rewritten in place on a terminal (4 a second), a line every 10 s otherwise (logs);
+  // the rate and ETA count this session's runs only (a resumed campaign's earlier ones are not).
+  void show_progress(std::size_t done, std::size_t total, bool final_line) {
+    if (!progress_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (!final_line && std::chrono::duration<double>(now - last_).count() < (tty_ ? 0.25 : 10.0)) return;
+    last_ = now;
+    const double s = std::chrono::duration<double>(now - start_).count();
+    const std::string line = format_progress(done, total, s);
+    if (final_line) {
+      std::fprintf(stderr, tty_ ? "\r%s  in %.1f s\x1b[K\n" : "%s  in %.1f s\n", line.c_str(), s);
+    } else {
+      std::fprintf(stderr, tty_ ? "\r%s\x1b[K" : "%s\n", line.c_str());
+    }
+    std::fflush(stderr);
+  }
   bool take(Task* t) {
     std::lock_guard<std::mutex> lock(mu_);
     if (todo_.empty()) return false;
@@ -212,7 +227,9 @@ class Coordinator {
   std::exception_ptr error_;
   Checkpoint& ckpt_;
   int ranks_;
-  tools::gait::ProgressLine progress_;
+  bool progress_;
+  bool tty_;
+  std::chrono::steady_clock::time_point start_, last_;
 };
 
 // Ranks > 0: ask for work, run it, send the row back, until told to stop.

@@ -12,11 +12,15 @@
 namespace crawl6::host_sim::campaign {
 namespace {
 
+// Shortest text that reads back as the same double (0.2, not 0.20000000000000001).
 std::string num(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  return os.str();
+  for (int precision = 6; precision <= 17; ++precision) {
+    std::ostringstream os;
+    os.precision(precision);
+    os << v;
+    if (std::stod(os.str()) == v) return os.str();
+  }
+  return std::to_string(v);
 }
 
 std::size_t key_index(const std::string& key) {
@@ -40,7 +44,16 @@ double number_of(const toml::node& n, const std::string& source, const KeySpec& 
   fail(source, k.key, "value " + shown + " is not a number; " + allowed(k));
 }
 
+// The value as the file wrote it, near enough: numbers shortest, strings quoted, arrays [a, b].
 std::string shown(const toml::node& n) {
+  if (const auto* arr = n.as_array()) {
+    std::string out = "[";
+    for (std::size_t i = 0; i < arr->size(); ++i) out += (i ? ", " : "") + shown(*arr->get(i));
+    return out + "]";
+  }
+  if (const auto* i = n.as_integer()) return std::to_string(i->get());
+  if (const auto* f = n.as_floating_point()) return num(f->get());
+  if (const auto* str = n.as_string()) return "\"" + str->get() + "\"";
   std::ostringstream os;
   n.visit([&os](const auto& v) { os << v; });
   return os.str();

@@ -48,3 +48,12 @@ elseif(TARGET crawl6-sim)
            COMMAND sh -c "out=$($<TARGET_FILE:crawl6-sim> --view 2>&1); rc=$?; echo \"$out\"; [ $rc -eq 2 ] && echo \"$out\" | grep -q 'built without GLFW'")
   set_tests_properties(crawl6_sim_view_refuses_without_glfw PROPERTIES LABELS mujoco)
 endif()
+# crawl6-campaign (Open MPI): perturbation files, draws, the fall test, and a tiny campaign giving the
+# same bytes as a plain process, on 2 and 3 ranks and after kill + resume (~45 s of CPU).
+if(TARGET crawl6-campaign)
+  crawl6_add_test(test_campaign HOST_ONLY LABELS "mujoco;no-asan" SOURCES test_campaign.cpp
+                  LIBS crawl6_campaign crawl6_tables_builtin)
+  target_compile_definitions(test_campaign PRIVATE CRAWL6_CAMPAIGN_EXE="$<TARGET_FILE:crawl6-campaign>"
+                             CRAWL6_MPIEXEC="${CRAWL6_MPIEXEC}" CRAWL6_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+  add_dependencies(test_campaign crawl6-campaign)
+endif()

@@ -173,7 +173,7 @@ void stopping_mid_cycle_ends_at_a_transition_point_with_all_feet_down(void**) {
   std::printf("exit began at t %.2f s, phase %.4f, %d feet down\n", v[exit_at].t_s, v[exit_at].phase, v[exit_at].feet_down);
   assert_true(at_transition);
   assert_int_equal(v.back().feet_down, 4);
-  for (const host_sim::Sample& x : v) assert_true(x.tilt_rad < sim.config().fall_tilt_rad);
+  for (const host_sim::Sample& x : v) assert_true(x.tilt_excess_rad < sim.config().fall_tilt_excess_rad);
 }
 
 }  // namespace
