@@ -59,3 +59,11 @@ if(TARGET crawl6_host_sim AND TARGET crawl6_mjcf)
   target_link_libraries(bench_ik_vs_mujoco PRIVATE crawl6_host_sim crawl6_mjcf crawl6_gait_search crawl6_gait)
   target_compile_definitions(bench_ik_vs_mujoco PRIVATE CRAWL6_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
 endif()
+
+# --- campaign: crawl6-campaign runs per minute on 1 and 2 MPI ranks, same runs (goal >= 1.8x) ---
+if(TARGET crawl6-campaign)
+  add_executable(bench_campaign bench_campaign.cpp)
+  target_compile_definitions(bench_campaign PRIVATE CRAWL6_CAMPAIGN_EXE="$<TARGET_FILE:crawl6-campaign>"
+    CRAWL6_MPIEXEC="${CRAWL6_MPIEXEC}" CRAWL6_SOURCE_DIR_DEFAULT="${PROJECT_SOURCE_DIR}")
+  add_dependencies(bench_campaign crawl6-campaign)
+endif()
