@@ -8,6 +8,7 @@
 
 #include "firmware/calibration_store.h"
 #include "host_sim/output.h"
+#include "host_sim/planned_support.h"
 #include "host_sim/scenario.h"
 #include "host_sim/simulation.h"
 #include "tests/host_sim/step_fixture.h"
@@ -454,6 +455,70 @@ std::string run_to_csv(bool realtime, const std::string& path, std::uint64_t see
   return test::slurp(path) + test::slurp(path + ".summary");
 }
 
+// --- the fall test's plan ---------------------------------------------------------------------
+
+// Foot 1 lifts 5 mm from a planar stance whose foot 3 is twice as far from the diagonal 2-4: foot 3
+// then stands 10 mm above the plane of feet 1, 2, 4, higher than foot 1 above that of 2, 3, 4. The
+// shape alone would pick foot 3; the motion since the last instant picks foot 1, and keeps it.
+void planned_support_tells_the_swing_foot_from_its_diagonal(void**) {
+  std::array<Eigen::Vector3d, 4> before = {Eigen::Vector3d(0.05, 0.05, -0.13), Eigen::Vector3d(-0.1, 0.1, -0.13),
+                                           Eigen::Vector3d(-0.1, -0.1, -0.13), Eigen::Vector3d(0.1, -0.1, -0.13)};
+  const host_sim::PlannedSupport planar = host_sim::planned_support(before, nullptr, 3e-3, -1);
+  assert_int_equal(planar.lifted, -1);
+  assert_true(planar.down[0] && planar.down[1] && planar.down[2] && planar.down[3]);
+  assert_near(planar.tilt_rad, 0.0, 1e-12);
+  std::array<Eigen::Vector3d, 4> lifted = before;
+  lifted[0].z() += 5e-3;
+  assert_int_equal(host_sim::planned_support(lifted, nullptr, 3e-3, -1).lifted, 2);  // by shape: the diagonal
+  const host_sim::PlannedSupport by_motion = host_sim::planned_support(lifted, &before, 3e-3, -1);
+  assert_int_equal(by_motion.lifted, 0);
+  assert_false(by_motion.down[0]);
+  assert_true(by_motion.down[1] && by_motion.down[2] && by_motion.down[3]);
+  assert_near(by_motion.tilt_rad, 0.0, 1e-12);  // standing on 2, 3, 4: level
+  // Higher up, foot 3 stays above its plane by more, and foot 1 stays the lifted one.
+  std::array<Eigen::Vector3d, 4> higher = lifted;
+  higher[0].z() += 20e-3;
+  assert_int_equal(host_sim::planned_support(higher, &lifted, 3e-3, by_motion.lifted).lifted, 0);
+  // The floor seen 25 deg off the planned up direction is 25 deg from the plan.
+  const Eigen::Vector3d up_b(std::sin(units::rad_from_deg(25.0)), 0.0, std::cos(units::rad_from_deg(25.0)));
+  assert_near(host_sim::tilt_excess_rad(by_motion, up_b), units::rad_from_deg(25.0), 1e-12);
+}
+
+// A physics description other than the tables' robot (longer bars, heavier base off centre) is
+// accepted, simulated (its model, not the nominal one) and stands; the tilted floor turns gravity.
+void physics_description_and_floor_tilt_drive_the_model_only(void**) {
+  host_sim::SimulationConfig config = hil_config();
+  gait::RobotDescription phys = robot();
+  for (auto& leg : phys.legs) {
+    leg.links[gait::kAUpper].length_m += 3e-4;
+    leg.links[gait::kALower].length_m += 3e-4;
+  }
+  phys.base.mass_kg *= 1.1;
+  phys.base.com_m.x() += 5e-3;
+  config.physics_robot = phys;
+  config.floor_tilt_rad = units::rad_from_deg(2.0);
+  config.floor_tilt_azimuth_rad = units::rad_from_deg(90.0);
+  host_sim::MujocoErrorScope errors;
+  host_sim::Simulation sim(config, fixture().set);
+  const mjModel* m = sim.robot().model();
+  assert_near(m->opt.gravity[0], 0.0, 1e-12);
+  assert_near(m->opt.gravity[1], 9.81 * std::sin(units::rad_from_deg(2.0)), 1e-12);
+  assert_near(m->opt.gravity[2], -9.81 * std::cos(units::rad_from_deg(2.0)), 1e-12);
+  double mass_kg = 0.0;
+  for (int b = 0; b < m->nbody; ++b) mass_kg += m->body_mass[b];
+  assert_near(mass_kg, phys.total_mass_kg(), 1e-9);
+  assert_true(std::abs(mass_kg - robot().total_mass_kg()) > 0.05);
+  host_sim::ScenarioConfig sc;
+  sc.stand_s = 1.0;
+  const host_sim::Summary s = host_sim::run_scenario(sim, sc);
+  std::printf("%s", host_sim::format_summary(s, false).c_str());
+  assert_true(s.completed);
+  assert_int_equal(s.falls, 0);
+  assert_true(s.min_body_clearance_m > 0.05);
+  assert_true(s.max_tilt_excess_rad < units::rad_from_deg(3.0));
+  assert_int_equal(sim.samples().back().feet_down, 4);
+}
+
 void identical_runs_give_identical_csv_bytes_and_realtime_changes_nothing(void**) {
   const test::TempDir tmp;
   const std::string dir = tmp.path();
@@ -487,6 +552,8 @@ int main() {
       cmocka_unit_test(stop_mid_step_finishes_at_a_transition_point_with_all_feet_down),
       cmocka_unit_test(estop_mid_step_turns_outputs_off_and_servos_go_limp),
       cmocka_unit_test(i2c_fault_triggers_the_shutdown_path),
+      cmocka_unit_test(planned_support_tells_the_swing_foot_from_its_diagonal),
+      cmocka_unit_test(physics_description_and_floor_tilt_drive_the_model_only),
       cmocka_unit_test(identical_runs_give_identical_csv_bytes_and_realtime_changes_nothing),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
