@@ -227,6 +227,8 @@ Checkpoint::Checkpoint(const std::string& path, const std::string& canonical) : 
     std::ostringstream os;
     os << in.rdbuf();
     text = os.str();
+  }
+  if (!text.empty()) {
     const std::size_t nl = text.find('\n');
     const std::string first = text.substr(0, nl);
     if (first.rfind(kCheckpointPrefix, 0) != 0) {

@@ -136,7 +136,7 @@ class Coordinator {
     std::thread worker([this] { work(); });
     int stopped = 0;
     std::size_t done = 0;
-    while (done < total || stopped < ranks_ - 1) {
+    while ((done < total || stopped < ranks_ - 1) && !failed_) {
       bool busy = false;
       int flag = 0;
       MPI_Status st;
@@ -213,9 +213,8 @@ class Coordinator {
         results_.push_back(std::move(row));
       }
     } catch (...) {
-      error_ = std::current_exception();  // e.g. out of memory; the main thread rethrows it
-      std::lock_guard<std::mutex> lock(mu_);
-      todo_.clear();
+      error_ = std::current_exception();  // e.g. out of memory; the main thread rethrows it (MPI_Abort)
+      failed_ = true;
     }
   }
 
@@ -225,6 +224,7 @@ class Coordinator {
   std::deque<Task> todo_;
   std::vector<std::string> results_;
   std::exception_ptr error_;
+  std::atomic<bool> failed_{false};
   Checkpoint& ckpt_;
   int ranks_;
   bool progress_;
@@ -281,6 +281,13 @@ int campaign(int argc, char** argv, int rank, int ranks) {
   int go = rc < 0 ? 1 : 0;
   MPI_Bcast(&go, 1, MPI_INT, 0, MPI_COMM_WORLD);
   if (!go) return rc < 0 ? 2 : rc;
+  if (rc >= 0) {
+    // Rank 0 accepted the command line but this rank did not (e.g. the perturbation file is not
+    // readable on this node): say so and end the whole job.
+    parse(argc, argv, true, &a, &p);
+    throw std::runtime_error("this rank cannot run the campaign rank 0 accepted (files must be readable at the same "
+                             "paths on every node)");
+  }
   if (rank != 0) {
     serve(p, robot);
     return 0;
