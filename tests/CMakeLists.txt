@@ -36,3 +36,7 @@ if(TARGET crawl6_gait_progress)
 endif()
 # The gait table generator and the tables it wrote (tools/tablegen, tables/generated).
 add_subdirectory(tools/tablegen)
+# crawl6-design (tools/design; built only with NLopt and Open MPI).
+if(TARGET crawl6-design)
+  add_subdirectory(tools/design)
+endif()

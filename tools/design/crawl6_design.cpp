@@ -80,6 +80,8 @@ int main(int argc, char** argv) {
   app.add_option("--survivors", o.survivors, "best screen candidates re-evaluated on the full grid")->check(CLI::Range(0, 1000));
   app.add_option("--local", o.local_algorithm, "NLopt local method (LN_COBYLA, LN_BOBYQA, LN_SBPLX, LN_NELDERMEAD)");
   app.add_option("--local-evals", o.local_evals, "evaluations of the local stage on the full grid")->check(CLI::Range(0, 1000000));
+  app.add_option("--local-n", o.local_n, "grid of the local stage (default: the full grid; a coarser one is cheaper, "
+                 "its best point is then evaluated on the full grid)")->check(CLI::Range(0, 11));
   app.add_option("--local-step", o.local_step, "initial step of the local method, fraction of each range")->check(CLI::Range(1e-4, 0.5));
   app.add_option("--seed", o.seed, "NLopt random seed");
   app.add_option("--threads", threads, "threads per rank")->check(CLI::Range(1, 64));

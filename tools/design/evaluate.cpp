@@ -39,6 +39,7 @@ Metrics rejected(int status, const std::string& why, int n) {
   m.status = status;
   m.problem = why;
   m.n = n;
+  m.objective = objective_value(m, Weights{}, SpinSettings{});  // the penalty does not depend on the weights
   return m;
 }
 
@@ -61,13 +62,6 @@ Metrics evaluate_description(const nlohmann::json& dj, const Settings& s, int n,
   }
   Metrics m;
   m.n = n;
-  const g::ClearanceReport cl = g::self_clearance(d, kin->home().legs);
-  if (!cl.ok) {
-    char buf[160];
-    std::snprintf(buf, sizeof buf, "standing pose self-clearance %.4f m < %.4f m (legs %d/%d)", cl.min_clearance_m,
-                  d.min_clearance_m, cl.leg_a + 1, cl.leg_b + 1);
-    return rejected(2, buf, n);
-  }
   g::MotorAngles q_stand;
   for (int i = 0; i < g::kServoCount; ++i) q_stand[i] = d.standing_pose_rad[i];
   const g::SingularityReport home_sing = kin->singularities(q_stand, kin->home_fk());
@@ -81,6 +75,14 @@ Metrics evaluate_description(const nlohmann::json& dj, const Settings& s, int n,
     r.type1_standing = m.type1_standing;
     r.type2_standing = m.type2_standing;
     return r;
+  }
+
+  const g::ClearanceReport cl = g::self_clearance(d, kin->home().legs);
+  if (!cl.ok) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "standing pose self-clearance %.4f m < %.4f m (legs %d/%d)", cl.min_clearance_m,
+                  d.min_clearance_m, cl.leg_a + 1, cl.leg_b + 1);
+    return rejected(2, buf, n);
   }
 
   // Configuration evaluation: chunk k by rank k % size; the records of the others stay zero and

@@ -24,6 +24,8 @@ struct RunOptions {
   std::string local_algorithm = "LN_COBYLA";
   int global_evals = 200;
   int local_evals = 60;
+  int local_n = 0;                // grid of the local stage (0: the full grid); its best is then
+                                  // evaluated on the full grid
   int survivors = 4;
   int population = 0;             // 0: NLopt's default
   double local_step = 0.05;       // initial step of the local method, fraction of each range
