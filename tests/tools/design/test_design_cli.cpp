@@ -97,7 +97,7 @@ int main(int argc, char** argv) {
     g_mpi_mode = true;
     g_mpirun = argc >= 4 ? argv[3] : "";
     if (g_mpirun.empty() || run("command -v '" + g_mpirun + "' >/dev/null") != 0) {
-      std::printf("mpirun not found (CRAWL6_MPIEXEC empty): the 2-rank comparison is skipped\n");
+      std::printf("mpirun '%s' not found (CMake's CRAWL6_MPIEXEC): the 2-rank comparison is skipped\n", g_mpirun.c_str());
       return 77;
     }
     const struct CMUnitTest tests[] = {cmocka_unit_test(two_ranks_give_the_same_result_as_a_plain_process)};
