@@ -1,6 +1,6 @@
 // crawl6-design end to end on a tiny problem (grids n = 3 / 4, a few evaluations): the same
 // description, report and journal as a plain process, under mpirun -n 2, and after a stop plus
-// --resume (also from a journal whose last line a kill cut in half).
+// --resume (also from a journal whose last line a kill cut in half), and with 2 threads per rank.
 // Usage: test_design_cli <crawl6-design> [mpirun]; "mpi" mode skips (exit 77) without mpirun.
 #include <sys/wait.h>
 
@@ -75,6 +75,9 @@ void two_ranks_give_the_same_result_as_a_plain_process(void**) {
   assert_int_equal(run(design_cmd(d, "plain", "")), 0);
   assert_int_equal(run(g_mpirun + " --allow-run-as-root --oversubscribe -n 2 " + design_cmd(d, "mpi2", "")), 0);
   expect_same_outputs(d, "plain", "mpi2");
+  // Threads inside a rank do not change the result either.
+  assert_int_equal(run(design_cmd(d, "threads2", "--threads 2")), 0);
+  expect_same_outputs(d, "plain", "threads2");
 }
 
 void bad_bounds_file_is_named(void**) {
