@@ -1,5 +1,6 @@
 // tools/design in process: parameters -> description keeps the parallelogram pairs, the 180 deg
-// symmetry and validity; a 90 deg symmetric candidate is rejected as singular; bounds files with
+// symmetry and validity; a 90 deg symmetric candidate is rejected as singular; the shipped v2 loads
+// and is what its parameters build; bounds files with
 // errors name key and range; the journal's metrics text round-trips exactly.
 #include <cmath>
 #include <cstdint>
@@ -193,6 +194,33 @@ void metrics_text_round_trips_exactly(void**) {
   assert_false(design::metrics_from_text("2 9 garbage", &b));
 }
 
+// 1 when a and b have the same structure and strings, and numbers within tol.
+int same_numbers(const json& a, const json& b, double tol) {
+  if (a.is_number() && b.is_number()) return std::fabs(a.get<double>() - b.get<double>()) <= tol;
+  if (a.type() != b.type() || a.size() != b.size()) return 0;
+  if (a.is_object()) {
+    for (auto it = a.begin(); it != a.end(); ++it)
+      if (!b.contains(it.key()) || !same_numbers(it.value(), b[it.key()], tol)) return 0;
+    return 1;
+  }
+  if (a.is_array()) {
+    for (size_t i = 0; i < a.size(); ++i)
+      if (!same_numbers(a[i], b[i], tol)) return 0;
+    return 1;
+  }
+  return a == b;
+}
+
+void shipped_v2_description_loads_and_is_what_its_parameters_build(void**) {
+  const std::string path = crawl6::test::source_dir() + "/gait/robots/reference-v2.json";
+  const g::RobotDescription rd = g::load_robot_description(path);
+  const g::Kinematics kin(rd);  // the standing pose assembles
+  const json v2 = json::parse(crawl6::test::slurp(path));
+  const json back = design::build_description(v2, design::extract_params(v2));
+  // Same document up to floating-point round-off of the angle <-> point conversions.
+  assert_int_equal(same_numbers(v2, back, 1e-12), 1);
+}
+
 }  // namespace
 
 int main() {
@@ -202,6 +230,7 @@ int main() {
       cmocka_unit_test(ninety_degree_symmetric_candidate_is_rejected_as_singular),
       cmocka_unit_test(bounds_file_errors_name_key_and_range),
       cmocka_unit_test(metrics_text_round_trips_exactly),
+      cmocka_unit_test(shipped_v2_description_loads_and_is_what_its_parameters_build),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
