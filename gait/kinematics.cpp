@@ -490,12 +490,15 @@ IkResult Kinematics::solve_stance_from(const std::array<Vector3d, kLegCount>& ta
     IkVector dx = newton_step(*j, g);
     double gn = g.norm(), t = 1.0;
     for (int h = 0;; ++h, t *= 0.5) {
-      // The Jacobian is evaluated with every trial: the full step is nearly always taken, and then
-      // it is the next iteration's Jacobian.
+      // The full step is nearly always taken, so its trial computes the Jacobian it will need
+      // next. Halved trials (a diverging solve tries up to twelve per iteration) evaluate the
+      // equations alone, and the Jacobian of the one that is taken is computed then: the same
+      // numbers at a fraction of the cost.
       IkState x1 = step(x, dx, t);
       IkVector g1;
-      double res1 = evaluate(x1, &g1, j1);
+      double res1 = evaluate(x1, &g1, h == 0 ? j1 : nullptr);
       if (g1.norm() < gn || h == kMaxHalvings) {
+        if (h != 0) evaluate(x1, &g1, j1);
         x = x1;
         g = g1;
         std::swap(j, j1);

@@ -26,6 +26,7 @@ EvalStats evaluate_configs(ConfigTable* t, const SolverFactory& make_solver, con
   std::atomic<size_t> next{0};
   std::atomic<uint64_t> done{0};  // for the progress line, includes chunks later abandoned
   std::atomic<uint64_t> kept{0};
+  std::atomic<uint64_t> rejected{0};
   std::atomic<int> running{0};
   std::mutex err_mu;
   std::exception_ptr err;
@@ -38,6 +39,7 @@ EvalStats evaluate_configs(ConfigTable* t, const SolverFactory& make_solver, con
       for (size_t i = next++; i < todo.size(); i = next++) {
         const Chunk& ch = t->chunks[todo[i]];
         bool abandoned = false;
+        uint64_t chunk_rejected = 0;
         for (uint64_t k = ch.begin; k < ch.end; ++k) {
           if (stopped()) {
             abandoned = true;
@@ -45,8 +47,20 @@ EvalStats evaluate_configs(ConfigTable* t, const SolverFactory& make_solver, con
           }
           const GridCoords c = snake_coords(k, n);
           const FeetXY feet = grid.feet_xy_m(c);
-          ConfigRecord r = (k == ch.begin) ? solver->solve_cold(feet) : solver->solve_warm(feet);
-          r.flags = static_cast<uint8_t>(r.flags & (kIkOk | kWithinLimits | kClearanceOk));
+          ConfigRecord r;
+          if (k == ch.begin) {
+            r = solver->solve_cold(feet);
+          } else if (opt.prefilter && solver->rejects(feet)) {
+            r.flags = kRejected;
+            ++chunk_rejected;
+          } else {
+            r = solver->solve_warm(feet);
+          }
+          r.flags = static_cast<uint8_t>(r.flags & (kIkOk | kWithinLimits | kClearanceOk | kRejected));
+          if (r.has(kRejected)) {  // a solver's stray fields must not leak into a rejected record
+            r = ConfigRecord{};
+            r.flags = kRejected;
+          }
           if (r.has(kIkOk) && r.has(kWithinLimits) && r.has(kClearanceOk)) r.flags |= kFeasible;
           r.flags |= kEvaluated;
           t->records[config_index(c, n)] = r;
@@ -59,6 +73,7 @@ EvalStats evaluate_configs(ConfigTable* t, const SolverFactory& make_solver, con
         }
         t->chunk_done[todo[i]] = 1;
         kept += ch.end - ch.begin;
+        rejected += chunk_rejected;
       }
     } catch (...) {
       std::lock_guard<std::mutex> lock(err_mu);
@@ -87,6 +102,7 @@ EvalStats evaluate_configs(ConfigTable* t, const SolverFactory& make_solver, con
   if (opt.progress) opt.progress(done.load(), st.to_do);
   if (err) std::rethrow_exception(err);
   st.evaluated = kept.load();
+  st.rejected = rejected.load();
   st.interrupted = stopped() && !t->complete();
   st.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return st;

@@ -30,11 +30,25 @@ class ConfigSolver {
   virtual ConfigRecord solve_cold(const FeetXY& feet) = 0;
   // Next configuration along the snake: may start from this object's previous solution.
   virtual ConfigRecord solve_warm(const FeetXY& feet) = 0;
+  // Prefilter, asked (when EvalOptions::prefilter) before solve_warm for every configuration but
+  // a chunk's first: true = proven infeasible without solving it, and the driver stores a
+  // kRejected record instead. Contract: it never rejects a configuration that solve_warm would
+  // find feasible, and a rejection must not change what later solves return -- the solver's next
+  // solve starts as it would after any configuration outside the limits. The default rejects
+  // nothing.
+  virtual bool rejects(const FeetXY& feet) {
+    (void)feet;
+    return false;
+  }
 };
 using SolverFactory = std::function<std::unique_ptr<ConfigSolver>()>;
 
 struct EvalOptions {
   int threads = 2;
+  // Ask ConfigSolver::rejects before each warm solve. Same feasibility flags and the same bytes
+  // of every feasible record either way (tested); off solves every configuration, which the
+  // infeasible records' diagnostics (why, by how much) need.
+  bool prefilter = true;
   // Set (e.g. from a SIGINT handler) to stop: running chunks are abandoned and left undone.
   const std::atomic<bool>* stop = nullptr;
   // Called on the calling thread about every 50 ms (every 1024 configurations when threads == 1,
@@ -45,6 +59,7 @@ struct EvalOptions {
 struct EvalStats {
   uint64_t evaluated = 0;  // configurations evaluated by this call
   uint64_t to_do = 0;      // configurations in the chunks that were not done at the start
+  uint64_t rejected = 0;   // of `evaluated`, rejected by the prefilter (kRejected)
   double wall_s = 0.0;
   bool interrupted = false;
 };

@@ -26,6 +26,9 @@ enum ConfigFlag : uint8_t {
   kWithinLimits = 1u << 2,
   kClearanceOk = 1u << 3, // self-collision clearance >= the description's minimum
   kFeasible = 1u << 4,    // kIkOk && kWithinLimits && kClearanceOk ("reachable" in Fig. 3.16)
+  // Rejected by the prefilter before the IK (EvalOptions::prefilter): not feasible, and nothing
+  // else is known -- kIkOk, kWithinLimits, kClearanceOk are clear and every other field is zero.
+  kRejected = 1u << 5,
 };
 
 // One configuration. 60 bytes; floats because single precision is far below the grid spacing.

@@ -16,6 +16,15 @@ struct StanceSolverOptions {
   // Measured on the reference grid (9^6): every solvable configuration converges to 1e-12 m in
   // <= 10 Newton steps from the neighbour or from the standing pose (median 4); an unsolvable one
   // only burns the budget, so a larger one buys nothing.
+  // Prefilter (ConfigSolver::rejects): one Newton step from the chunk's last solved configuration
+  // on the standing pose's solution sheet (at most prefilter_max_distance_m away, L1 over the
+  // eight foot coordinates) predicts the motor angles. A prediction that moves no servo by more
+  // than prefilter_max_step_rad and lies beyond a servo limit by more than prefilter_margin_rad
+  // rejects the configuration unsolved. The margin is about six times the worst prediction
+  // error measured for in-limit configurations: see gait/search/README.md.
+  double prefilter_margin_rad = 0.1;
+  double prefilter_max_step_rad = 0.15;
+  double prefilter_max_distance_m = 0.031;
   static SolveOptions default_ik_options() {
     SolveOptions o;
     o.max_iterations = 10;
@@ -29,6 +38,10 @@ class StanceSolver : public ConfigSolver {
   StanceSolver(const Kinematics& kin, const StanceSolverOptions& opt = {});
   ConfigRecord solve_cold(const FeetXY& feet) override;
   ConfigRecord solve_warm(const FeetXY& feet) override;
+  bool rejects(const FeetXY& feet) override;
+  // Largest limit excess (rad, < 0 inside) of the prediction `rejects` judges by; NaN when there is
+  // no solved configuration close enough to predict from. For tests and tuning.
+  double predicted_excess_rad(const FeetXY& feet);
   // The last full IK result (for tools that need more than the record).
   const IkResult& last() const { return last_; }
 
@@ -39,7 +52,19 @@ class StanceSolver : public ConfigSolver {
   StanceSolverOptions opt_;
   IkResult last_;
   IkResult last_good_;
+  // Warm starts come only from the previous configuration, and only when it was solved inside
+  // the limits: so a configuration the prefilter skips (never inside the limits) changes nothing
+  // for the next one, and feasible records are the same bytes with and without the prefilter.
   bool prev_ok_ = false;
+  // The prefilter's base: the chunk's last solution (in or outside the limits) on the standing
+  // pose's sheet, and its feet. Only those: a solution on another sheet of the loop closures
+  // predicts that sheet, not the in-limit solution a cold start finds (measured: predictions
+  // from any solution miss in-limit configurations by up to 0.5 rad).
+  uint32_t home_sheet_ = 0;
+  IkResult base_;
+  FeetXY base_feet_{};
+  double base_margin_rad_ = 0.0;  // smallest distance of its motor angles to a limit, < 0 outside
+  bool have_base_ = false;
 };
 
 SolverFactory stance_solver_factory(const Kinematics& kin, const StanceSolverOptions& opt = {});

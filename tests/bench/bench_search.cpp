@@ -1,6 +1,6 @@
 // bench_search: the gait search's speed targets on the reference robot, with baselines
 // measured in the same run: full 9^6 configuration evaluation on 2 threads (goal <= 30 s; thesis
-// ~3 h), foot error of every stored configuration (goal <= 1e-6 m), sample evaluation over all
+// ~3 h; with the prefilter against without it, goal <= 2.5 s), foot error of every stored configuration (goal <= 1e-6 m), sample evaluation over all
 // step vectors and gait types (goal <= 10 s), path evaluation of the 50 best candidates.
 #include <sys/resource.h>
 #include <unistd.h>
@@ -10,6 +10,7 @@
 #include <ctime>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -104,11 +105,19 @@ int main() {
               static_cast<unsigned>(snake_chunks(grid.n)[0].end));
   std::printf("  CPU time: baseline cold start %.1f us, snake warm start %.1f us: warm/cold %.2fx\n", cold_us,
               warm_us, warm_us / cold_us);
-  ConfigTable t = make_table(TableIdentity{robot.content_hash, grid});
+  // Baseline first: every configuration solved (EvalOptions::prefilter off), then the default.
+  ConfigTable full = make_table(TableIdentity{robot.content_hash, grid});
   EvalOptions eo;
   eo.threads = threads;
-  const double cpu0 = cpu_s();
-  const auto t0 = Clock::now();
+  eo.prefilter = false;
+  double cpu0 = cpu_s();
+  auto t0 = Clock::now();
+  const EvalStats st_full = evaluate_configs(&full, stance_solver_factory(kin), eo);
+  const double wall_full = since(t0), cpu_full = cpu_s() - cpu0;
+  ConfigTable t = make_table(TableIdentity{robot.content_hash, grid});
+  eo.prefilter = true;
+  cpu0 = cpu_s();
+  t0 = Clock::now();
   const EvalStats st = evaluate_configs(&t, stance_solver_factory(kin), eo);
   const double wall = since(t0), cpu = cpu_s() - cpu0;
   std::printf("full %d^6 = %llu configuration evaluation, %d threads: %.2f s wall (goal <= 30 s: %s), %.2f s CPU, "
@@ -117,9 +126,31 @@ int main() {
               cpu / wall, 3 * 3600.0 / wall);
   std::printf("  on %d idle cores (process CPU time / %d): %.1f s (goal <= 30 s: %s)\n", threads, threads,
               cpu / threads, verdict(cpu / threads <= 30.0));
+  std::printf("%d^6 grid: %.2f s (no prefilter) -> %.2f s (prefilter), goal <= 2.5 s: %s; on %d idle cores "
+              "(CPU / %d) %.2f s -> %.2f s: %s\n",
+              grid.n, wall_full, wall, verdict(wall <= 2.5), threads, threads, cpu_full / threads, cpu / threads,
+              verdict(cpu / threads <= 2.5));
+  uint64_t flag_diff = 0, byte_diff = 0;
+  for (size_t i = 0; i < t.records.size(); ++i) {
+    const ConfigRecord& a = full.records[i];
+    const ConfigRecord& b = t.records[i];
+    flag_diff += a.has(kFeasible) != b.has(kFeasible);
+    // Every record the prefilter let through is solved exactly as without it.
+    byte_diff += !b.has(kRejected) && std::memcmp(&a, &b, sizeof a) != 0;
+  }
+  std::printf("  prefilter rejected %llu of %llu configurations (%llu infeasible); feasibility flags differing "
+              "from the unfiltered run: %llu, other bytes of solved records: %llu (both must be 0: %s)\n",
+              static_cast<unsigned long long>(st.rejected), static_cast<unsigned long long>(st.evaluated),
+              static_cast<unsigned long long>(st_full.evaluated - [&] {
+                uint64_t f = 0;
+                for (const ConfigRecord& r : full.records) f += r.has(kFeasible);
+                return f;
+              }()),
+              static_cast<unsigned long long>(flag_diff), static_cast<unsigned long long>(byte_diff),
+              verdict(flag_diff == 0 && byte_diff == 0));
   std::vector<float> err;
   uint64_t ik_ok = 0, feasible = 0;
-  for (const ConfigRecord& r : t.records) {
+  for (const ConfigRecord& r : full.records) {  // the unfiltered run: every IK outcome is known
     ik_ok += r.has(kIkOk);
     feasible += r.has(kFeasible);
     if (r.has(kIkOk) && r.has(kWithinLimits)) err.push_back(r.ik_residual_m);

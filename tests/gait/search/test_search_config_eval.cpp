@@ -1,6 +1,7 @@
 // Tests of gait/search/config_eval with a synthetic solver: every configuration is evaluated once,
 // warm starts come from a one-step neighbour, a stop
-// leaves only whole chunks, and resuming reproduces the uninterrupted result.
+// leaves only whole chunks, resuming reproduces the uninterrupted result, and prefilter
+// rejections are stored as kRejected records with nothing else in them.
 #include <atomic>
 #include <cstring>
 #include <stdexcept>
@@ -98,6 +99,60 @@ void stop_leaves_whole_chunks_and_resume_matches(void**) {
   assert_memory_equal(t.records.data(), full.records.data(), t.records.size() * sizeof(ConfigRecord));
 }
 
+// Rejects what SyntheticSolver finds outside the limits (foot 4 at x >= 0.15 m) and counts the
+// questions; solving afterwards is what the synthetic solver always does.
+class RejectingSolver : public SyntheticSolver {
+ public:
+  RejectingSolver(double spacing, std::atomic<int>* asked) : SyntheticSolver(spacing), asked_(asked) {}
+  bool rejects(const FeetXY& f) override {
+    ++*asked_;
+    return f[3].x >= 0.15;
+  }
+
+ private:
+  std::atomic<int>* asked_;
+};
+
+void prefilter_rejections_are_stored_as_rejected_records(void**) {
+  const int n = 4;
+  ConfigTable t = make_table(TableIdentity{"00000000000000aa", small_grid(n)});
+  std::atomic<int> asked{0};
+  const double spacing = t.id.grid.spacing_m;
+  auto factory = [&] { return std::make_unique<RejectingSolver>(spacing, &asked); };
+  EvalOptions opt;
+  opt.threads = 1;
+  opt.prefilter = false;
+  ConfigTable off = t;
+  const EvalStats st_off = evaluate_configs(&off, factory, opt);
+  assert_int_equal(asked.load(), 0);  // off: never asked
+  assert_int_equal(st_off.rejected, 0);
+  opt.prefilter = true;
+  const EvalStats st = evaluate_configs(&t, factory, opt);
+  // Asked for every configuration but each chunk's first (a cold start has nothing to go by).
+  assert_int_equal(asked.load(), t.records.size() - t.chunks.size());
+  uint64_t rejected = 0;
+  for (const Chunk& ch : t.chunks) {
+    for (uint64_t k = ch.begin; k < ch.end; ++k) {
+      const uint32_t I = config_index(snake_coords(k, n), n);
+      const ConfigRecord& r = t.records[I];
+      const bool outside = t.id.grid.feet_xy_m(grid_coords(I, n))[3].x >= 0.15;
+      if (k == ch.begin || !outside) {
+        assert_false(r.has(kRejected));
+        assert_memory_equal(&r, &off.records[I], sizeof r);
+        continue;
+      }
+      ++rejected;
+      ConfigRecord expect;  // flags only: nothing the solver might have filled in
+      expect.flags = kEvaluated | kRejected;
+      assert_memory_equal(&r, &expect, sizeof r);
+      assert_false(off.records[I].has(kFeasible));
+    }
+  }
+  assert_true(rejected > 0);
+  assert_int_equal(st.rejected, rejected);
+  assert_int_equal(st.evaluated, t.records.size());
+}
+
 void solver_errors_reach_the_caller(void**) {
   class Throwing : public SyntheticSolver {
    public:
@@ -123,6 +178,7 @@ int main() {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(every_configuration_evaluated_from_a_neighbour),
       cmocka_unit_test(stop_leaves_whole_chunks_and_resume_matches),
+      cmocka_unit_test(prefilter_rejections_are_stored_as_rejected_records),
       cmocka_unit_test(solver_errors_reach_the_caller),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);

@@ -1,9 +1,12 @@
 // Tests of gait/search/stance_solver with the real kinematics of the reference robot: the standing
 // configuration, a small grid with foot errors below
 // 1e-6 m, and a known feasible crawl ([1,3,4,2], a = (0.06, 0) m) reproduced at its four
-// transition configurations.
+// transition configurations; the prefilter against the full evaluation, record by record.
 #include <cmath>
+#include <cstring>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "gait/kinematics.h"
 #include "gait/robot_description.h"
@@ -92,6 +95,73 @@ void known_feasible_crawl_is_reproduced(void**) {
   assert_true(worst > 0.002f && worst < 0.0035f);
 }
 
+// Evaluates the given chunks of `g` with and without the prefilter (one thread) and checks the
+// contract record by record: a rejected configuration is one the full evaluation finds infeasible
+// and stores nothing else; every other record is the same bytes. Returns the rejected count.
+uint64_t prefilter_matches_full_evaluation(const GridDefinition& g, const std::vector<size_t>& chunks) {
+  auto run = [&](bool prefilter) {
+    ConfigTable t = make_table(TableIdentity{robot().content_hash, g});
+    for (size_t c = 0; c < t.chunks.size(); ++c) t.chunk_done[c] = 1;
+    for (size_t c : chunks) t.chunk_done[c] = 0;
+    EvalOptions opt;
+    opt.threads = 1;
+    opt.prefilter = prefilter;
+    const EvalStats st = evaluate_configs(&t, stance_solver_factory(kin()), opt);
+    if (!prefilter) assert_int_equal(st.rejected, 0);
+    return std::make_pair(std::move(t), st);
+  };
+  const auto [full, full_st] = run(false);
+  const auto [fast, fast_st] = run(true);
+  uint64_t rejected = 0, infeasible = 0, feasible = 0;
+  for (size_t i = 0; i < full.records.size(); ++i) {
+    const ConfigRecord& a = full.records[i];
+    const ConfigRecord& b = fast.records[i];
+    assert_int_equal(a.has(kEvaluated), b.has(kEvaluated));
+    if (!a.has(kEvaluated)) continue;
+    assert_int_equal(a.has(kFeasible), b.has(kFeasible));
+    infeasible += !a.has(kFeasible);
+    feasible += a.has(kFeasible);
+    assert_false(a.has(kRejected));
+    if (b.has(kRejected)) {
+      ++rejected;
+      ConfigRecord expect;
+      expect.flags = kEvaluated | kRejected;
+      assert_memory_equal(&b, &expect, sizeof b);
+    } else {
+      if (std::memcmp(&a, &b, sizeof a) != 0) fail_msg("record %zu differs with the prefilter", i);
+    }
+  }
+  assert_int_equal(fast_st.rejected, rejected);
+  print_message("%zu chunks: %llu feasible, %llu infeasible, %llu rejected by the prefilter\n", chunks.size(),
+                static_cast<unsigned long long>(feasible), static_cast<unsigned long long>(infeasible),
+                static_cast<unsigned long long>(rejected));
+  assert_true(feasible > 0);
+  return rejected;
+}
+
+void prefilter_keeps_every_feasible_record(void**) {
+  GridParams p;
+  p.n = 5;  // spacing 0.03 m: one grid step is within the prefilter's reach
+  const GridDefinition g = make_grid(robot(), p);
+  const uint64_t rejected = prefilter_matches_full_evaluation(g, {2, 12, 20});
+  assert_true(rejected > 10);  // exercised, if rarely: most 0.03 m steps are too long to predict
+}
+
+void prefilter_keeps_every_feasible_record_on_a_shifted_wide_grid(void**) {
+  // The 9^6 grid's spacing (0.015 m) over a 0.09 m range, every foot grid shifted outward by
+  // 0.04 m: most configurations lie beyond the limits, where the prefilter does its work.
+  GridParams p;
+  p.n = 7;
+  p.range_m = 0.09;
+  GridDefinition g = make_grid(robot(), p);
+  for (Vec2& o : g.origin_m) {
+    o.x += o.x < 0 ? -0.04 : 0.04;
+    o.y += o.y < 0 ? -0.04 : 0.04;
+  }
+  const uint64_t rejected = prefilter_matches_full_evaluation(g, {0, 17, 30});
+  assert_true(rejected > 1000);
+}
+
 }  // namespace
 
 int main() {
@@ -99,6 +169,8 @@ int main() {
       cmocka_unit_test(standing_configuration_solves_to_the_standing_pose),
       cmocka_unit_test(small_grid_solves_exactly),
       cmocka_unit_test(known_feasible_crawl_is_reproduced),
+      cmocka_unit_test(prefilter_keeps_every_feasible_record),
+      cmocka_unit_test(prefilter_keeps_every_feasible_record_on_a_shifted_wide_grid),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -1,8 +1,12 @@
 // Thread-count independence of gait/search (host only: qemu-arm in this project's armhf test runs
 // crashes on the first std::thread, so the other search tests run single-threaded there): table
-// bytes, an interrupted two-thread run resumed, sample counts, real-IK records, path ranking.
+// bytes, an interrupted two-thread run resumed, sample counts, real-IK records (with the
+// prefilter too, and resumed), path ranking.
+#include <algorithm>
 #include <atomic>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "gait/kinematics.h"
 #include "gait/robot_description.h"
@@ -105,6 +109,42 @@ void real_ik_records_do_not_depend_on_thread_count(void**) {
   assert_memory_equal(a.records.data(), b.records.data(), a.records.size() * sizeof(ConfigRecord));
 }
 
+void prefiltered_records_do_not_depend_on_thread_count_or_resume(void**) {
+  GridParams p;
+  p.n = 5;  // spacing 0.03 m: the prefilter predicts across one grid step
+  const GridDefinition g = make_grid(kin().description(), p);
+  const std::vector<size_t> chunks{2, 12, 20, 21};
+  auto run = [&](int threads, const std::vector<size_t>& now, ConfigTable* resume) {
+    ConfigTable t = resume ? *resume : make_table(TableIdentity{kin().description().content_hash, g});
+    if (!resume) {
+      for (size_t c = 0; c < t.chunks.size(); ++c) t.chunk_done[c] = 1;
+      for (size_t c : chunks) t.chunk_done[c] = 0;
+    }
+    std::vector<uint8_t> later(t.chunks.size(), 0);
+    for (size_t c : chunks)
+      if (std::find(now.begin(), now.end(), c) == now.end() && !t.chunk_done[c]) later[c] = 1;
+    for (size_t c = 0; c < t.chunks.size(); ++c)
+      if (later[c]) t.chunk_done[c] = 1;  // held back: "not reached before the interruption"
+    EvalOptions opt;
+    opt.threads = threads;
+    const EvalStats st = evaluate_configs(&t, stance_solver_factory(kin()), opt);
+    for (size_t c = 0; c < t.chunks.size(); ++c)
+      if (later[c]) t.chunk_done[c] = 0;
+    return std::make_pair(t, st.rejected);
+  };
+  const auto [a, rejected] = run(1, chunks, nullptr);
+  const auto [b, rejected_b] = run(2, chunks, nullptr);
+  auto [part, r1] = run(2, {12, 21}, nullptr);
+  const auto [resumed, r2] = run(2, chunks, &part);
+  assert_true(rejected > 0);
+  assert_int_equal(rejected, rejected_b);
+  assert_int_equal(rejected, r1 + r2);
+  assert_true(resumed.complete());
+  const size_t bytes = a.records.size() * sizeof(ConfigRecord);
+  assert_memory_equal(a.records.data(), b.records.data(), bytes);
+  assert_memory_equal(a.records.data(), resumed.records.data(), bytes);
+}
+
 void path_ranking_does_not_depend_on_thread_count(void**) {
   const ConfigTable t = synthetic_table(5, 21);
   const GaitSequence g{1, 3, 4, 2};
@@ -148,6 +188,7 @@ int main() {
       cmocka_unit_test(interrupted_two_thread_run_resumes_to_the_same_bytes),
       cmocka_unit_test(sample_counts_do_not_depend_on_thread_count),
       cmocka_unit_test(real_ik_records_do_not_depend_on_thread_count),
+      cmocka_unit_test(prefiltered_records_do_not_depend_on_thread_count_or_resume),
       cmocka_unit_test(path_ranking_does_not_depend_on_thread_count),
       cmocka_unit_test(spin_refinement_does_not_depend_on_thread_count),
   };
