@@ -404,6 +404,53 @@ IkVector newton_step(const IkMatrix& j, const IkVector& g) {
 
 }  // namespace
 
+// All 24 equations of the whole-robot IK at (q, base p, r, rod directions u); with `j_out` also
+// their Jacobian (columns: q, dp_b, dtheta, u_1..u_4). Only the entries of its sparsity pattern
+// are written, the same ones every time: the caller zeroes the matrix once.
+double Kinematics::stance_equations(const std::array<Vector3d, kLegCount>& target, const MotorAngles& q,
+                                    const Vector3d& base_p, const Matrix3d& base_r,
+                                    const std::array<Vector3d, kLegCount>& rod_u, double* g_out,
+                                    double* j_out) const {
+  Eigen::Map<IkVector> g(g_out);
+  Eigen::Map<IkMatrix> jm(j_out);  // not touched when j_out is null
+  Eigen::Map<IkMatrix>* j = j_out ? &jm : nullptr;
+  double c[kServoCount], sn[kServoCount];
+  trig(q, c, sn);
+  double res = 0.0;
+  for (int leg = 0; leg < kLegCount; ++leg) {
+    Vector3d p[kLinksPerLeg], dp[kLinksPerLeg], d[kLinksPerLeg];
+    pins_at(leg, c, sn, p, j ? dp : nullptr);
+    Vector3d f = base_r.transpose() * (target[leg] - base_p);
+    double gl[kLegEquations];
+    res = std::max(res, leg_equations(pins_[leg], p, f, rod_u[leg], d, gl));
+    const int row = kLegEquations * leg;
+    for (int k = 0; k < kLegEquations; ++k) g[row + k] = gl[k];
+    if (!j) continue;
+    const int ucol = kServoCount + 6 + 3 * leg;
+    for (int k = 0; k < kLinksPerLeg; ++k) {
+      (*j)(row + k, pins_[leg][k].servo_idx) = -d[k].dot(dp[k]);
+      j->block<1, 3>(row + k, kServoCount) = -d[k].transpose();         // f = R^T(F - p) - dp_b
+      j->block<1, 3>(row + k, kServoCount + 3) = d[k].cross(f).transpose();  // df = f x dtheta
+      j->block<1, 3>(row + k, ucol) = pins_[leg][k].rod_s_m * d[k].transpose();
+    }
+    j->block<1, 3>(row + kLinksPerLeg, ucol) = rod_u[leg].transpose();
+  }
+  return res;
+}
+
+MotorAngles Kinematics::predict_motor_angles(const std::array<Vector3d, kLegCount>& target,
+                                             const IkResult& from) const {
+  IkVector g;
+  IkMatrix j = IkMatrix::Zero();
+  std::array<Vector3d, kLegCount> u;
+  for (int i = 0; i < kLegCount; ++i) u[i] = from.legs[i].rod_direction;
+  stance_equations(target, from.q_rad, from.base.position_m, from.base.rotation, u, g.data(), j.data());
+  const IkVector dx = newton_step(j, g);
+  MotorAngles q = from.q_rad;
+  for (int k = 0; k < kServoCount; ++k) q[k] += dx[k];
+  return q;
+}
+
 IkResult Kinematics::solve_stance(const std::array<Vector3d, kLegCount>& target,
                                   const IkResult* warm, const SolveOptions& opt) const {
   IkResult r = solve_stance_from(target, warm, opt);
@@ -444,31 +491,8 @@ IkResult Kinematics::solve_stance_from(const std::array<Vector3d, kLegCount>& ta
     for (int i = 0; i < kLegCount; ++i) x.u[i] = home_.legs[i].rod_direction;
   }
 
-  // Evaluates all 24 equations; with `j` also their Jacobian (columns: q, dp_b, dtheta, u_1..u_4).
   auto evaluate = [&](const IkState& s, IkVector* g, IkMatrix* j) {
-    double c[kServoCount], sn[kServoCount];
-    trig(s.q, c, sn);
-    double res = 0.0;
-    for (int leg = 0; leg < kLegCount; ++leg) {
-      Vector3d p[kLinksPerLeg], dp[kLinksPerLeg], d[kLinksPerLeg];
-      pins_at(leg, c, sn, p, j ? dp : nullptr);
-      Vector3d f = s.r.transpose() * (target[leg] - s.p);
-      double gl[kLegEquations];
-      res = std::max(res, leg_equations(pins_[leg], p, f, s.u[leg], d, gl));
-      const int row = kLegEquations * leg;
-      for (int k = 0; k < kLegEquations; ++k) (*g)[row + k] = gl[k];
-      if (!j) continue;
-      const int ucol = kServoCount + 6 + 3 * leg;
-      j->middleRows<kLegEquations>(row).setZero();
-      for (int k = 0; k < kLinksPerLeg; ++k) {
-        (*j)(row + k, pins_[leg][k].servo_idx) = -d[k].dot(dp[k]);
-        j->block<1, 3>(row + k, kServoCount) = -d[k].transpose();         // f = R^T(F - p) - dp_b
-        j->block<1, 3>(row + k, kServoCount + 3) = d[k].cross(f).transpose();  // df = f x dtheta
-        j->block<1, 3>(row + k, ucol) = pins_[leg][k].rod_s_m * d[k].transpose();
-      }
-      j->block<1, 3>(row + kLinksPerLeg, ucol) = s.u[leg].transpose();
-    }
-    return res;
+    return stance_equations(target, s.q, s.p, s.r, s.u, g->data(), j ? j->data() : nullptr);
   };
   auto step = [](const IkState& s, const IkVector& dx, double t) {
     IkState n = s;
@@ -482,7 +506,7 @@ IkResult Kinematics::solve_stance_from(const std::array<Vector3d, kLegCount>& ta
 
   IkResult out;
   IkVector g;
-  IkMatrix j_a, j_b;
+  IkMatrix j_a = IkMatrix::Zero(), j_b = IkMatrix::Zero();
   IkMatrix* j = &j_a;
   IkMatrix* j1 = &j_b;
   double res = evaluate(x, &g, j);

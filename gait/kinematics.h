@@ -145,6 +145,12 @@ class Kinematics {
                       const Eigen::Vector3d& swing_foot_centre_world_m,
                       const IkResult* warm = nullptr, const SolveOptions& options = {}) const;
 
+  // The motor angles after one full Newton step of solve_stance from `from` toward `target` (no
+  // line search, no checks): a first-order prediction of a neighbouring stance's solution, for
+  // screening. Costs about one IK iteration.
+  MotorAngles predict_motor_angles(const std::array<Eigen::Vector3d, kLegCount>& foot_centres_world_m,
+                                   const IkResult& from) const;
+
   // The standing pose q_d as a solved stance: base level at standing_base_height_m above the
   // floor, base origin above the world origin.
   const IkResult& home() const { return home_; }
@@ -167,6 +173,10 @@ class Kinematics {
   AssemblyCheck check_assembly(int leg, const LegPose& pose) const;
   SolveReport solve_leg(int leg, const Eigen::Vector3d* p, const SolveOptions& opt,
                         Eigen::Vector3d* f, Eigen::Vector3d* u) const;
+  double stance_equations(const std::array<Eigen::Vector3d, kLegCount>& target, const MotorAngles& q,
+                          const Eigen::Vector3d& base_p, const Eigen::Matrix3d& base_r,
+                          const std::array<Eigen::Vector3d, kLegCount>& rod_u, double* g_out,
+                          double* j_out) const;
   IkResult solve_stance_from(const std::array<Eigen::Vector3d, kLegCount>& target,
                              const IkResult* warm, const SolveOptions& opt) const;
   void fill_leg_pose(int leg, const double* cos_q, const double* sin_q, const Eigen::Vector3d& f,

@@ -24,7 +24,7 @@ enum ConfigFlag : uint8_t {
   kEvaluated = 1u << 0,   // the record holds a result (cleared in unfinished chunks of a partial file)
   kIkOk = 1u << 1,        // whole-robot IK converged with all four feet on their targets
   kWithinLimits = 1u << 2,
-  kClearanceOk = 1u << 3, // self-collision clearance >= the description's minimum
+  kClearanceOk = 1u << 3, // self-collision clearance >= the description's minimum (checked within the limits only)
   kFeasible = 1u << 4,    // kIkOk && kWithinLimits && kClearanceOk ("reachable" in Fig. 3.16)
   // Rejected by the prefilter before the IK (EvalOptions::prefilter): not feasible, and nothing
   // else is known -- kIkOk, kWithinLimits, kClearanceOk are clear and every other field is zero.
@@ -42,7 +42,7 @@ struct ConfigRecord {
   float margin_m[kFeet] = {0, 0, 0, 0};  // signed distance CoM -> nearest edge of SP_f, > 0 inside
   float motor_rad[6] = {0, 0, 0, 0, 0, 0};
   float ik_residual_m = 0;  // largest foot position error of the solve
-  float clearance_m = 0;    // smallest self-collision clearance
+  float clearance_m = 0;    // smallest self-collision clearance (0 unless kWithinLimits)
 
   bool has(ConfigFlag f) const { return (flags & f) != 0; }
   bool in_support(int foot) const { return (in_sp >> (foot - 1)) & 1u; }

@@ -61,18 +61,15 @@ double StanceSolver::predicted_excess_rad(const FeetXY& feet) {
     distance_m += std::fabs(feet[i].x - base_feet_[i].x) + std::fabs(feet[i].y - base_feet_[i].y);
   if (!have_base_ || distance_m > opt_.prefilter_max_distance_m || base_margin_rad_ >= opt_.prefilter_max_step_rad - opt_.prefilter_margin_rad)
     return std::numeric_limits<double>::quiet_NaN();
-  SolveOptions one = opt_.ik;
-  one.max_iterations = 1;
-  one.retry_cold_on_wrong_branch = false;
-  const IkResult p = kin_.solve_stance(targets_of(feet, kin_.description().rod.foot_radius_m), &base_, one);
-  double excess = -std::numeric_limits<double>::infinity();
+  const MotorAngles q = kin_.predict_motor_angles(targets_of(feet, kin_.description().rod.foot_radius_m), base_);
   // A long step is a poor prediction (near a singularity, or toward another branch): no verdict.
   double step_rad = 0.0;
-  for (int j = 0; j < kServoCount; ++j) step_rad = std::max(step_rad, std::fabs(p.q_rad[j] - base_.q_rad[j]));
-  if (!p.assembly_ok || step_rad > opt_.prefilter_max_step_rad) return std::numeric_limits<double>::quiet_NaN();
+  for (int j = 0; j < kServoCount; ++j) step_rad = std::max(step_rad, std::fabs(q[j] - base_.q_rad[j]));
+  if (!(step_rad <= opt_.prefilter_max_step_rad)) return std::numeric_limits<double>::quiet_NaN();
+  double excess = -std::numeric_limits<double>::infinity();
   for (int j = 0; j < kServoCount; ++j) {
     const ServoDescription& s = kin_.description().servos[j];
-    excess = std::max({excess, s.min_angle_rad - p.q_rad[j], p.q_rad[j] - s.max_angle_rad});
+    excess = std::max({excess, s.min_angle_rad - q[j], q[j] - s.max_angle_rad});
   }
   return excess;
 }
@@ -130,10 +127,14 @@ ConfigRecord StanceSolver::solve(const FeetXY& feet, const IkResult* warm) {
   }
   if (!solved) return rec;
   rec.flags |= kIkOk;
-  if (r.within_limits()) rec.flags |= kWithinLimits;
-  const ClearanceReport cl = self_clearance(d, r.legs);
-  rec.clearance_m = static_cast<float>(cl.min_clearance_m);
-  if (cl.ok) rec.flags |= kClearanceOk;
+  if (r.within_limits()) {
+    // Clearance only inside the limits: outside them the record is infeasible already, and no
+    // consumer reads its clearance (stored 0, kClearanceOk clear: "not checked").
+    rec.flags |= kWithinLimits;
+    const ClearanceReport cl = self_clearance(d, r.legs);
+    rec.clearance_m = static_cast<float>(cl.min_clearance_m);
+    if (cl.ok) rec.flags |= kClearanceOk;
+  }
   const StabilityReport st = stability(d, r);
   rec.com_xy_m[0] = static_cast<float>(st.com_xy_m.x());
   rec.com_xy_m[1] = static_cast<float>(st.com_xy_m.y());

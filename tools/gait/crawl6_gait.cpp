@@ -47,6 +47,7 @@ struct ConfigsArgs {
   int threads = 2;
   bool resume = false;
   bool quiet = false;
+  bool no_prefilter = false;
 };
 
 struct SamplesArgs {
@@ -103,6 +104,7 @@ int run_configs(const ConfigsArgs& args) {
   ProgressLine line(args.quiet ? nullptr : stderr, "configs", t.pending_count(), ::isatty(2) == 1);
   search::EvalOptions eo;
   eo.threads = args.threads;
+  eo.prefilter = !args.no_prefilter;
   eo.stop = &g_stop;
   uint64_t last_done = 0;
   eo.progress = [&](uint64_t done, uint64_t) {
@@ -121,11 +123,11 @@ int run_configs(const ConfigsArgs& args) {
       worst = std::max(worst, r.ik_residual_m);
     }
   }
-  std::printf("%s: %llu of %llu configurations evaluated (%llu this run, %.2f s, %d threads); IK solved %llu, "
-              "feasible %llu, max foot error %.3g m\n",
+  std::printf("%s: %llu of %llu configurations evaluated (%llu this run, %.2f s, %d threads, %llu rejected by the "
+              "prefilter); IK solved %llu, feasible %llu, max foot error %.3g m\n",
               args.out.c_str(), static_cast<unsigned long long>(t.evaluated_count()),
               static_cast<unsigned long long>(t.records.size()), static_cast<unsigned long long>(st.evaluated),
-              st.wall_s, args.threads, static_cast<unsigned long long>(ik_ok),
+              st.wall_s, args.threads, static_cast<unsigned long long>(st.rejected), static_cast<unsigned long long>(ik_ok),
               static_cast<unsigned long long>(feasible), worst);
   if (st.interrupted) {
     std::fprintf(stderr, "crawl6-gait: interrupted; %s is a partial table, finish it with --resume\n",
@@ -239,6 +241,9 @@ int main(int argc, char** argv) {
   configs->add_option("--threads", cfa.threads, "threads")->check(CLI::Range(1, 64));
   configs->add_flag("--resume", cfa.resume, "finish a partial table left by Ctrl-C");
   configs->add_flag("--quiet", cfa.quiet, "no progress line");
+  configs->add_flag("--no-prefilter", cfa.no_prefilter,
+                    "solve every configuration: without it, ones a Newton-step prediction puts far beyond a "
+                    "servo limit are stored as rejected (same feasible records; IK outcome and CoM unknown)");
 
   SamplesArgs sa;
   CLI::App* samples = app.add_subcommand("samples", "sample evaluation (3.3.2): counts per gait and step vector");
