@@ -438,17 +438,22 @@ double Kinematics::stance_equations(const std::array<Vector3d, kLegCount>& targe
   return res;
 }
 
-MotorAngles Kinematics::predict_motor_angles(const std::array<Vector3d, kLegCount>& target,
-                                             const IkResult& from) const {
+IkResult Kinematics::predict_stance(const std::array<Vector3d, kLegCount>& target, const IkResult& from) const {
   IkVector g;
   IkMatrix j = IkMatrix::Zero();
   std::array<Vector3d, kLegCount> u;
   for (int i = 0; i < kLegCount; ++i) u[i] = from.legs[i].rod_direction;
   stance_equations(target, from.q_rad, from.base.position_m, from.base.rotation, u, g.data(), j.data());
   const IkVector dx = newton_step(j, g);
-  MotorAngles q = from.q_rad;
-  for (int k = 0; k < kServoCount; ++k) q[k] += dx[k];
-  return q;
+  // The same update as solve_stance_from's full step.
+  IkResult out;
+  out.q_rad = from.q_rad;
+  for (int k = 0; k < kServoCount; ++k) out.q_rad[k] += dx[k];
+  out.base.position_m = from.base.position_m + from.base.rotation * dx.segment<3>(kServoCount);
+  out.base.rotation = from.base.rotation * exp_so3(dx.segment<3>(kServoCount + 3));
+  for (int i = 0; i < kLegCount; ++i)
+    out.legs[i].rod_direction = (u[i] + dx.segment<3>(kServoCount + 6 + 3 * i)).normalized();
+  return out;
 }
 
 IkResult Kinematics::solve_stance(const std::array<Vector3d, kLegCount>& target,

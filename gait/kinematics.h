@@ -145,11 +145,12 @@ class Kinematics {
                       const Eigen::Vector3d& swing_foot_centre_world_m,
                       const IkResult* warm = nullptr, const SolveOptions& options = {}) const;
 
-  // The motor angles after one full Newton step of solve_stance from `from` toward `target` (no
-  // line search, no checks): a first-order prediction of a neighbouring stance's solution, for
-  // screening. Costs about one IK iteration.
-  MotorAngles predict_motor_angles(const std::array<Eigen::Vector3d, kLegCount>& foot_centres_world_m,
-                                   const IkResult& from) const;
+  // One full Newton step of solve_stance from `from` toward the targets (no line search, no
+  // checks): a first-order prediction of a neighbouring stance's solution, for screening. Only
+  // q_rad, base and legs[].rod_direction are filled, so it can be predicted from again. Costs
+  // about one IK iteration.
+  IkResult predict_stance(const std::array<Eigen::Vector3d, kLegCount>& foot_centres_world_m,
+                          const IkResult& from) const;
 
   // The standing pose q_d as a solved stance: base level at standing_base_height_m above the
   // floor, base origin above the world origin.

@@ -59,9 +59,13 @@ double StanceSolver::predicted_excess_rad(const FeetXY& feet) {
   double distance_m = 0.0;  // L1 over the eight foot coordinates
   for (int i = 0; i < kFeet; ++i)
     distance_m += std::fabs(feet[i].x - base_feet_[i].x) + std::fabs(feet[i].y - base_feet_[i].y);
-  if (!have_base_ || distance_m > opt_.prefilter_max_distance_m || base_margin_rad_ >= opt_.prefilter_max_step_rad - opt_.prefilter_margin_rad)
+  if (!have_base_ || distance_m > opt_.prefilter_max_step_m ||
+      chain_m_ + distance_m > opt_.prefilter_max_distance_m ||
+      base_margin_rad_ >= opt_.prefilter_max_step_rad - opt_.prefilter_margin_rad)
     return std::numeric_limits<double>::quiet_NaN();
-  const MotorAngles q = kin_.predict_motor_angles(targets_of(feet, kin_.description().rod.foot_radius_m), base_);
+  prediction_ = kin_.predict_stance(targets_of(feet, kin_.description().rod.foot_radius_m), base_);
+  prediction_m_ = distance_m;
+  const MotorAngles& q = prediction_.q_rad;
   // A long step is a poor prediction (near a singularity, or toward another branch): no verdict.
   double step_rad = 0.0;
   for (int j = 0; j < kServoCount; ++j) step_rad = std::max(step_rad, std::fabs(q[j] - base_.q_rad[j]));
@@ -78,8 +82,13 @@ bool StanceSolver::rejects(const FeetXY& feet) {
   const double e = predicted_excess_rad(feet);
   if (!(e > opt_.prefilter_margin_rad)) return false;  // NaN (nothing to predict from) solves
   // Skipped: for the next warm start the state is what solving a configuration outside the
-  // limits leaves; the prefilter's base stays (it predicts the next ones from further away).
+  // limits leaves. The prediction becomes the prefilter's base, so a run of configurations beyond
+  // the limits is screened step by step, up to prefilter_max_distance_m from a solved one.
   prev_ok_ = false;
+  base_ = prediction_;
+  base_feet_ = feet;
+  chain_m_ += prediction_m_;
+  base_margin_rad_ = -e;
   return true;
 }
 
@@ -124,6 +133,7 @@ ConfigRecord StanceSolver::solve(const FeetXY& feet, const IkResult* warm) {
     base_ = r;
     base_feet_ = feet;
     have_base_ = true;
+    chain_m_ = 0.0;
   }
   if (!solved) return rec;
   rec.flags |= kIkOk;

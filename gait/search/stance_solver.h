@@ -24,7 +24,8 @@ struct StanceSolverOptions {
   // error measured for in-limit configurations: see gait/search/README.md.
   double prefilter_margin_rad = 0.1;
   double prefilter_max_step_rad = 0.15;
-  double prefilter_max_distance_m = 0.031;
+  double prefilter_max_step_m = 0.031;      // base -> configuration, L1 over the foot coordinates
+  double prefilter_max_distance_m = 0.061;  // solved base -> configuration through rejected ones
   static SolveOptions default_ik_options() {
     SolveOptions o;
     o.max_iterations = 10;
@@ -64,6 +65,9 @@ class StanceSolver : public ConfigSolver {
   IkResult base_;
   FeetXY base_feet_{};
   double base_margin_rad_ = 0.0;  // smallest distance of its motor angles to a limit, < 0 outside
+  double chain_m_ = 0.0;          // how far the base is from the last solved one (0: it is solved)
+  IkResult prediction_;           // the last prediction, the next base if it rejects
+  double prediction_m_ = 0.0;
   bool have_base_ = false;
 };
 
