@@ -40,8 +40,9 @@ class StanceSolver : public ConfigSolver {
   ConfigRecord solve_cold(const FeetXY& feet) override;
   ConfigRecord solve_warm(const FeetXY& feet) override;
   bool rejects(const FeetXY& feet) override;
-  // Largest limit excess (rad, < 0 inside) of the prediction `rejects` judges by; NaN when there is
-  // no solved configuration close enough to predict from. For tests and tuning.
+  // Largest limit excess (rad, < 0 inside) of the prediction `rejects` judges by; NaN when it
+  // gives no verdict (no base close enough, a base that cannot lead beyond the margin, a step
+  // longer than the cap). For tests and tuning; changes no state that a solve reads.
   double predicted_excess_rad(const FeetXY& feet);
   // The last full IK result (for tools that need more than the record).
   const IkResult& last() const { return last_; }
