@@ -178,9 +178,16 @@ int main() {
   }
 
   // --- path evaluation ---
+  // Nominal ranking (the thesis's order, no robustness) is the figure the path target was set on;
+  // the robust ranking (the default) adds evaluate_robustness of every feasible path.
+  PathOptions nominal_order;
+  nominal_order.ranking = PathRanking::nominal;
   t1 = Clock::now();
-  const auto paths = evaluate_paths(kin, t, lateral, StepVector{4, 0}, 50, PathOptions{}, threads);
+  const auto paths = evaluate_paths(kin, t, lateral, StepVector{4, 0}, 50, nominal_order, threads);
   const double paths_s = since(t1);
+  t1 = Clock::now();
+  const auto robust_paths = evaluate_paths(kin, t, lateral, StepVector{4, 0}, 50, PathOptions{}, threads);
+  const double robust_s = since(t1);
   int ok = 0;
   for (const PathResult& p : paths) ok += p.feasible;
   std::printf("path evaluation, gait 1342 a = (0.06, 0) m, 50 best candidates x %zu samples, %d threads: %.3f s; "
@@ -190,6 +197,14 @@ int main() {
     std::printf(", best average margin %.4f m (tipping as zero %.4f m), closure %.1e rad", paths[0].avg_margin_m,
                 paths[0].avg_margin_tip_zero_m, paths[0].closure_error_rad);
   }
+  std::printf("\n");
+  std::printf("  robust ranking (default): %.3f s (nominal ranking above: %.3f s, %.2fx)", robust_s, paths_s,
+              paths_s > 0 ? robust_s / paths_s : 0.0);
+  if (!robust_paths.empty() && robust_paths[0].robustness.evaluated)
+    std::printf(", best: worst margin %.4f m under +-1 deg (nominal best's %.4f m), lift-off >= %.4f m under +-1 deg",
+                robust_paths[0].robustness.robust_worst_margin_m,
+                paths.empty() ? 0.0 : evaluate_robustness(kin, paths[0], RobustnessOptions{}).robust_worst_margin_m,
+                robust_paths[0].robustness.robust_min_liftoff_margin_m);
   std::printf("\n");
 
   // --- spinning (5.1.2), 10 deg per step: the grid search, then the continuous refinement ---
