@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
   sel->add_option("--ranking", ranking,
                   "candidate order: robust (the worst lift-off margin under +-1 deg servo errors up to "
                   "--edge-threshold-mm, then the worst margin of the cycle under +-1 deg, then the nominal worst "
-                  "margin) or nominal (the thesis: average margin)")
+                  "margin) or nominal (the thesis: average margin); a request's own \"ranking\" overrides it")
       ->check(CLI::IsMember({"robust", "nominal"}))
       ->capture_default_str();
   double edge_mm = gopt.robustness.edge_lift_threshold_m * 1e3;
@@ -98,10 +98,9 @@ int main(int argc, char** argv) {
       gopt.robustness.edge_lift_threshold_m = edge_mm * 1e-3;
       const tg::Selection s = tg::select_gaits(kin, table, wanted, k, threads, gopt, &notes);
       for (const auto& n : notes) std::cerr << "crawl6-tablegen: " << n << "\n";
-      std::cerr << "ranking: " << ranking << "\n";
       for (const auto& g : s.gaits) {
-        std::cerr << "  " << g.name << ": average margin " << g.avg_margin_m * 1e3 << " mm, min " << g.min_margin_m * 1e3
-                  << " mm\n";
+        std::cerr << "  " << g.name << " (ranked " << crawl6::gait::search::ranking_name(g.ranking)
+                  << "): average margin " << g.avg_margin_m * 1e3 << " mm, min " << g.min_margin_m * 1e3 << " mm\n";
         std::cerr << "    " << tg::robustness_line(g.name, g.robustness, gopt.robustness) << "\n";
       }
       write_file(selection, tg::selection_to_json(s));

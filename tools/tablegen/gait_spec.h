@@ -86,6 +86,9 @@ struct GaitRequest {
   search::StepVector step{};   // crawling, grid steps
   double beta_deg = 0.0;       // spinning, per step (sign = direction)
   bool lift_slides = false;    // spinning: slide feet before lifting (search::choose_lift_slides)
+  // Candidate order for this gait; unset = GenerateOptions::ranking (select --ranking).
+  bool has_ranking = false;
+  search::PathRanking ranking = search::PathRanking::robust;
 };
 
 // Generation parameters. Changing any of them changes the search hash of the output.

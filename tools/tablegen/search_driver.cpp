@@ -162,13 +162,15 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
     centre.fill(table.id.grid.n / 2);
     sel.home_feet_m = table.id.grid.feet_xy_m(centre);
   }
-  search::PathOptions popt;
-  popt.ranking = opt.ranking;
-  popt.robustness = opt.robustness;
   for (const GaitRequest& r : requests) {
+    GenerateOptions gopt = opt;
+    if (r.has_ranking) gopt.ranking = r.ranking;
+    search::PathOptions popt;
+    popt.ranking = gopt.ranking;
+    popt.robustness = gopt.robustness;
     const search::GaitSequence seq = search::parse_gait(r.sequence);
     const std::vector<search::PathResult> paths =
-        r.spin ? spin_paths(kin, sel, r, seq, popt, threads, opt, notes)
+        r.spin ? spin_paths(kin, sel, r, seq, popt, threads, gopt, notes)
                : search::evaluate_paths(kin, table, seq, r.step, k, popt, threads);
     const auto best = std::find_if(paths.begin(), paths.end(), [](const search::PathResult& p) { return p.feasible; });
     if (best == paths.end()) {
@@ -176,11 +178,11 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
       continue;
     }
     GaitSpec g = spec_of(r, seq, *best, table.id.grid);
-    g.ranking = opt.ranking;
+    g.ranking = gopt.ranking;
     std::string why;
     g.robustness = gait_robustness(kin, g, opt.robustness, &why);
     if (!g.robustness.evaluated) note(notes, g.name + ": robustness not evaluated: " + why);
-    plan_routes(kin, table, sel, best->motion, opt, &g, notes);
+    plan_routes(kin, table, sel, best->motion, gopt, &g, notes);
     if (g.routes[0].empty()) {
       note(notes, r.name + ": left out, it has no entry route");
       continue;

@@ -155,8 +155,13 @@ GaitRequest request_from_json(const json& e, const std::string& w) {
   } catch (const std::invalid_argument& ex) {
     throw std::runtime_error(w + ".sequence: " + ex.what());
   }
+  if (e.contains("ranking")) {
+    if (!e["ranking"].is_string() || !search::parse_ranking(e["ranking"].get<std::string>().c_str(), &r.ranking))
+      throw std::runtime_error(w + ".ranking: \"robust\" or \"nominal\"");
+    r.has_ranking = true;
+  }
   if (!r.spin) {
-    only_known_keys(e, {"name", "description", "kind", "sequence", "step", "note"}, w);
+    only_known_keys(e, {"name", "description", "kind", "sequence", "step", "ranking", "note"}, w);
     const std::string sw = w + ".step: [mx, my] in grid steps, integers, not both 0";
     if (!e.contains("step") || !e["step"].is_array() || e["step"].size() != 2 || !e["step"][0].is_number_integer() ||
         !e["step"][1].is_number_integer())
@@ -165,7 +170,7 @@ GaitRequest request_from_json(const json& e, const std::string& w) {
     if (r.step.mx == 0 && r.step.my == 0) throw std::runtime_error(sw);
     return r;
   }
-  only_known_keys(e, {"name", "description", "kind", "sequence", "beta_deg", "lift_slides", "note"}, w);
+  only_known_keys(e, {"name", "description", "kind", "sequence", "beta_deg", "lift_slides", "ranking", "note"}, w);
   r.beta_deg = number(e, "beta_deg", w);
   if (r.beta_deg == 0.0 || std::fabs(r.beta_deg) > 45.0) throw std::runtime_error(w + ".beta_deg: must be in (0, 45] in magnitude");
   // The grid's turning sense of a spin sequence (search::refine_spin): the sign must agree.

@@ -74,13 +74,19 @@ const tg::GeneratedSet& regenerated() {
 }
 
 // The robustness select recorded is that of the selected cycle (recomputed from the spec), the file
-// keeps every field it was written with, and the committed selection was ranked robustly.
+// keeps every field it was written with, and each gait was ranked as its request asks (robust unless
+// it says otherwise).
 void the_recorded_robustness_is_the_selected_cycles(void**) {
   Fixture& f = fixture();
   assert_true(tg::selection_to_json(f.sel) == f.sel_text);
-  for (const tg::GaitSpec& g : f.sel.gaits) {
+  const std::vector<tg::GaitRequest> req = tg::requests_from_json(slurp(src("tables/gaits.json")), "tables/gaits.json");
+  assert_int_equal(req.size(), f.sel.gaits.size());
+  for (size_t i = 0; i < req.size(); ++i) {
+    const tg::GaitSpec& g = f.sel.gaits[i];
+    assert_string_equal(g.name.c_str(), req[i].name.c_str());
     assert_true(g.robustness.evaluated);
-    assert_true(g.ranking == crawl6::gait::search::PathRanking::robust);
+    // select's default is robust; a request may ask for the nominal order.
+    assert_true(g.ranking == (req[i].has_ranking ? req[i].ranking : crawl6::gait::search::PathRanking::robust));
     std::string why;
     const crawl6::gait::search::CycleRobustness r = tg::gait_robustness(f.kin, g, {}, &why);
     if (!r.evaluated) fail_msg("%s: %s", g.name.c_str(), why.c_str());
@@ -159,6 +165,8 @@ void requests_errors_name_the_file_and_field(void**) {
       {"\"beta_deg\": 10.0", "\"beta_deg\": 60.0", "gaits[4].beta_deg"},
       {"\"lift_slides\": true", "\"lift_slides\": 1", "gaits[4].lift_slides"},
       {"\"lift_slides\": true", "\"lift_slide\": true", "gaits[4].lift_slide: unknown key"},
+      {"\"step\": [4, 0]", "\"step\": [4, 0], \"ranking\": \"best\"", "gaits[0].ranking"},
+      {"\"lift_slides\": true", "\"lift_slides\": true, \"ranking\": 1", "gaits[4].ranking"},
   }, "gaits.json", tg::requests_from_json);
   try {
     tg::requests_from_json("[1, 2", "x.json");
