@@ -35,7 +35,8 @@ void wave_calibrations(firmware::ServoCalibration* cal) {
 static void the_shipped_calibration_fits_the_builtin_tables(void**) {
   const firmware::CalibrationSet c = firmware::default_calibration();
   std::string why;
-  assert_true(firmware::check_calibration_limits(tables::builtin_table_set(), c.servos.data(), kPeriod50HzUs, &why));
+  if (!firmware::check_calibration_limits(tables::builtin_table_set(), c.servos.data(), kPeriod50HzUs, &why))
+    fail_msg("%s", why.c_str());
 }
 
 // Servo 5 of crawl_backward reaches 0.258133 rad, 0.0004 rad beyond the last whole count

@@ -166,7 +166,7 @@ void requests_errors_name_the_file_and_field(void**) {
       {"\"lift_slides\": true", "\"lift_slides\": 1", "gaits[4].lift_slides"},
       {"\"lift_slides\": true", "\"lift_slide\": true", "gaits[4].lift_slide: unknown key"},
       {"\"step\": [4, 0]", "\"step\": [4, 0], \"ranking\": \"best\"", "gaits[0].ranking"},
-      {"\"lift_slides\": true", "\"lift_slides\": true, \"ranking\": 1", "gaits[4].ranking"},
+      {"\"lift_slides\": true, \"ranking\": \"nominal\"", "\"lift_slides\": true, \"ranking\": 1", "gaits[4].ranking"},
   }, "gaits.json", tg::requests_from_json);
   try {
     tg::requests_from_json("[1, 2", "x.json");
