@@ -373,13 +373,14 @@ bool write_plots(const std::string& dir, const CampaignParams& p, const std::vec
         "set datafile separator ','\nset style fill solid 0.5\nset grid\nset key off\n"
         "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) { set terminal pngcairo size 1200,900 } else { set terminal png "
         "size 1200,900 }\n"
+        "set termoption noenhanced\n"  // gait names have underscores
         "bin(x, w) = w * floor(x / w + 0.5)\n";
   struct Hist {
     const char* column;
     const char* title;
     double width;
   };
-  const Hist hists[] = {{"progress_min_pct", "worst cycle's progress (turn for spins), % of the commanded", 5.0},
+  const Hist hists[] = {{"progress_min_pct", "progress of the worst cycle (turn for spins), % of the commanded", 5.0},
                         {"heading_drift_deg_per_cycle", "heading drift, deg/cycle (spins: turn - commanded)", 0.5},
                         {"tipping_pct", "time tipping, % of the walk", 1.0},
                         {"tilt_excess_deg", "largest tilt from the planned attitude, deg", 1.0}};
@@ -388,7 +389,7 @@ bool write_plots(const std::string& dir, const CampaignParams& p, const std::vec
     gp << "set output 'hist_" << g << ".png'\nset multiplot layout 2,2 title '" << g << ": " << p.runs
        << " runs (runs.csv)'\n";
     for (const Hist& h : hists) {
-      gp << "set title '" << h.title << "'\nset ylabel 'runs'\n"
+      gp << "set title '" << h.title << "'\nset ylabel 'runs'\nset boxwidth " << 0.9 * h.width << "\n"
          << "plot 'runs.csv' every ::1 using (strcol(1) eq '" << g << "' ? bin($" << col(h.column) << ", " << h.width
          << ") : NaN):(1.0) smooth frequency with boxes\n";
     }
