@@ -63,11 +63,12 @@ struct SimulationConfig {
   // Fall test (Sample::tilt_excess_rad, body_clearance_m): the base turned further than this from
   // the attitude the gait plans (the commanded angles' forward kinematics standing on the feet the
   // plan has down), or a part of the body other than a foot within body_contact_clearance_m of the
-  // floor. 20 deg: nominal walks deviate from the plan by up to ~13 deg when the robot stands on the
-  // other "bottom" triangle of the commanded stance (the lifted foot's diagonal rises instead of it:
-  // Summary's unplanned lifts and tipping count that), a robot that falls over reaches tens of
-  // degrees (docs/measurements.md).
-  double fall_tilt_excess_rad = units::rad_from_deg(20.0);
+  // floor. 25 deg: nominal walks deviate from the plan by up to ~14 deg and realistic.toml runs by
+  // up to ~19 deg without falling, when the robot stands on the other "bottom" triangle of the
+  // commanded stance (the lifted foot's diagonal rises instead of it: Summary's unplanned lifts and
+  // tipping count that); tipping over the support needs ~36 deg, and a robot that falls over goes
+  // far beyond (docs/measurements.md).
+  double fall_tilt_excess_rad = units::rad_from_deg(25.0);
   // Body-floor contact: a servo axis point on the base or a bar's pin (the MuJoCo model's non-foot
   // sites) closer to the floor than this. The model has no colliding body geoms (only the feet
   // collide), so this is a geometric test; 5 mm covers the pins' and servo cases' half thickness.
