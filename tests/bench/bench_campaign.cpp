@@ -4,6 +4,7 @@
 // a shared machine includes other processes: compare the two lines of one run, not across runs.
 // Usage: bench_campaign [--runs N] (default 6 runs of crawl_forward, 1 cycle at 8 s, time step 1e-4 s;
 // an even N splits evenly over 2 ranks)
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -26,14 +27,24 @@ std::string read_file(const std::string& path) {
   return os.str();
 }
 
-// Wall seconds of one campaign into `out`; < 0 when it failed.
-double timed(const std::string& launcher, const std::string& out, int runs) {
+double children_cpu_s() {
+  rusage ru{};
+  getrusage(RUSAGE_CHILDREN, &ru);
+  return static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
+// Wall seconds of one campaign into `out` (*cpu_s: CPU seconds of all its processes); < 0 when it
+// failed.
+double timed(const std::string& launcher, const std::string& out, int runs, double* cpu_s) {
   const std::string src = std::getenv("CRAWL6_SOURCE_DIR") ? std::getenv("CRAWL6_SOURCE_DIR") : CRAWL6_SOURCE_DIR_DEFAULT;
   const std::string cmd = launcher + CRAWL6_CAMPAIGN_EXE + " --gaits crawl_forward --runs " + std::to_string(runs) +
                           " --cycles 1 --period 8 --quiet --no-plots --perturbation " + src +
                           "/host_sim/campaign/realistic.toml --out " + out + " > " + out + ".log 2>&1";
+  const double cpu0_s = children_cpu_s();
   const auto t0 = std::chrono::steady_clock::now();
   const int rc = std::system(cmd.c_str());
+  *cpu_s = children_cpu_s() - cpu0_s;
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (rc != 0) {
     std::printf("  FAILED (exit %d): %s\n", WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, cmd.c_str());
@@ -71,14 +82,19 @@ int main(int argc, char** argv) {
   const std::string dir = tmpl;
   std::printf("crawl6-campaign throughput: %d runs of crawl_forward (realistic.toml, 1 cycle at 8 s, 1e-4 s), wall clock\n",
               runs);
-  const double one_s = timed("", dir + "/n1", runs);
-  const double two_s = timed(mpirun + " --allow-run-as-root --bind-to none -n 2 ", dir + "/n2", runs);
+  double one_cpu_s = 0.0, two_cpu_s = 0.0;
+  const double one_s = timed("", dir + "/n1", runs, &one_cpu_s);
+  const double two_s = timed(mpirun + " --allow-run-as-root --bind-to none -n 2 ", dir + "/n2", runs, &two_cpu_s);
   int rc = 0;
   if (one_s > 0 && two_s > 0) {
     const bool same = read_file(dir + "/n1/runs.csv") == read_file(dir + "/n2/runs.csv");
     const double r1 = 60.0 * runs / one_s, r2 = 60.0 * runs / two_s;
-    std::printf("  1 rank (plain process): %6.1f s  %5.2f runs/min\n", one_s, r1);
-    std::printf("  2 ranks (mpirun -n 2):  %6.1f s  %5.2f runs/min\n", two_s, r2);
+    // CPU per run shows what MPI and the idle ranks cost; wall / CPU how much of the cores the
+    // campaign got (another process's load lowers it for either line).
+    std::printf("  1 rank (plain process): %6.1f s  %5.2f runs/min  (%.1f s CPU per run, %.2f cores busy)\n", one_s, r1,
+                one_cpu_s / runs, one_cpu_s / one_s);
+    std::printf("  2 ranks (mpirun -n 2):  %6.1f s  %5.2f runs/min  (%.1f s CPU per run, %.2f cores busy)\n", two_s, r2,
+                two_cpu_s / runs, two_cpu_s / two_s);
     std::printf("  speed-up %.2fx (goal >= %.1fx on 2 cores) -> %s; runs.csv %s\n", r2 / r1, kGoalRatio,
                 r2 / r1 >= kGoalRatio ? "met" : "NOT met", same ? "identical" : "DIFFERENT");
     if (!same) rc = 1;
