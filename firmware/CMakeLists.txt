@@ -9,7 +9,7 @@ target_link_libraries(crawl6_firmware_map PUBLIC crawl6_hal_core)
 # interpolation it plays with is tables/interpolate.h of crawl6_tables) ---
 add_library(crawl6_firmware_core STATIC
   timing_stats.cpp loop.cpp deadband.cpp controller.cpp output_stage.cpp safety.cpp rt_core.cpp
-  calibration_limits.cpp)
+  calibration_limits.cpp drive.cpp)
 target_include_directories(crawl6_firmware_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crawl6_firmware_core PUBLIC crawl6_firmware_map crawl6_tables crawl6_hal_core crawl6_units)
 

@@ -132,9 +132,21 @@ CalibrationSet default_calibration() {
   return set;
 }
 
+bool validate_heading_trim(double deg, std::string* why) {
+  if (std::isfinite(deg) && std::fabs(deg) <= kMaxHeadingTrimDegPerCycle) return true;
+  if (why) {
+    *why = "heading_trim_deg_per_cycle: " + config_fields::format_number(deg) + " is outside [" +
+           config_fields::format_number(-kMaxHeadingTrimDegPerCycle) + ", " +
+           config_fields::format_number(kMaxHeadingTrimDegPerCycle) + "] deg per cycle";
+  }
+  return false;
+}
+
 CalibrationSet parse_calibration(const std::string& text, const std::string& file) {
   const toml::table doc = config_fields::parse_document(text, file);
   Section root(&doc, file, "");
+  const double trim_deg =
+      root.number("heading_trim_deg_per_cycle", -kMaxHeadingTrimDegPerCycle, kMaxHeadingTrimDegPerCycle, 0.0);
   const toml::node* list = root.raw("servo");
   if (!list) root.fail("servo", "missing: need one [[servo]] table for each servo 1..6");
   const toml::array* arr = list->as_array();
@@ -146,6 +158,7 @@ CalibrationSet parse_calibration(const std::string& text, const std::string& fil
   root.finish();
 
   CalibrationSet set;
+  set.heading_trim_deg_per_cycle = trim_deg;
   std::array<bool, kCalibratedServos> seen{};
   std::array<int, 16> channel_owner{};
   for (std::size_t i = 0; i < arr->size(); ++i) {
@@ -172,7 +185,9 @@ CalibrationSet load_calibration(const std::string& path) {
 
 std::string format_calibration(const CalibrationSet& set) {
   std::ostringstream o;
-  o << "# crawl6 servo calibration, written by crawl6d (`calib save`), one table per servo.\n";
+  o << "# crawl6 servo calibration, written by crawl6d (`calib save`), one table per servo.\n"
+    << "\n# rotation per cycle a straight drive adds to cancel this robot's drift (deg, anticlockwise +)\n"
+    << "heading_trim_deg_per_cycle = " << format_round_trip(set.heading_trim_deg_per_cycle) << "\n";
   for (const ServoCalibration& c : set.servos) {
     o << "\n[[servo]]\n"
       << "servo = " << c.servo << "\n"
@@ -201,7 +216,7 @@ std::string calibration_json(const CalibrationSet& set) {
                    {"min_angle_rad", c.min_angle_rad},
                    {"max_angle_rad", c.max_angle_rad}});
   }
-  return nlohmann::json{{"servos", arr}}.dump();
+  return nlohmann::json{{"servos", arr}, {"heading_trim_deg_per_cycle", set.heading_trim_deg_per_cycle}}.dump();
 }
 
 bool save_calibration(const std::string& path, const CalibrationSet& set, std::string* why) {

@@ -12,10 +12,22 @@ namespace crawl6::firmware {
 
 constexpr int kCalibratedServos = 6;
 
-// All six servos, indexed servo-1 (servos[0].servo == 1).
+// Largest |heading_trim_deg_per_cycle|: the drift measured under calibration errors and pulse
+// jitter reached 20 deg per cycle; past 30 the robot wants recalibrating, not trimming.
+constexpr double kMaxHeadingTrimDegPerCycle = 30.0;
+
+// All six servos, indexed servo-1 (servos[0].servo == 1), plus the robot's heading trim.
 struct CalibrationSet {
   std::array<ServoCalibration, kCalibratedServos> servos;
+  // Rotation per cycle (deg, anticlockwise seen from above positive) that a straight drive
+  // should add to cancel this robot's measured drift: drive then prefers the gait turning by
+  // about this much (firmware/drive.h). 0 = drive straight.
+  double heading_trim_deg_per_cycle = 0.0;
 };
+
+// A finite trim within +-kMaxHeadingTrimDegPerCycle; else false and *why names the key,
+// the value and the range.
+bool validate_heading_trim(double deg_per_cycle, std::string* why);
 
 // Uncalibrated start: servo i on channel i-1, 1500 us centre, 636.62 us/rad, 900..2100 us,
 // reference robot joint limits. Same values as firmware/etc/calibration.toml (tested); what
@@ -33,6 +45,7 @@ CalibrationSet default_calibration();
 //   max_pulse_us = 2500.0
 //   min_angle_rad = -0.5236
 //   max_angle_rad = 0.5236
+// and, before the first [[servo]], optionally heading_trim_deg_per_cycle = 0.0 (absent: 0).
 // Each servo 1..6 exactly once, channels distinct. Errors (ConfigError) name file, the
 // servo table (servo[2].zero_pulse_us) and the allowed range; unknown keys are errors.
 CalibrationSet parse_calibration(const std::string& text, const std::string& file);

@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "firmware/calibration_limits.h"
+#include "firmware/drive.h"
 #include "units/units.h"
 
 namespace crawl6::firmware {
@@ -94,6 +95,10 @@ control::ProtocolLimits CoreCommandHandler::limits() {
     const tables::GaitTable& g = *tables_.gaits[i];
     l.gaits.push_back({g.name, g.description, g.default_period_s, g.min_period_s, g.max_period_s});
   }
+  const DriveAxes axes = drive_axes(tables_);
+  l.drive_max_speed_m_s = axes.max_speed_m_s;
+  l.drive_max_turn_deg_s = axes.max_turn_rad_s * kDegPerRad;
+  l.max_heading_trim_deg = kMaxHeadingTrimDegPerCycle;
   for (int i = 0; i < control::kProtocolServos; ++i) {
     const ServoCalibration e = effective(i);
     l.min_angle_deg[i] = e.min_angle_rad * kDegPerRad;
@@ -158,6 +163,14 @@ control::Reply CoreCommandHandler::execute(const control::Command& c) {
       return run(CoreCommand::jog(c.servo, target_rad),
                  "servo " + std::to_string(c.servo) + " to " + control::format_value(c.angle_deg) + " deg");
     }
+    case K::drive: return drive(c);
+    case K::calib_trim: {
+      std::string why;
+      if (!validate_heading_trim(c.angle_deg, &why)) return {false, why};
+      active_.heading_trim_deg_per_cycle = c.angle_deg;
+      return {true, "heading_trim_deg_per_cycle " + control::format_value(c.angle_deg) +
+                        " (in use for the next drive; calib save writes it to the file)"};
+    }
     case K::calib_zero: return calib_zero(c.servo);
     case K::calib_show: return {true, calibration_json(active_)};
     case K::calib_save: {
@@ -180,6 +193,30 @@ control::Reply CoreCommandHandler::execute(const control::Command& c) {
     case K::help: break;  // answered by the protocol layer
   }
   return {false, "not handled"};
+}
+
+// The mapping runs here, on the socket thread; the core gets a plain gait name.
+control::Reply CoreCommandHandler::drive(const control::Command& c) {
+  const double trim_rad = active_.heading_trim_deg_per_cycle / kDegPerRad;
+  const DriveChoice choice = choose_drive_gait(tables_, c.drive_v, c.drive_w, trim_rad);
+  const std::string asked = "drive " + c.drive_text + " (V " + control::format_value(c.drive_v) + " W " +
+                            control::format_value(c.drive_w) + " of the maximum)";
+  if (choice.gait < 0) {
+    return run(CoreCommand::drive("", c.drive_v, c.drive_w), asked + ": stopping at the next transition point with an exit");
+  }
+  const tables::GaitTable& g = *tables_.gaits[choice.gait];
+  const double period = c.period_s.value_or(drive_period_s(g, c.drive_v, c.drive_w));
+  std::string text = asked + ": " + g.name + ", step " + control::format_value(g.step_m[0]) + " m and turn " +
+                     control::format_value(g.rotation_rad * kDegPerRad) + " deg per cycle at period " +
+                     control::format_value(period) + " s";
+  if (choice.trim_applied) {
+    text += "; heading trim " + control::format_value(active_.heading_trim_deg_per_cycle) + " deg per cycle: ";
+    text += choice.gait != choice.untrimmed_gait
+                ? std::string("chose it over ") + tables_.gaits[choice.untrimmed_gait]->name
+                : std::string("no gait turns nearer that, straight");
+  }
+  text += "; re-send within " + control::format_value(core_.controller().drive_deadman_s()) + " s";
+  return run(CoreCommand::drive(g.name, c.drive_v, c.drive_w, period), text);
 }
 
 // "outputs off" only once the chip has been read back dark (RtCore retries every tick).
@@ -249,6 +286,13 @@ std::string CoreCommandHandler::status_json() {
   o.phase = s.phase;
   o.cycle = static_cast<std::uint64_t>(s.cycle < 0 ? 0 : s.cycle);
   if (s.cycles_requested > 0) o.cycles_target = static_cast<std::uint32_t>(s.cycles_requested);
+  o.drive.active = s.drive_active;
+  o.drive.gait = s.drive_gait;
+  o.drive.v = s.drive_v;
+  o.drive.w = s.drive_w;
+  o.drive.deadman_s = core_.controller().drive_deadman_s();
+  o.drive.deadman_remaining_s = s.drive_deadman_remaining_s;
+  o.drive.deadman_stops = static_cast<std::uint64_t>(s.deadman_stops);
   for (int i = 0; i < control::kProtocolServos; ++i) {
     o.commanded_deg[i] = s.commanded_angle_rad[i] * kDegPerRad;
     o.relaxed[i] = s.relaxed[i];

@@ -51,6 +51,7 @@ class CoreCommandHandler final : public control::CommandHandler {
  private:
   control::Reply confirmed_off(control::Reply r);
   control::Reply calib_zero(int servo);
+  control::Reply drive(const control::Command& c);
   control::Reply apply_calibration(const CalibrationSet& next, const std::string& ok_text);
   control::Reply run(const CoreCommand& c, const std::string& ok_text);
   template <typename Post>

@@ -114,6 +114,11 @@ DaemonConfig parse_daemon_config(const std::string& text, const std::string& fil
     s.finish();
   }
   {
+    Section s = root.table("drive");
+    c.drive.deadman_s = s.number(schema::kDriveDeadmanS);
+    s.finish();
+  }
+  {
     Section s = root.table("gpio");
     using namespace schema;
     c.estop = read_gpio(s.table("estop"), {kEstopEnabled, kEstopChip, kEstopLine, kEstopActiveLevel, &kEstopBias});
@@ -223,7 +228,7 @@ std::string summarize(const DaemonConfig& c) {
     << c.loop.overrun_window_limit << " in " << c.loop.overrun_window_s << " s, fifo "
     << c.loop.rt_priority << ")"
     << ", deadband " << c.motion.deadband_deg << " deg (" << to_string(c.motion.deadband_steps) << " steps), slew " << c.motion.slew_limit_deg_per_tick
-    << " deg/tick, stop timeout " << c.motion.stop_timeout_s << " s";
+    << " deg/tick, stop timeout " << c.motion.stop_timeout_s << " s, drive deadman " << c.drive.deadman_s << " s";
   gpio("estop", c.estop);
   gpio("power", c.power_enable);
   gpio("led", c.status_led);

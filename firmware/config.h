@@ -67,6 +67,10 @@ struct DaemonConfig {
     double stop_timeout_s = schema::kMotionStopTimeoutS.def;
   } motion;
 
+  struct Drive {
+    double deadman_s = schema::kDriveDeadmanS.def;
+  } drive;
+
   GpioLineConfig estop;         // input: active = stop now
   GpioLineConfig power_enable;  // output: active = servo power on
   GpioLineConfig status_led;    // output: active = LED lit

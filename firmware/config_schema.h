@@ -81,6 +81,11 @@ inline constexpr Param kMotionSlewDegPerTick =
 inline constexpr Param kMotionStopTimeoutS =
     number("motion.stop_timeout_s", 30, 1, 120, "s", "SIGTERM: time allowed to reach a transition point before outputs off");
 inline constexpr double kStopMarginS = 5.0;
+// --- [drive] ---
+// Like a joystick timeout: a client that stops re-sending `drive` (crashed, link lost) must
+// not leave the robot walking; 1 s is several resends of a 5 Hz teleop client.
+inline constexpr Param kDriveDeadmanS = number("drive.deadman_s", 1.0, 0.1, 60, "s",
+                                               "a drive command not re-sent within this stops the robot at its next transition point");
 // --- [gpio.*] (libgpiod lines; all optional) ---
 // Offsets given as numbers: the kernel counts a chip's lines in 16 bits (struct gpio_chip's
 // ngpio), so a larger one is a typo.
@@ -126,7 +131,7 @@ inline constexpr Param kControlEvictIdleS = number("control.evict_idle_s", 10, 1
 inline constexpr const Param* kAll[] = {
     &kI2cDevice,         &kI2cAddress,          &kI2cRetryBudget,   &kPwmOscillatorHz,     &kPwmFreqHz,
     &kLoopRateHz,        &kLoopOverrunLimit,    &kLoopOverrunWindowLimit, &kLoopOverrunWindowS,    &kLoopRtPriority,   &kMotionDeadbandDeg,   &kMotionDeadbandSteps,
-    &kMotionSlewDegPerTick, &kMotionStopTimeoutS, &kEstopEnabled,   &kEstopChip,           &kEstopLine,
+    &kMotionSlewDegPerTick, &kMotionStopTimeoutS, &kDriveDeadmanS, &kEstopEnabled,   &kEstopChip,           &kEstopLine,
     &kEstopActiveLevel,  &kEstopBias,           &kPowerEnabled,     &kPowerChip,           &kPowerLine,
     &kPowerActiveLevel,  &kLedEnabled,          &kLedChip,          &kLedLine,             &kLedActiveLevel,
     &kRobotDescriptionHash, &kControlSocketPath, &kControlSocketGroup, &kControlMaxLineBytes, &kControlMaxClients,

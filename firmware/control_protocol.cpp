@@ -1,6 +1,7 @@
 // Control protocol parser and reply formatting; every rejection is one line naming the problem.
 #include "firmware/control_protocol.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -22,6 +23,7 @@ constexpr Usage kUsages[] = {
     {CommandKind::gaits, "gaits", "gaits"},
     {CommandKind::walk, "walk", "walk GAIT [period S] [cycles N]"},
     {CommandKind::stop, "stop", "stop"},
+    {CommandKind::drive, "drive", "drive V W [period S]"},
     {CommandKind::stand, "stand", "stand"},
     {CommandKind::off, "off", "off"},
     {CommandKind::reset, "reset", "reset"},
@@ -31,6 +33,7 @@ constexpr Usage kUsages[] = {
     {CommandKind::relax, "relax", "relax SERVO"},
     {CommandKind::hold, "hold", "hold SERVO"},
     {CommandKind::calib_zero, "calib zero", "calib zero SERVO"},
+    {CommandKind::calib_trim, "calib trim", "calib trim DEG"},
     {CommandKind::calib_show, "calib show", "calib show"},
     {CommandKind::calib_save, "calib save", "calib save"},
     {CommandKind::calib_load, "calib load", "calib load"},
@@ -228,6 +231,62 @@ void parse_set(Parser& p) {
   p.end();
 }
 
+// One drive axis: a fraction of the maximum, or a value with one of `units` (factor to the
+// axis's base unit), converted to the fraction of `max`.
+struct AxisUnit {
+  const char* suffix;
+  double to_base;  // value x to_base = base unit (m/s or deg/s)
+};
+
+double drive_axis(Parser& p, const char* what, const char* base, const AxisUnit* units, std::size_t n_units,
+                  double max, std::string* typed_out) {
+  const std::string_view t = p.take(what);
+  *typed_out += (typed_out->empty() ? "" : " ") + typed(t);
+  std::string_view digits = t;
+  const AxisUnit* unit = nullptr;
+  for (std::size_t i = 0; i < n_units; ++i) {
+    const std::string_view suf = units[i].suffix;
+    if (t.size() > suf.size() && t.substr(t.size() - suf.size()) == suf) {
+      unit = &units[i];
+      digits = t.substr(0, t.size() - suf.size());
+      break;
+    }
+  }
+  std::string allowed = std::string("a fraction of the maximum in [-1, 1] or a ") + (base[0] == 'm' ? "speed" : "turn rate") +
+                        " in";
+  for (std::size_t i = 0; i < n_units; ++i) allowed += std::string(i ? ", " : " ") + units[i].suffix;
+  double v = 0;
+  if (parse_decimal(digits, &v) != NumberParse::ok) p.fail(std::string(what) + " " + show(t) + " is not " + allowed);
+  if (!unit) {
+    if (!(std::fabs(v) <= 1.0)) p.fail(std::string(what) + " " + typed(t) + " is outside [-1, 1] (fraction of the maximum)");
+    return v;
+  }
+  const double base_value = v * unit->to_base;
+  if (base_value == 0) return 0.0;
+  if (!(max > 0)) p.fail(std::string(what) + " " + typed(t) + ": no drive gait of this build moves on that axis (only 0)");
+  if (!(std::fabs(base_value) <= max * (1 + 1e-12))) {
+    p.fail(std::string(what) + " " + typed(t) + " is outside [" + format_value(-max / unit->to_base) + ", " +
+           format_value(max / unit->to_base) + "] " + unit->suffix + " (the fastest drive gait at its default period)");
+  }
+  return std::clamp(base_value / max, -1.0, 1.0);
+}
+
+void parse_drive(Parser& p) {
+  static constexpr AxisUnit kSpeed[] = {{"mm/s", 1e-3}, {"cm/s", 1e-2}, {"m/s", 1.0}};
+  static constexpr AxisUnit kTurn[] = {{"deg/s", 1.0}, {"rad/s", 180.0 / 3.14159265358979323846}};
+  Command& c = p.cmd();
+  c.drive_v = drive_axis(p, "V", "m/s", kSpeed, 3, p.limits().drive_max_speed_m_s, &c.drive_text);
+  c.drive_w = drive_axis(p, "W", "deg/s", kTurn, 2, p.limits().drive_max_turn_deg_s, &c.drive_text);
+  while (p.more()) {
+    const std::string_view opt = p.take("option");
+    if (opt != "period") p.fail_usage("unknown option " + show(opt));
+    if (c.period_s) p.fail("period given twice");
+    const auto [v, text] = p.number("period");
+    if (!(v > 0)) p.fail("period " + text + " must be > 0 s");
+    c.period_s = v;  // the chosen gait's own range is checked by the daemon
+  }
+}
+
 // The range depends on the gait being walked, which only the daemon knows.
 void parse_period(Parser& p) {
   Command& c = p.cmd();
@@ -240,16 +299,26 @@ void parse_period(Parser& p) {
 Command parse_tokens(const std::vector<std::string_view>& tokens, const ProtocolLimits& limits) {
   const std::string_view word = tokens[0];
   if (word == "calib") {
-    if (tokens.size() < 2) reject("calib: missing subcommand (usage: calib zero SERVO | calib show | calib save | calib load)");
+    if (tokens.size() < 2) reject("calib: missing subcommand (usage: calib zero SERVO | calib trim DEG | calib show | calib save | calib load)");
     const std::string_view sub = tokens[1];
     CommandKind k;
     if (sub == "zero") k = CommandKind::calib_zero;
+    else if (sub == "trim") k = CommandKind::calib_trim;
     else if (sub == "show") k = CommandKind::calib_show;
     else if (sub == "save") k = CommandKind::calib_save;
     else if (sub == "load") k = CommandKind::calib_load;
-    else reject("calib: unknown subcommand " + show(sub) + " (zero, show, save, load)");
+    else reject("calib: unknown subcommand " + show(sub) + " (zero, trim, show, save, load)");
     Parser p(tokens, k, 2, limits);
     if (k == CommandKind::calib_zero) p.cmd().servo = p.servo();
+    if (k == CommandKind::calib_trim) {
+      const auto [v, text] = p.number("DEG");
+      const double m = limits.max_heading_trim_deg;
+      if (!(std::fabs(v) <= m)) {
+        p.fail("heading_trim_deg_per_cycle " + text + " is outside [" + format_value(-m) + ", " + format_value(m) +
+               "] deg per cycle");
+      }
+      p.cmd().angle_deg = v;
+    }
     p.end();
     return p.cmd();
   }
@@ -261,6 +330,7 @@ Command parse_tokens(const std::vector<std::string_view>& tokens, const Protocol
       case CommandKind::jog: parse_jog(p); break;
       case CommandKind::set: parse_set(p); break;
       case CommandKind::period: parse_period(p); break;
+      case CommandKind::drive: parse_drive(p); break;
       case CommandKind::relax:
       case CommandKind::hold:
         p.cmd().servo = p.servo();
@@ -321,7 +391,7 @@ bool is_urgent_request(std::string_view line) {
   const auto blank = [](char c) { return c == ' ' || c == '\t' || c == '\r'; };
   while (!line.empty() && blank(line.front())) line.remove_prefix(1);
   while (!line.empty() && blank(line.back())) line.remove_suffix(1);
-  return line == "stop" || line == "off";
+  return line == "stop" || line == "off" || line == "drive 0 0";
 }
 
 std::string line_too_long_reply(std::size_t max_line_bytes) {
@@ -357,6 +427,13 @@ std::string format_status_json(const StatusSnapshot& s) {
   j["phase"] = s.phase;
   j["cycle"] = s.cycle;
   j["cycles_target"] = s.cycles_target ? nlohmann::json(*s.cycles_target) : nlohmann::json(nullptr);
+  j["drive"] = {{"active", s.drive.active},
+                {"gait", s.drive.gait},
+                {"v", s.drive.v},
+                {"w", s.drive.w},
+                {"deadman_s", s.drive.deadman_s},
+                {"deadman_remaining_s", s.drive.deadman_remaining_s},
+                {"deadman_stops", s.drive.deadman_stops}};
   j["commanded_deg"] = s.commanded_deg;
   j["relaxed"] = s.relaxed;
   j["outputs_on"] = s.outputs_on;

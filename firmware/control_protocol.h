@@ -13,6 +13,15 @@
 //                                           keeping the phase, so no commanded angle jumps
 //   stop                                 finish to the next transition point with an exit,
 //                                           play that exit, stand
+//   drive V W [period S]                 walk the drive gait nearest to forward speed V and
+//                                           turn rate W (firmware/drive.h): each a fraction of
+//                                           the maximum in [-1, 1] (drive 0.5 -1) or with units
+//                                           (V in m/s, cm/s or mm/s; W in deg/s or rad/s:
+//                                           drive 0.002m/s 0.3deg/s); must be re-sent within
+//                                           drive.deadman_s or the robot stops at its next
+//                                           transition point; drive 0 0 stops; a new gait
+//                                           switches at the next transition point. The reply
+//                                           names the gait and its step and turn per cycle
 //   stand                                ramp to the stand pose
 //   off                                  all outputs full-off (servos limp); also clears a fault
 //   reset                                clear a latched fault (outputs stay off)
@@ -24,6 +33,9 @@
 //                                           commanded angle (where it was when relaxed)
 //   calib zero SERVO                     present pulse becomes that servo's zero_pulse_us
 //   calib show                           -> OK {"servos":[...]} (the calibration in use)
+//   calib trim DEG                       heading trim, deg per cycle within [-30, 30] (anticlockwise
+//                                           +): straight drives prefer the gait turning by about
+//                                           this much; in use at once, calib save keeps it
 //   calib save | calib load              write (atomically) / re-read the calibration file
 //                                           (calib zero and calib load take effect at once,
 //                                           not while walking; a held servo keeps its pulse
@@ -60,10 +72,12 @@ enum class CommandKind {
   relax,
   hold,
   calib_zero,
+  calib_trim,
   calib_show,
   calib_save,
   calib_load,
   help,
+  drive,
 };
 
 // Protocol word(s) of a kind: "walk", "calib zero".
@@ -76,6 +90,10 @@ struct Command {
   std::optional<std::uint32_t> cycles;  // walk; absent = until stop
   int servo = 0;                    // jog, set, relax, hold, calib zero: 1..6
   double angle_deg = 0;             // jog: delta; set: absolute joint angle (robot description frame)
+                                    // calib trim: heading trim, deg per cycle
+  double drive_v = 0;               // drive: forward speed, fraction of the maximum in [-1, 1]
+  double drive_w = 0;               // drive: turn rate (anticlockwise +), fraction in [-1, 1]
+  std::string drive_text;           // drive: V and W as typed ("0.002m/s 0.3deg/s")
 };
 
 // A gait as the parser and `gaits` see it (filled from the compiled tables).
@@ -95,6 +113,11 @@ struct ProtocolLimits {
   std::array<double, kProtocolServos> max_angle_deg{};
   double max_jog_deg = 10;           // largest |delta| of one jog
   std::uint32_t max_cycles = 100000;
+  // What drive's fractions 1 and -1 mean (firmware/drive.h drive_axes); 0 = no drive gait
+  // along that axis, so only 0 is accepted for it.
+  double drive_max_speed_m_s = 0;
+  double drive_max_turn_deg_s = 0;
+  double max_heading_trim_deg = 30;  // calib trim: |DEG| at most this
 };
 
 struct ParseResult {
@@ -125,7 +148,7 @@ class CommandHandler {
 // Parse, execute, format: the reply line without '\n'.
 std::string handle_request(std::string_view line, CommandHandler& handler);
 
-// True for the requests that make the robot safe (stop, off), which the socket serves ahead
+// True for the requests that make the robot safe (stop, off, drive 0 0), which the socket serves ahead
 // of others and on its reserved slots. Allocation-free scan of the raw line.
 bool is_urgent_request(std::string_view line);
 
@@ -159,6 +182,15 @@ struct StatusSnapshot {
   double phase = 0;    // 0..1 within the cycle
   std::uint64_t cycle = 0;
   std::optional<std::uint32_t> cycles_target;  // absent = until stop
+  struct Drive {
+    bool active = false;      // a drive is in force
+    std::string gait;         // the gait it asked for ("" when not driving)
+    double v = 0;             // its request, fractions of the maximum
+    double w = 0;
+    double deadman_s = 0;     // drive.deadman_s
+    double deadman_remaining_s = 0;
+    std::uint64_t deadman_stops = 0;  // drives the deadman stopped since start
+  } drive;
   std::array<double, kProtocolServos> commanded_deg{};
   std::array<bool, kProtocolServos> relaxed{};  // channel full off while others hold
   bool outputs_on = false;

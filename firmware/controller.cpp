@@ -89,6 +89,7 @@ const char* to_string(CommandKind k) {
     case CommandKind::set_period: return "set_period";
     case CommandKind::relax: return "relax";
     case CommandKind::hold: return "hold";
+    case CommandKind::drive: return "drive";
   }
   return "?";
 }
@@ -105,6 +106,14 @@ CoreCommand CoreCommand::walk(const char* gait, double period_s, std::int64_t cy
   std::snprintf(c.gait, sizeof c.gait, "%s", gait ? gait : "");
   c.period_s = period_s;
   c.cycles = cycles;
+  return c;
+}
+
+CoreCommand CoreCommand::drive(const char* gait, double v_frac, double w_frac, double period_s) {
+  CoreCommand c = walk(gait, period_s, 0);
+  c.kind = CommandKind::drive;
+  c.drive_v = v_frac;
+  c.drive_w = w_frac;
   return c;
 }
 
@@ -165,35 +174,17 @@ Controller::Controller(const tables::TableSet& tables, const ControllerConfig& c
 
 bool Controller::check(const CoreCommand& c, char* err, std::size_t n) const {
   switch (c.kind) {
-    case CommandKind::walk: {
-      if (std::memchr(c.gait, '\0', sizeof c.gait) == nullptr) return reject(err, n, "walk: gait name too long");
-      const int gi = tables::find_gait(tables_, c.gait);
-      if (gi < 0) {
-        char known[96] = "";
-        std::size_t used = 0;
-        for (std::size_t i = 0; i < tables_.gait_count && used + 1 < sizeof known; ++i) {
-          const int w = std::snprintf(known + used, sizeof known - used, "%s%s", i ? ", " : "", tables_.gaits[i]->name);
-          if (w < 0) break;
-          used += static_cast<std::size_t>(w);
-        }
-        return reject(err, n, "walk: unknown gait '%s' (known: %s)", c.gait,
-                      tables_.gait_count ? known : "none, this build has no gait tables");
-      }
-      const tables::GaitTable& gt = *tables_.gaits[gi];
-      const double p = (c.period_s == 0.0) ? gt.default_period_s : c.period_s;
-      if (!(p >= gt.min_period_s && p <= gt.max_period_s)) {
-        return reject(err, n, "walk %s: period_s %.12g outside the gait's range [%g, %g] s", gt.name, p, gt.min_period_s,
-                      gt.max_period_s);
-      }
-      const double need = slew_needed_rad_per_s(gi, p);
-      if (need > config_.max_slew_rad_per_s) {
-        return reject(err, n, "walk %s: period_s %g needs %.3g rad/s, above max_slew_rad_per_s %g (use a longer period)",
-                      gt.name, p, need, config_.max_slew_rad_per_s);
-      }
-      if (c.cycles < 0) return reject(err, n, "walk %s: cycles %lld must be >= 0 (0 = until stop)", gt.name,
+    case CommandKind::walk:
+      if (!check_gait("walk", c.gait, c.period_s, err, n)) return false;
+      if (c.cycles < 0) return reject(err, n, "walk %s: cycles %lld must be >= 0 (0 = until stop)", c.gait,
                                       static_cast<long long>(c.cycles));
       return true;
-    }
+    case CommandKind::drive:
+      if (!(std::fabs(c.drive_v) <= 1.0) || !(std::fabs(c.drive_w) <= 1.0)) {
+        return reject(err, n, "drive: V %g and W %g must be fractions in [-1, 1]", c.drive_v, c.drive_w);
+      }
+      if (std::memchr(c.gait, '\0', sizeof c.gait) == nullptr) return reject(err, n, "drive: gait name too long");
+      return c.gait[0] == '\0' || check_gait("drive", c.gait, c.period_s, err, n);
     case CommandKind::jog:
       if (c.servo < 1 || c.servo > static_cast<int>(kJoints)) return reject(err, n, "jog: servo %d outside 1..6", c.servo);
       if (!std::isfinite(c.angle_rad)) return reject(err, n, "jog: servo %d angle %g rad beyond its joint limits", c.servo, c.angle_rad);
@@ -216,6 +207,34 @@ bool Controller::check(const CoreCommand& c, char* err, std::size_t n) const {
       return true;
   }
   return reject(err, n, "unknown command kind %d", static_cast<int>(c.kind));
+}
+
+bool Controller::check_gait(const char* what, const char* gait, double period_s, char* err, std::size_t n) const {
+  if (std::memchr(gait, '\0', kGaitNameChars) == nullptr) return reject(err, n, "%s: gait name too long", what);
+  const int gi = tables::find_gait(tables_, gait);
+  if (gi < 0) {
+    char known[96] = "";
+    std::size_t used = 0;
+    for (std::size_t i = 0; i < tables_.gait_count && used + 1 < sizeof known; ++i) {
+      const int w = std::snprintf(known + used, sizeof known - used, "%s%s", i ? ", " : "", tables_.gaits[i]->name);
+      if (w < 0) break;
+      used += static_cast<std::size_t>(w);
+    }
+    return reject(err, n, "%s: unknown gait '%s' (known: %s)", what, gait,
+                  tables_.gait_count ? known : "none, this build has no gait tables");
+  }
+  const tables::GaitTable& gt = *tables_.gaits[gi];
+  const double p = (period_s == 0.0) ? gt.default_period_s : period_s;
+  if (!(p >= gt.min_period_s && p <= gt.max_period_s)) {
+    return reject(err, n, "%s %s: period_s %.12g outside the gait's range [%g, %g] s", what, gt.name, p,
+                  gt.min_period_s, gt.max_period_s);
+  }
+  const double need = slew_needed_rad_per_s(gi, p);
+  if (need > config_.max_slew_rad_per_s) {
+    return reject(err, n, "%s %s: period_s %g needs %.3g rad/s, above max_slew_rad_per_s %g (use a longer period)",
+                  what, gt.name, p, need, config_.max_slew_rad_per_s);
+  }
+  return true;
 }
 
 double Controller::slew_needed_rad_per_s(int gait, double period_s) const {
@@ -244,6 +263,17 @@ bool Controller::apply(const CoreCommand& c, char* err, std::size_t n) {
   if (state_ == State::fault && c.kind != CommandKind::off && c.kind != CommandKind::reset) {
     return reject(err, n, "%s: not allowed in state fault (send reset or off first)", to_string(c.kind));
   }
+  // Any other motion command takes over from a drive (set_period only paces it).
+  if (c.kind == CommandKind::off || c.kind == CommandKind::reset || c.kind == CommandKind::walk ||
+      c.kind == CommandKind::stop) {
+    const bool was = drive_.active;
+    drive_.active = false;
+    const bool ok = c.kind == CommandKind::walk ? apply_walk(c, err, n)
+                    : c.kind == CommandKind::stop ? apply_stop(err, n)
+                                                  : apply_off(c, err, n);
+    if (!ok) drive_.active = was;
+    return ok;
+  }
   switch (c.kind) {
     case CommandKind::off:
     case CommandKind::reset: return apply_off(c, err, n);
@@ -254,6 +284,7 @@ bool Controller::apply(const CoreCommand& c, char* err, std::size_t n) {
     case CommandKind::relax: return apply_relax(c, err, n);
     case CommandKind::hold: return apply_hold(c, err, n);
     case CommandKind::set_period: return apply_set_period(c, err, n);
+    case CommandKind::drive: return apply_drive(c, err, n);
   }
   return reject(err, n, "unknown command");
 }
@@ -287,18 +318,55 @@ bool Controller::apply_walk(const CoreCommand& c, char* err, std::size_t n) {
     return true;
   }
   if (state_ == State::walking || state_ == State::stopping) {
-    // Switch through the stand pose: stop at the next transition point with an exit,
-    // exit to standing, then enter the new gait.
     if (parking_) return reject(err, n, "walk: not allowed while shutting down");
     if (gi == gait_ && state_ == State::walking) {
       return reject(err, n, "walk: already walking %s (use period S to change its period)", c.gait);
     }
-    // Stopping this very gait: walk it again after the stop, through the stand pose.
-    if (state_ == State::walking) begin_stop();
-    pending_ = {true, gi, period, c.cycles};
+    // Stopping this very gait: walk it again after the stop.
+    switch_gait(gi, period, c.cycles);
     return true;
   }
   return reject(err, n, "walk: not allowed in state %s (send stand first)", to_string(state_));
+}
+
+void Controller::switch_gait(int gait, double period_s, std::int64_t cycles) {
+  // Through the stand pose: stop at the next transition point with an exit, exit to
+  // standing, then enter the new gait (step() starts it once standing still).
+  if (state_ == State::walking) begin_stop();
+  pending_ = {true, gait, period_s, cycles};
+}
+
+bool Controller::apply_drive(const CoreCommand& c, char* err, std::size_t n) {
+  if (c.gait[0] == '\0') {  // drive 0 0: a stop that is never refused
+    drive_.active = false;
+    pending_.valid = false;
+    if (state_ == State::walking) begin_stop();
+    return true;
+  }
+  if (parking_) return reject(err, n, "drive: not allowed while shutting down");
+  if (state_ != State::standing && state_ != State::walking && state_ != State::stopping) {
+    return reject(err, n, "drive: not allowed in state %s (send stand first)", to_string(state_));
+  }
+  const int gi = tables::find_gait(tables_, c.gait);
+  const double period = (c.period_s == 0.0) ? tables_.gaits[gi]->default_period_s : c.period_s;
+  if (state_ == State::standing) {
+    pending_.valid = false;
+    start_walk(gi, period, 0);
+  } else if (state_ == State::walking && gi == gait_) {
+    pending_.valid = false;
+    if (period != period_target_s_) {
+      CoreCommand p = CoreCommand::set_period(period);
+      if (!apply_set_period(p, err, n)) return false;
+    }
+  } else if (!(pending_.valid && pending_.gait == gi && pending_.period_s == period)) {
+    switch_gait(gi, period, 0);
+  }
+  drive_.active = true;
+  drive_.gait = gi;
+  drive_.v = c.drive_v;
+  drive_.w = c.drive_w;
+  drive_.remaining_s = config_.drive_deadman_s;
+  return true;
 }
 
 bool Controller::apply_stop(char* err, std::size_t n) {
@@ -407,6 +475,7 @@ void Controller::rebase(const double* cmd_rad, const double* hold_rad, const dou
 
 void Controller::fault() {
   pending_.valid = false;
+  drive_.active = false;
   clear_relaxed();
   state_ = State::fault;
   stage_ = Stage::none;
@@ -417,6 +486,7 @@ void Controller::fault() {
 void Controller::begin_park(double budget_s) {
   parking_ = true;
   pending_.valid = false;
+  drive_.active = false;
   if (state_ == State::walking || state_ == State::stopping) {
     if (stage_ == Stage::ramp) {
       go_standing_ramp();
@@ -615,6 +685,17 @@ void Controller::compute_target(double dt_s) {
 
 void Controller::step(double dt_s) {
   if (!(dt_s > 0)) dt_s = 0.0;
+  if (drive_.active) {
+    drive_.remaining_s -= dt_s;
+    if (drive_.remaining_s <= 0.0) {
+      // Deadman: the client stopped re-sending; stop as `stop` would (next transition point
+      // with an exit), and drop any switch the drive had queued.
+      drive_.active = false;
+      ++drive_.deadman_stops;
+      pending_.valid = false;
+      if (state_ == State::walking) begin_stop();
+    }
+  }
   double before[kJoints];
   std::copy(cmd_, cmd_ + kJoints, before);
   if (outputs_enabled()) {

@@ -1,6 +1,8 @@
 // Daemon state machine: off -> standing -> walking -> stopping -> standing, jog, fault.
 // A walk while walking another gait switches through the stand pose (stop at the next
-// transition point with an exit, exit, enter the new gait). Every stop -- stop, the end of
+// transition point with an exit, exit, enter the new gait). A drive (a gait chosen by the
+// socket thread from a speed and turn request, see firmware/drive.h) walks like walk but must be
+// re-sent within the deadman time, else the robot stops at its next transition point. Every stop -- stop, the end of
 // `cycles`, a switch, SIGTERM's park -- ends on a transition point that has an exit, so the
 // robot never comes to rest in a pose it has no table route out of.
 //
@@ -12,6 +14,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "firmware/config_schema.h"
 #include "tables/gait_table.h"
 #include "tables/interpolate.h"
 
@@ -24,7 +27,7 @@ enum class Stage : std::uint8_t { none, ramp, entry, cycle, exit, hold };
 const char* to_string(State s);
 const char* to_string(Stage s);
 
-enum class CommandKind : std::uint8_t { off, reset, stand, walk, stop, jog, set_period, relax, hold };
+enum class CommandKind : std::uint8_t { off, reset, stand, walk, stop, jog, set_period, relax, hold, drive };
 const char* to_string(CommandKind k);
 
 constexpr std::size_t kGaitNameChars = 32;
@@ -40,6 +43,8 @@ struct CoreCommand {
   int servo = 0;                   // jog, relax, hold: 1..6
   double angle_rad = 0.0;          // jog: absolute joint angle, or the step when relative
   bool relative = false;           // jog: angle_rad is added to the servo's present jog target
+  double drive_v = 0.0;            // drive: requested speed and turn, fractions of the maximum
+  double drive_w = 0.0;            //   (shown in status; the gait was chosen from them)
 
   static CoreCommand simple(CommandKind k);
   static CoreCommand walk(const char* gait, double period_s = 0.0, std::int64_t cycles = 0);
@@ -53,6 +58,9 @@ struct CoreCommand {
   // a limp servo was moved to, so that first pulse is a step at the servo's own speed.
   static CoreCommand relax(int servo);
   static CoreCommand hold(int servo);
+  // drive: walk `gait` ("" = stop) until the deadman runs out; re-sending it renews the
+  // deadman, a different gait switches at the next transition point.
+  static CoreCommand drive(const char* gait, double v_frac, double w_frac, double period_s = 0.0);
 };
 
 struct ControllerConfig {
@@ -64,6 +72,8 @@ struct ControllerConfig {
   // unknown with PWM servos); later ramps start from the last commanded pose.
   bool has_initial_pose = false;     // false: assume the stand pose
   tables::Pose initial_pose{};
+  // A drive not renewed within this stops at the next transition point (drive.deadman_s).
+  double drive_deadman_s = schema::kDriveDeadmanS.def;
 };
 
 class Controller {
@@ -114,6 +124,16 @@ class Controller {
   std::int64_t cycles_requested() const { return cycles_; }
   double period_s() const { return period_s_; }  // effective; eases toward the requested one
   double period_target_s() const { return period_target_s_; }
+  // Drive mode: on from a drive with a gait until drive 0 0, another command or the deadman.
+  bool drive_active() const { return drive_.active; }
+  double drive_v() const { return drive_.v; }
+  double drive_w() const { return drive_.w; }
+  double drive_deadman_remaining_s() const { return drive_.active ? drive_.remaining_s : 0.0; }
+  // Gait the drive asked for ("" when not driving): walking now or queued behind a switch.
+  const char* drive_gait_name() const { return drive_.active ? tables_.gaits[drive_.gait]->name : ""; }
+  std::int64_t deadman_stops() const { return drive_.deadman_stops; }
+  // Fixed at construction, so any thread may read it.
+  double drive_deadman_s() const { return config_.drive_deadman_s; }
 
  private:
   const tables::GaitTable& gait_table() const { return *tables_.gaits[gait_]; }
@@ -126,6 +146,13 @@ class Controller {
   bool apply_relax(const CoreCommand& c, char* err, std::size_t n);
   bool apply_hold(const CoreCommand& c, char* err, std::size_t n);
   bool apply_set_period(const CoreCommand& c, char* err, std::size_t n);
+  bool apply_drive(const CoreCommand& c, char* err, std::size_t n);
+  // Gait known, period in its range and within the slew limit (walk and drive).
+  bool check_gait(const char* what, const char* gait, double period_s, char* err, std::size_t n) const;
+  // Walking or stopping: go on with `gait` from the next transition point. Today through the
+  // stand pose (stop at a transition point with an exit, exit, enter); a direct gait-to-gait
+  // move replaces this one function.
+  void switch_gait(int gait, double period_s, std::int64_t cycles);
   // A jog's absolute target (relative ones against the jog target), inside the joint limits.
   bool resolve_jog(const CoreCommand& c, double* angle_rad, char* err, std::size_t n) const;
   // Joint speed gait `gait` needs at `period_s` (its cycle and its sequences, scaled).
@@ -178,6 +205,14 @@ class Controller {
     std::int64_t cycles = 0;
   } pending_;  // walk requested while walking another gait: starts once standing
   bool parked_ = false;
+  struct Drive {
+    bool active = false;
+    int gait = -1;
+    double v = 0.0;
+    double w = 0.0;
+    double remaining_s = 0.0;
+    std::int64_t deadman_stops = 0;
+  } drive_;
   const tables::PoseSequence* seq_ = nullptr;
   double seq_t_s_ = 0.0;  // table seconds into seq_
 

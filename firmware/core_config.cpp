@@ -20,6 +20,7 @@ CoreConfig core_config(const DaemonConfig& c) {
   core.safety.overrun_window_limit = static_cast<int>(c.loop.overrun_window_limit);
   core.safety.overrun_window_s = c.loop.overrun_window_s;
   core.safety.terminate_timeout_s = c.motion.stop_timeout_s;
+  core.controller.drive_deadman_s = c.drive.deadman_s;
   return core;
 }
 

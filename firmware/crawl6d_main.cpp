@@ -318,6 +318,11 @@ class Supervisor {
     const bool progressed = snap_.tick > last_tick_seen_;
     if (progressed) last_tick_seen_ = snap_.tick;
     notifier_.watchdog(monotonic_ns(), progressed);
+    if (snap_.deadman_stops > deadman_stops_seen_) {
+      deadman_stops_seen_ = snap_.deadman_stops;
+      log_line("drive: not re-sent within drive.deadman_s, stopping at the next transition point (" +
+               std::to_string(deadman_stops_seen_) + " deadman stops since start)");
+    }
     std::string state = fw::to_string(snap_.state);
     if (snap_.fault_reason[0]) state += std::string(" (") + snap_.fault_reason + ")";
     if (state != last_state_) {
@@ -336,6 +341,7 @@ class Supervisor {
   bool ready_ = false;
   bool terminating_ = false;
   std::int64_t last_tick_seen_ = -1;
+  std::int64_t deadman_stops_seen_ = 0;
   std::string last_state_;
   fw::CoreStatus snap_;
 };

@@ -215,6 +215,12 @@ void RtCore::publish(const TickInfo& info) {
   s.phase = controller_.phase();
   s.cycle = controller_.cycle();
   s.cycles_requested = controller_.cycles_requested();
+  s.drive_active = controller_.drive_active();
+  std::snprintf(s.drive_gait, sizeof s.drive_gait, "%s", controller_.drive_gait_name());
+  s.drive_v = controller_.drive_v();
+  s.drive_w = controller_.drive_w();
+  s.drive_deadman_remaining_s = controller_.drive_deadman_remaining_s();
+  s.deadman_stops = controller_.deadman_stops();
   s.period_s = controller_.period_s();
   s.period_target_s = controller_.period_target_s();
   s.outputs_live = outputs_live_;

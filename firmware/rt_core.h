@@ -90,6 +90,12 @@ struct CoreStatus {
   double phase = 0.0;
   std::int64_t cycle = 0;
   std::int64_t cycles_requested = 0;
+  bool drive_active = false;             // a drive is in force (re-sent within the deadman)
+  char drive_gait[kGaitNameChars] = {};  // the gait it asked for ("" when not driving)
+  double drive_v = 0.0;                  // its request, fractions of the maximum
+  double drive_w = 0.0;
+  double drive_deadman_remaining_s = 0.0;
+  std::int64_t deadman_stops = 0;        // drives stopped by the deadman since start
   double period_s = 0.0;         // effective; eases toward period_target_s after a period change
   double period_target_s = 0.0;
   bool outputs_live = false;     // the chip may drive pulses: false only once read back all off

@@ -2,7 +2,7 @@
 crawl6_add_test(test_servo_map SOURCES test_servo_map.cpp LIBS crawl6_firmware_map)
 
 # --- core: real-time core (loop, deadband, controller, output, safety) ---
-foreach(t loop deadband controller output_stage rt_core fault_campaign)
+foreach(t loop deadband controller output_stage rt_core fault_campaign drive)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${t}.cpp)
     crawl6_add_test(test_${t} SOURCES test_${t}.cpp LIBS crawl6_firmware_core crawl6_hal_sim)
   endif()

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -80,6 +81,7 @@ CalibrationSet awkward_set() {
   s.servos[4].direction = -1;
   s.servos[4].channel = 12;
   s.servos[5].min_angle_rad = -0.785398163397448;
+  s.heading_trim_deg_per_cycle = 0.1 + 0.2 + 2;
   return s;
 }
 
@@ -92,7 +94,7 @@ bool same(const CalibrationSet& a, const CalibrationSet& b) {
       return false;
     }
   }
-  return true;
+  return a.heading_trim_deg_per_cycle == b.heading_trim_deg_per_cycle;
 }
 
 void parse(const std::string& text) { parse_calibration(text, kFile); }
@@ -115,6 +117,33 @@ void format_then_parse_is_bit_exact(void**) {
   assert_true(same(parse_calibration(format_calibration(s), "x"), s));
   const std::string json = calibration_json(s);
   assert_true(json.find("\"channel\":12") != std::string::npos);
+}
+
+// The heading trim: optional (older files have none: 0), bounded, one named error.
+void heading_trim_is_optional_bounded_and_named(void**) {
+  std::string t = format_calibration(default_calibration());
+  const std::size_t k = t.find("heading_trim_deg_per_cycle = ");
+  assert_true(k != std::string::npos);
+  const std::size_t e = t.find('\n', k);
+  const std::string without = std::string(t).erase(k, e - k + 1);
+  assert_true(parse_calibration(without, "x").heading_trim_deg_per_cycle == 0.0);
+  const std::string with = std::string(without).insert(k, "heading_trim_deg_per_cycle = -2.5\n");
+  assert_true(parse_calibration(with, "x").heading_trim_deg_per_cycle == -2.5);
+  expect_error(std::string(without).insert(k, "heading_trim_deg_per_cycle = 31\n"),
+               std::string(kFile) + ": heading_trim_deg_per_cycle: 31 is outside [-30, 30]");
+  expect_error(std::string(without).insert(k, "heading_trim_deg_per_cycle = \"left\"\n"),
+               std::string(kFile) + ": heading_trim_deg_per_cycle: expected a number in [-30, 30], got string");
+  std::string why;
+  assert_true(validate_heading_trim(-30, &why));
+  assert_false(validate_heading_trim(30.5, &why));
+  assert_string_equal(why.c_str(), "heading_trim_deg_per_cycle: 30.5 is outside [-30, 30] deg per cycle");
+  assert_false(validate_heading_trim(NAN, &why));
+  CalibrationSet bad = default_calibration();
+  bad.heading_trim_deg_per_cycle = 45;
+  TempDir d;
+  assert_false(save_calibration(d.path() + "/c.toml", bad, &why));
+  assert_true(why.find("heading_trim_deg_per_cycle") != std::string::npos);
+  assert_true(calibration_json(awkward_set()).find("\"heading_trim_deg_per_cycle\":2.3") != std::string::npos);
 }
 
 void servos_may_come_in_any_order(void**) {
@@ -143,7 +172,7 @@ void bad_files_name_file_table_and_key(void**) {
                f + ": servo[2].zero_pulse_us: expected a number in [-1.79769313486e+308, 1.79769313486e+308], got string");
   expect_error(with_line(2, "zero_pulse_us", "zero_pulse = 1500"), f + ": servo[2].zero_pulse_us: missing (required number)");
   expect_error(with_line(2, "zero_pulse_us", "zero_pulse_us = inf"), f + ": servo[2].zero_pulse_us: inf is not a finite number");
-  expect_error(with_line(0, "servo", "servo = 1\ntrim = 3"), f + ": servo[0].trim: unknown key (line 5)");
+  expect_error(with_line(0, "servo", "servo = 1\ntrim = 3"), f + ": servo[0].trim: unknown key (line 8)");
   expect_error("version = 2\n" + format_calibration(default_calibration()), f + ": version: unknown key (line 1)");
   // Cross-field consistency comes from servo_map's validate(), prefixed with the file.
   expect_error(with_line(2, "min_pulse_us", "min_pulse_us = 2600"),
@@ -294,6 +323,7 @@ int main() {
   const CMUnitTest tests[] = {
       cmocka_unit_test(format_then_parse_is_bit_exact),
       cmocka_unit_test(servos_may_come_in_any_order),
+      cmocka_unit_test(heading_trim_is_optional_bounded_and_named),
       cmocka_unit_test(bad_files_name_file_table_and_key),
       cmocka_unit_test(shipped_calibration_is_the_default_and_inside_the_robot_joint_limits),
       cmocka_unit_test(save_replaces_the_file_and_leaves_no_temp),

@@ -1,4 +1,5 @@
 // Control protocol: every command parses, every malformed or out-of-range line gets one ERR line.
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,8 @@ ProtocolLimits limits() {
   l.max_angle_deg[4] = 15;
   l.max_jog_deg = 10;
   l.max_cycles = 1000;
+  l.drive_max_speed_m_s = 0.003;
+  l.drive_max_turn_deg_s = 0.5;
   return l;
 }
 
@@ -54,6 +57,54 @@ void simple_commands_parse(void**) {
   };
   for (const auto& [line, kind] : cases) assert_true(ok(line).kind == kind);
   assert_string_equal(command_name(CommandKind::calib_zero), "calib zero");
+}
+
+// drive V W: fractions as given, units converted to fractions of the limits' maxima.
+void drive_takes_fractions_or_units(void**) {
+  Command c = ok("drive 0.5 -1");
+  assert_true(c.kind == CommandKind::drive);
+  assert_true(c.drive_v == 0.5 && c.drive_w == -1.0);
+  assert_false(c.period_s.has_value());
+  assert_string_equal(c.drive_text.c_str(), "0.5 -1");
+  c = ok("drive 0.0015m/s 0.25deg/s");
+  assert_true(std::fabs(c.drive_v - 0.5) < 1e-12 && std::fabs(c.drive_w - 0.5) < 1e-12);
+  c = ok("drive -3mm/s 0");
+  assert_true(std::fabs(c.drive_v + 1.0) < 1e-12 && c.drive_w == 0.0);
+  c = ok("drive 0.15cm/s -0.00436332313rad/s period 30");
+  assert_true(std::fabs(c.drive_v - 0.5) < 1e-12 && std::fabs(c.drive_w + 0.5) < 1e-6);
+  assert_true(c.period_s && *c.period_s == 30);
+  c = ok("drive 0 0");
+  assert_true(c.drive_v == 0 && c.drive_w == 0);
+  assert_true(is_urgent_request("drive 0 0"));
+}
+
+void drive_errors_name_the_argument_and_range(void**) {
+  err("drive", "drive: missing V (usage: drive V W [period S])");
+  err("drive 0.5", "drive: missing W (usage: drive V W [period S])");
+  err("drive 1.5 0", "drive: V 1.5 is outside [-1, 1] (fraction of the maximum)");
+  err("drive 0 -2", "drive: W -2 is outside [-1, 1] (fraction of the maximum)");
+  err("drive fast 0",
+      "drive: V 'fast' is not a fraction of the maximum in [-1, 1] or a speed in mm/s, cm/s, m/s");
+  err("drive 0 5km/h",
+      "drive: W '5km/h' is not a fraction of the maximum in [-1, 1] or a turn rate in deg/s, rad/s");
+  err("drive 0.01m/s 0", "drive: V 0.01m/s is outside [-0.003, 0.003] m/s (the fastest drive gait at its default period)");
+  err("drive 0 1deg/s", "drive: W 1deg/s is outside [-0.5, 0.5] deg/s (the fastest drive gait at its default period)");
+  err("drive 0 0 speed 3", "drive: unknown option 'speed' (usage: drive V W [period S])");
+  err("drive 0 0 period -1", "drive: period -1 must be > 0 s");
+  err("drive 0 0 period 20 period 30", "drive: period given twice");
+  ProtocolLimits none = limits();
+  none.drive_max_turn_deg_s = 0;
+  const ParseResult r = parse_command("drive 0 0.1deg/s", none);
+  assert_false(r.ok);
+  assert_string_equal(r.error.c_str(), "drive: W 0.1deg/s: no drive gait of this build moves on that axis (only 0)");
+}
+
+void calib_trim_takes_a_bounded_angle(void**) {
+  Command c = ok("calib trim -2.5");
+  assert_true(c.kind == CommandKind::calib_trim && c.angle_deg == -2.5);
+  err("calib trim 31", "calib trim: heading_trim_deg_per_cycle 31 is outside [-30, 30] deg per cycle");
+  err("calib trim", "calib trim: missing DEG (usage: calib trim DEG)");
+  err("calib trim 1 2", "calib trim: unexpected argument '2' (usage: calib trim DEG)");
 }
 
 void walk_takes_gait_period_and_cycles_in_any_order(void**) {
@@ -115,8 +166,8 @@ void jog_and_set_check_servo_and_angle(void**) {
   err("calib zero", "calib zero: missing SERVO (usage: calib zero SERVO)");
   err("calib zero 9", "calib zero: servo 9 is outside [1, 6]");
   err("calib save now", "calib save: unexpected argument 'now' (usage: calib save)");
-  err("calib", "calib: missing subcommand (usage: calib zero SERVO | calib show | calib save | calib load)");
-  err("calib wipe", "calib: unknown subcommand 'wipe' (zero, show, save, load)");
+  err("calib", "calib: missing subcommand (usage: calib zero SERVO | calib trim DEG | calib show | calib save | calib load)");
+  err("calib wipe", "calib: unknown subcommand 'wipe' (zero, trim, show, save, load)");
 }
 
 // The range of period depends on the gait being walked: the daemon checks it (test_daemon).
@@ -268,6 +319,9 @@ int main() {
       cmocka_unit_test(period_relax_and_hold_parse_and_reject_one_line_each),
       cmocka_unit_test(long_and_near_bound_numbers_are_reported_as_typed),
       cmocka_unit_test(junk_lines_are_rejected),
+      cmocka_unit_test(drive_takes_fractions_or_units),
+      cmocka_unit_test(drive_errors_name_the_argument_and_range),
+      cmocka_unit_test(calib_trim_takes_a_bounded_angle),
       cmocka_unit_test(handle_request_formats_ok_and_err),
       cmocka_unit_test(status_is_one_json_line_with_every_field),
   };
