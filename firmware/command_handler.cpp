@@ -33,6 +33,44 @@ std::string strip_kind(const char* msg) {
 
 }  // namespace
 
+control::ProtocolLimits table_limits(const tables::TableSet& tables) {
+  control::ProtocolLimits l;
+  for (std::size_t i = 0; i < tables.gait_count; ++i) {
+    const tables::GaitTable& g = *tables.gaits[i];
+    l.gaits.push_back({g.name, g.description, g.default_period_s, g.min_period_s, g.max_period_s, g.step_m[0],
+                       g.step_m[1], g.rotation_rad * kDegPerRad, is_drive_gait(tables, i)});
+  }
+  const DriveAxes axes = drive_axes(tables);
+  l.drive_max_speed_m_s = axes.max_speed_m_s;
+  l.drive_max_turn_deg_s = axes.max_turn_rad_s * kDegPerRad;
+  l.max_heading_trim_deg = kMaxHeadingTrimDegPerCycle;
+  return l;
+}
+
+CoreCommand drive_core_command(const tables::TableSet& tables, const control::Command& c, double trim_deg_per_cycle,
+                               double deadman_s, std::string* reply_text) {
+  const DriveChoice choice = choose_drive_gait(tables, c.drive_v, c.drive_w, trim_deg_per_cycle / kDegPerRad);
+  const std::string asked = "drive " + c.drive_text + " (V " + control::format_value(c.drive_v) + " W " +
+                            control::format_value(c.drive_w) + " of the maximum)";
+  if (choice.gait < 0) {
+    *reply_text = asked + ": stopping at the next transition point with an exit";
+    return CoreCommand::drive("", c.drive_v, c.drive_w);
+  }
+  const tables::GaitTable& g = *tables.gaits[choice.gait];
+  const double period = c.period_s.value_or(drive_period_s(g, c.drive_v, c.drive_w));
+  std::string text = asked + ": " + g.name + ", step " + control::format_value(g.step_m[0]) + " m and turn " +
+                     control::format_value(g.rotation_rad * kDegPerRad) + " deg per cycle at period " +
+                     control::format_value(period) + " s";
+  if (choice.trim_applied) {
+    text += "; heading trim " + control::format_value(trim_deg_per_cycle) + " deg per cycle: ";
+    text += choice.gait != choice.untrimmed_gait ? std::string("chose it over ") + tables.gaits[choice.untrimmed_gait]->name
+                                                 : std::string("no gait turns nearer that, straight");
+  }
+  text += "; re-send within " + control::format_value(deadman_s) + " s";
+  *reply_text = text;
+  return CoreCommand::drive(g.name, c.drive_v, c.drive_w, period);
+}
+
 void StatusCache::update(const CoreStatus& s) {
   std::lock_guard<std::mutex> lock(mutex_);
   latest_ = s;
@@ -90,15 +128,7 @@ control::Reply CoreCommandHandler::run(const Post& post, const std::string& ok_t
 }
 
 control::ProtocolLimits CoreCommandHandler::limits() {
-  control::ProtocolLimits l;
-  for (std::size_t i = 0; i < tables_.gait_count; ++i) {
-    const tables::GaitTable& g = *tables_.gaits[i];
-    l.gaits.push_back({g.name, g.description, g.default_period_s, g.min_period_s, g.max_period_s});
-  }
-  const DriveAxes axes = drive_axes(tables_);
-  l.drive_max_speed_m_s = axes.max_speed_m_s;
-  l.drive_max_turn_deg_s = axes.max_turn_rad_s * kDegPerRad;
-  l.max_heading_trim_deg = kMaxHeadingTrimDegPerCycle;
+  control::ProtocolLimits l = table_limits(tables_);
   for (int i = 0; i < control::kProtocolServos; ++i) {
     const ServoCalibration e = effective(i);
     l.min_angle_deg[i] = e.min_angle_rad * kDegPerRad;
@@ -197,26 +227,10 @@ control::Reply CoreCommandHandler::execute(const control::Command& c) {
 
 // The mapping runs here, on the socket thread; the core gets a plain gait name.
 control::Reply CoreCommandHandler::drive(const control::Command& c) {
-  const double trim_rad = active_.heading_trim_deg_per_cycle / kDegPerRad;
-  const DriveChoice choice = choose_drive_gait(tables_, c.drive_v, c.drive_w, trim_rad);
-  const std::string asked = "drive " + c.drive_text + " (V " + control::format_value(c.drive_v) + " W " +
-                            control::format_value(c.drive_w) + " of the maximum)";
-  if (choice.gait < 0) {
-    return run(CoreCommand::drive("", c.drive_v, c.drive_w), asked + ": stopping at the next transition point with an exit");
-  }
-  const tables::GaitTable& g = *tables_.gaits[choice.gait];
-  const double period = c.period_s.value_or(drive_period_s(g, c.drive_v, c.drive_w));
-  std::string text = asked + ": " + g.name + ", step " + control::format_value(g.step_m[0]) + " m and turn " +
-                     control::format_value(g.rotation_rad * kDegPerRad) + " deg per cycle at period " +
-                     control::format_value(period) + " s";
-  if (choice.trim_applied) {
-    text += "; heading trim " + control::format_value(active_.heading_trim_deg_per_cycle) + " deg per cycle: ";
-    text += choice.gait != choice.untrimmed_gait
-                ? std::string("chose it over ") + tables_.gaits[choice.untrimmed_gait]->name
-                : std::string("no gait turns nearer that, straight");
-  }
-  text += "; re-send within " + control::format_value(core_.controller().drive_deadman_s()) + " s";
-  return run(CoreCommand::drive(g.name, c.drive_v, c.drive_w, period), text);
+  std::string text;
+  const CoreCommand cc =
+      drive_core_command(tables_, c, active_.heading_trim_deg_per_cycle, core_.controller().drive_deadman_s(), &text);
+  return run(cc, text);
 }
 
 // "outputs off" only once the chip has been read back dark (RtCore retries every tick).

@@ -15,6 +15,17 @@
 
 namespace crawl6::firmware {
 
+// What requests are checked against that only the tables decide: gaits (with step, turn and
+// whether a drive may choose them) and drive's axes. Joint limits are left at 0 (they follow the
+// calibration: CoreCommandHandler::limits fills them).
+control::ProtocolLimits table_limits(const tables::TableSet& tables);
+
+// drive's mapping, the socket thread's half (firmware/drive.h): the CoreCommand for a parsed
+// `drive V W [period S]` under heading trim trim_deg_per_cycle, and the reply text naming the
+// gait chosen, its step and turn per cycle and the period. crawl6-sim scripts use it too.
+CoreCommand drive_core_command(const tables::TableSet& tables, const control::Command& c, double trim_deg_per_cycle,
+                               double deadman_s, std::string* reply_text);
+
 // Latest core snapshot, shared between the main thread (writer, from RtCore::read_status) and
 // the socket thread (reader), plus the last distinct fault reasons for `status`.
 class StatusCache {

@@ -463,7 +463,10 @@ std::string format_gaits_json(const std::vector<GaitInfo>& gaits) {
                    {"description", g.description},
                    {"default_period_s", g.default_period_s},
                    {"min_period_s", g.min_period_s},
-                   {"max_period_s", g.max_period_s}});
+                   {"max_period_s", g.max_period_s},
+                   {"step_m", {g.step_x_m, g.step_y_m}},
+                   {"rotation_deg", g.rotation_deg},
+                   {"drive", g.drive}});
   }
   return nlohmann::json{{"gaits", arr}}.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }

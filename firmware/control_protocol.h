@@ -3,7 +3,8 @@
 // Requests (ASCII, tokens separated by spaces/tabs, at most max_line_bytes, '\n' ends a line,
 // a trailing '\r' is ignored):
 //   status                               -> OK {"state":...}        (one JSON line, StatusSnapshot)
-//   gaits                                -> OK {"gaits":[...]}      (names, periods, descriptions)
+//   gaits                                -> OK {"gaits":[...]}      (names, periods, descriptions,
+//                                           step_m and rotation_deg per cycle, drive: a drive gait)
 //   walk GAIT [period S] [cycles N]      start, or switch to, a gait (a switch stops the
 //                                           present one at its next transition point with an
 //                                           exit, plays that exit, then the new gait's entry);
@@ -103,6 +104,10 @@ struct GaitInfo {
   double default_period_s = 20;
   double min_period_s = 10;
   double max_period_s = 40;
+  double step_x_m = 0;       // body displacement per cycle, body frame (x forward, y left)
+  double step_y_m = 0;
+  double rotation_deg = 0;   // body yaw per cycle, anticlockwise seen from above +
+  bool drive = false;        // one `drive` may choose (firmware/drive.h)
 };
 
 // What requests are checked against; supplied by the handler because joint limits change

@@ -17,10 +17,12 @@ endforeach()
 set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mujoco_inc_existing}")
 
 # Reusable parts (model, servo model, lockstep simulation, metrics, outputs): the tests link these.
-add_library(crawl6_host_sim STATIC mujoco_model.cpp servo_model.cpp simulation.cpp scenario.cpp output.cpp)
+add_library(crawl6_host_sim STATIC mujoco_model.cpp servo_model.cpp simulation.cpp scenario.cpp output.cpp
+  drive_script.cpp)
 target_include_directories(crawl6_host_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(crawl6_host_sim PUBLIC crawl6_mjcf crawl6_gait crawl6_firmware_core crawl6_firmware_config
-                      crawl6_hal_sim crawl6_tables mujoco::mujoco crawl6_eigen)
+                      crawl6_hal_sim crawl6_tables mujoco::mujoco crawl6_eigen
+                      crawl6_firmware_daemon)  # drive scripts: the daemon's parser and drive mapping
 
 # Offscreen frames (--frames): headless EGL (Mesa surfaceless) + zlib for PNG, when both exist.
 find_library(CRAWL6_EGL_LIBRARY EGL)

@@ -12,6 +12,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "firmware/command_handler.h"
+#include "host_sim/drive_script.h"
 #include "host_sim/output.h"
 #include "host_sim/scenario.h"
 #include "host_sim/simulation.h"
@@ -71,6 +73,8 @@ struct SimArgs {
   // Not an option: CRAWL6_SIM_VIEW_CLOSE_AT (simulated s) closes the --view window as a user
   // would (the tests' scripted close); < 0 = never.
   double view_close_at_s = -1.0;
+  std::string script_path;        // --script: timed drive commands instead of the scenario
+  double heading_trim_deg = 0.0;  // --heading-trim: the calibration's heading_trim_deg_per_cycle
 };
 
 void add_options(CLI::App& app, SimArgs& a) {
@@ -112,6 +116,14 @@ void add_options(CLI::App& app, SimArgs& a) {
                "rods on the full passive-joint chains (MjcfOptions kChain, the broad-phase collision) instead of "
                "the exact translating-rod model (the model before; ~1.4x slower per step)");
   app.add_flag("--list", a.list, "list the compiled-in gaits and exit");
+  app.add_option("--script", a.script_path,
+                 "run timed drive commands from FILE instead of the scenario (lines `[at T] COMMAND [for N cycles | for "
+                 "S s]`, `repeat N` ... `end`; see host_sim/README.md); prints per-line progress and turn vs "
+                 "commanded and the closure error, plots the path to script_path.png")
+      ->check(CLI::ExistingFile);
+  app.add_option("--heading-trim", a.heading_trim_deg,
+                 "--script: the calibration's heading_trim_deg_per_cycle (deg per cycle, anticlockwise +)")
+      ->check(CLI::Range(-30.0, 30.0));
   app.add_option("--frames", a.frames_dir, "render top and side views to DIR/top_NNNNN.png, DIR/side_NNNNN.png");
   app.add_option("--frame-every", a.frame_every_ticks, "--frames: one frame every N ticks (5 = 10 frames/s)")
       ->capture_default_str()
@@ -310,6 +322,16 @@ int run(int argc, char** argv) {
   if (!apply_servo_offsets(a.offsets, &config)) return 2;
   host_sim::ScenarioConfig sc;
   if (!scenario_config(a, set, &sc)) return 2;
+  std::unique_ptr<host_sim::DriveScript> script;
+  if (!a.script_path.empty()) {
+    try {
+      script = std::make_unique<host_sim::DriveScript>(
+          host_sim::load_drive_script(a.script_path, firmware::table_limits(set)));
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "crawl6-sim: --script %s\n", e.what());
+      return 2;
+    }
+  }
 
   host_sim::MujocoErrorScope mujoco_errors;
   host_sim::Simulation sim(config, set);
@@ -344,6 +366,7 @@ int run(int argc, char** argv) {
     });
   }
 #endif
+  if (script) return host_sim::run_script_and_report(sim, *script, a.heading_trim_deg, a.out_dir, !a.no_plots);
   host_sim::Summary summary = host_sim::run_scenario(sim, sc);
   if (sim.stop_requested() && !summary.completed) {
     char why[96];

@@ -6,12 +6,15 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <optional>
+#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "tools/ctl/ctl_format.h"
+#include "tools/ctl/ctl_drive.h"
 #include "tools/ctl/ctl_keys.h"
 #include "units/units.h"
 
@@ -160,6 +163,73 @@ int run_interactive(Session& s, double step_deg) {
     }
   }
   return kExitOk;
+}
+
+// Teleoperation: keys -> drive lines (ctl_drive.h), re-sent before the deadman, one status
+// line redrawn in place; leaving by any key path sends drive 0 0.
+int run_drive(Session& s) {
+  const int fd = s.env.terminal_fd;
+  if (!::isatty(fd)) {
+    s.err << "crawl6ctl: drive needs a terminal on stdin (send `drive V W` lines from scripts)\n";
+    return kExitUsage;
+  }
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  auto now_s = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+  std::string status = s.ok("status");
+  const std::string gaits = s.ok("gaits");
+  auto deadman_of = [](const std::string& st) {
+    const nlohmann::json j = nlohmann::json::parse(st, nullptr, false);
+    if (j.is_discarded() || !j.contains("drive")) return 1.0;
+    return j["drive"].value("deadman_s", 1.0);
+  };
+  auto period_of = [](const std::string& st) {
+    const nlohmann::json j = nlohmann::json::parse(st, nullptr, false);
+    return j.is_discarded() ? 0.0 : j.value("period_target_s", 0.0);
+  };
+  const double deadman_s = deadman_of(status);
+  s.out << drive_keys_help() << "\n";
+  DriveState st;
+  double last_sent_s = now_s();
+  double last_status_s = -1;
+  std::string pending;
+  RawTerminal raw(fd);
+  auto send = [&](const std::string& line, bool quiet) {
+    const Reply r = s.t().request(line);
+    last_sent_s = now_s();
+    if (!quiet || !r.ok) s.out << "\r\033[K" << line << ": " << (r.ok ? (r.text.empty() ? "ok" : r.text) : "ERR " + r.text) << "\n";
+  };
+  for (;;) {
+    const double wait_s = std::clamp(next_resend_s(last_sent_s, deadman_s) - now_s(), 0.0, 0.25);
+    pollfd p{fd, POLLIN, 0};
+    const int r = ::poll(&p, 1, pending.empty() ? static_cast<int>(wait_s * 1000) : 50);
+    if (r < 0 && errno != EINTR) break;
+    if (r > 0) {
+      char buf[64];
+      const ssize_t n = ::read(fd, buf, sizeof buf);
+      if (n <= 0) break;  // terminal closed
+      pending.append(buf, static_cast<std::size_t>(n));
+    }
+    bool quit = false;
+    for (const Key& key : parse_keys(pending, r == 0)) {
+      const DriveAction a = interpret_drive_key(key, st, period_of(status));
+      if (a.kind == DriveAction::Kind::quit) quit = true;
+      if (a.kind == DriveAction::Kind::help) s.out << "\r\033[K" << drive_keys_help() << "\n";
+      if (a.kind == DriveAction::Kind::send) send(a.line, false);
+      else if (!a.note.empty()) s.out << "\r\033[K" << a.note << "\n";
+    }
+    if (quit) break;
+    if (resend_due(st, now_s(), last_sent_s, deadman_s)) send(drive_line(st), true);
+    if (now_s() - last_status_s >= 0.25) {
+      const Reply sr = s.t().request("status");
+      if (sr.ok) status = sr.text;
+      last_status_s = now_s();
+      s.out << "\r\033[K" << drive_status_line(st, status, gaits) << std::flush;
+    }
+  }
+  const Reply stop = s.t().request("drive 0 0");
+  s.out << "\r\033[Kdrive 0 0: " << (stop.ok ? stop.text : "ERR " + stop.text) << "\nbye\n";
+  return stop.ok ? kExitOk : kExitDaemonErr;
 }
 
 // Waits until the daemon's commanded angle of `servo` is within 0.05 deg of target_deg
@@ -326,6 +396,9 @@ CLI::App* add_servo_commands(CLI::App& app, Session& s, Invocation& v) {
   inter->add_option("--step", v.step_deg, "initial jog step in degrees")->check(CLI::IsMember({0.1, 0.5, 1.0, 2.0, 5.0}))->capture_default_str();
   inter->footer(interactive_keys_help());
   inter->callback([&] { v.action = [&] { return run_interactive(s, v.step_deg); }; });
+  auto* drive = app.add_subcommand("drive", "drive the robot with the arrow keys (teleoperation over `drive V W`)");
+  drive->footer(drive_keys_help());
+  drive->callback([&] { v.action = [&] { return run_drive(s); }; });
   return inter;
 }
 
