@@ -58,9 +58,10 @@ CoreCommand drive_core_command(const tables::TableSet& tables, const control::Co
   }
   const tables::GaitTable& g = *tables.gaits[choice.gait];
   const double period = c.period_s.value_or(drive_period_s(g, c.drive_v, c.drive_w));
-  std::string text = asked + ": " + g.name + ", step " + control::format_value(g.step_m[0]) + " m and turn " +
-                     control::format_value(g.rotation_rad * kDegPerRad) + " deg per cycle at period " +
-                     control::format_value(period) + " s";
+  char per_cycle[96];
+  std::snprintf(per_cycle, sizeof per_cycle, "step %.1f mm and turn %.2f deg per cycle", g.step_m[0] * 1e3,
+                g.rotation_rad * kDegPerRad);
+  std::string text = asked + ": " + g.name + ", " + per_cycle + " at period " + control::format_value(period) + " s";
   if (choice.trim_applied) {
     text += "; heading trim " + control::format_value(trim_deg_per_cycle) + " deg per cycle: ";
     text += choice.gait != choice.untrimmed_gait ? std::string("chose it over ") + tables.gaits[choice.untrimmed_gait]->name

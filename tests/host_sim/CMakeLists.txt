@@ -11,6 +11,13 @@ if(TARGET crawl6_tables_builtin)
   crawl6_add_test(test_host_sim_gaits HOST_ONLY LABELS "mujoco;no-asan" SOURCES test_host_sim_gaits.cpp
                   LIBS crawl6_host_sim crawl6_tables_builtin)
 endif()
+# Drive scripts: the format and its errors (no physics), and one short scripted run (~30 s
+# simulated at the shortest period, ~10 s CPU) on the generated tables.
+crawl6_add_test(test_drive_script HOST_ONLY SOURCES test_drive_script.cpp LIBS crawl6_host_sim)
+if(TARGET crawl6_tables_builtin)
+  crawl6_add_test(test_drive_script_run HOST_ONLY LABELS "mujoco;no-asan" SOURCES test_drive_script_run.cpp
+                  LIBS crawl6_host_sim crawl6_tables_builtin)
+endif()
 # Headless EGL rendering (Mesa's software rasteriser keeps allocations LeakSanitizer reports: no-asan).
 if(TARGET crawl6_host_sim_render)
   crawl6_add_test(test_host_sim_render HOST_ONLY LABELS "mujoco;no-asan" SOURCES test_host_sim_render.cpp
