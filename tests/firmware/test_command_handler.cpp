@@ -75,6 +75,40 @@ static void jog_replies_name_the_target_and_quick_repeats_add_up(void**) {
   assert_near(end_deg, start_deg + 8, 1e-9);
 }
 
+// drive over the handler: the reply names the gait, its step and turn per cycle and the paced
+// period; status shows the drive; the heading trim is set, shown and used (no turning gait in
+// the wave fixture, so straight, and the reply says so); drive 0 0 stops.
+static void drive_replies_name_the_gait_and_status_shows_the_drive(void**) {
+  firmware::CoreConfig cfg;
+  cfg.controller.drive_deadman_s = 60;  // the ticker runs ~50x real time: keep the deadman out of this test
+  test::CoreHarness h(cfg);
+  StatusCache cache;
+  test::TempDir dir;
+  CoreCommandHandler handler{h.core, h.f.set, calibration_of(h), dir.file("calibration.toml"), 50.0, cache};
+  auto line = [&](const std::string& request) { return firmware::control::handle_request(request, handler); };
+  Ticker t(h, cache);
+  assert_string_equal(line("drive 1 0").c_str(), "ERR drive: not allowed in state off (send stand first)");
+  assert_string_equal(line("stand").c_str(), "OK standing");
+  assert_string_equal(line("drive 0.5 0").c_str(),
+                      "OK drive 0.5 0 (V 0.5 W 0 of the maximum): wave, step 60.0 mm and turn 0.00 deg per cycle at "
+                      "period 4 s; re-send within 60 s");
+  const std::string status = line("status");
+  expect_contains(status, R"("drive":{"active":true,"deadman_remaining_s":)");
+  expect_contains(status, R"("deadman_s":60.0,"deadman_stops":0,"gait":"wave","v":0.5,"w":0.0})");
+  expect_contains(line("gaits"), R"("drive":true)");
+  assert_string_equal(line("drive 0 0.1deg/s").c_str(),
+                      "ERR drive: W 0.1deg/s: no drive gait of this build moves on that axis (only 0)");
+  assert_string_equal(line("calib trim 2.5").c_str(),
+                      "OK heading_trim_deg_per_cycle 2.5 (in use for the next drive; calib save writes it to the file)");
+  expect_contains(line("calib show"), R"("heading_trim_deg_per_cycle":2.5)");
+  expect_contains(line("drive 1 0"), "; heading trim 2.5 deg per cycle: no gait turns nearer that, straight;");
+  assert_string_equal(line("drive 0 0").c_str(),
+                      "OK drive 0 0 (V 0 W 0 of the maximum): stopping at the next transition point with an exit");
+  expect_contains(line("status"), R"("drive":{"active":false,)");
+  assert_string_equal(line("calib save").c_str(), ("OK saved " + dir.file("calibration.toml")).c_str());
+  assert_true(firmware::load_calibration(dir.file("calibration.toml")).heading_trim_deg_per_cycle == 2.5);
+}
+
 // set beyond what the calibration drives is refused before anything reaches the core, naming the
 // window the chip really drives (servo 3's pulse limits are tighter than its joint limits).
 static void set_outside_the_effective_window_is_refused_with_the_window(void**) {
@@ -124,6 +158,7 @@ static void a_stalled_loop_times_out_with_a_clear_reply(void**) {
 int main() {
   const CMUnitTest tests[] = {
       cmocka_unit_test(jog_replies_name_the_target_and_quick_repeats_add_up),
+      cmocka_unit_test(drive_replies_name_the_gait_and_status_shows_the_drive),
       cmocka_unit_test(set_outside_the_effective_window_is_refused_with_the_window),
       cmocka_unit_test(off_reports_what_the_chip_confirmed),
       cmocka_unit_test(calib_zero_needs_the_outputs_on),
