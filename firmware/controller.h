@@ -126,8 +126,8 @@ class Controller {
   double period_target_s() const { return period_target_s_; }
   // Drive mode: on from a drive with a gait until drive 0 0, another command or the deadman.
   bool drive_active() const { return drive_.active; }
-  double drive_v() const { return drive_.v; }
-  double drive_w() const { return drive_.w; }
+  double drive_v() const { return drive_.active ? drive_.v : 0.0; }  // the request in force
+  double drive_w() const { return drive_.active ? drive_.w : 0.0; }
   double drive_deadman_remaining_s() const { return drive_.active ? drive_.remaining_s : 0.0; }
   // Gait the drive asked for ("" when not driving): walking now or queued behind a switch.
   const char* drive_gait_name() const { return drive_.active ? tables_.gaits[drive_.gait]->name : ""; }

@@ -231,6 +231,7 @@ void drive_switches_gaits_and_drive_zero_stops(void**) {
   assert_true(b.call(CoreCommand::drive("", 0, 0)).ok);
   assert_true(b.status().state == State::stopping);
   assert_false(b.status().drive_active);
+  assert_true(b.status().drive_v == 0 && b.status().drive_w == 0);
   b.run(1500);
   assert_true(b.status().state == State::standing);
   assert_int_equal(b.status().deadman_stops, 0);

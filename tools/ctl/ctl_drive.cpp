@@ -19,7 +19,7 @@ std::string fmt(double v) { return format_number(std::fabs(v) < 1e-12 ? 0.0 : v)
 
 std::string drive_line(const DriveState& st) {
   std::string line = "drive " + fmt(st.v) + " " + fmt(st.w);
-  if (st.period_s > 0) line += " period " + fmt(st.period_s);
+  if (st.period_s > 0 && (st.v != 0 || st.w != 0)) line += " period " + fmt(st.period_s);
   return line;
 }
 

@@ -31,7 +31,8 @@ struct DriveAction {
 // the paced default; s: stand; h/?: help; q/Esc/Ctrl-C: quit (the caller sends drive 0 0).
 DriveAction interpret_drive_key(const Key& key, DriveState& state, double base_period_s);
 
-// The protocol line of a state: "drive 0.5 -0.5" or "drive 1 0 period 24".
+// The protocol line of a state: "drive 0.5 -0.5" or "drive 1 0 period 24" (a stop is always
+// plain "drive 0 0").
 std::string drive_line(const DriveState& state);
 
 // When the drive must go again: re-sent at 40 % of the deadman (two chances before it runs

@@ -70,6 +70,9 @@ void plus_minus_change_the_period_and_zero_returns_to_paced(void**) {
   // Never below the floor.
   for (int i = 0; i < 30; ++i) a = interpret_drive_key(ch('-'), fresh, 30);
   assert_string_equal(a.line.c_str(), "drive 1 0 period 2");
+  a = interpret_drive_key(ch(' '), fresh, 30);  // a stop carries no period
+  assert_string_equal(a.line.c_str(), "drive 0 0");
+  fresh.v = 1;
   a = interpret_drive_key(ch('0'), fresh, 30);
   assert_string_equal(a.line.c_str(), "drive 1 0");
 }
