@@ -319,7 +319,8 @@ ScriptResult run_drive_script(Simulation& sim, const DriveScript& script, double
     sr.command = st.command;
     sr.reply = replies[k];
     const std::size_t a = bound[k], b = std::max(bound[k], bound[k + 1]);
-    for (std::size_t i = posted_at[k]; i <= (k + 1 < posted_at.size() ? posted_at[k + 1] : last); ++i) {
+    // Between the stand poses only this step's gait walks (before a is the previous one's stop).
+    for (std::size_t i = a; i <= b; ++i) {
       if (s[i].state == firmware::State::walking || s[i].state == firmware::State::stopping) {
         sr.cycles = std::max(sr.cycles, s[i].cycle);
       }

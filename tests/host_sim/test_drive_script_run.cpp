@@ -1,6 +1,6 @@
-// One short crawl6-sim drive script on the generated tables: forward one cycle at the shortest
-// period, then drive 0 0 -- the drive goes through the daemon's mapping, is kept alive past its
-// deadman by the runner's re-sends, and the figures say what the robot did.
+// One short crawl6-sim drive script on the generated tables: forward two cycles at the shortest
+// period, back one, then drive 0 0 -- each drive goes through the daemon's mapping, is kept alive
+// past its deadman by the runner's re-sends, and the figures say what the robot did per line.
 #include <cmath>
 #include <string>
 
@@ -18,7 +18,8 @@ using namespace crawl6;
 void a_short_drive_script_walks_and_reports(void**) {
   const tables::TableSet& set = tables::builtin_table_set();
   const host_sim::DriveScript script = host_sim::parse_drive_script(
-      "drive 1 0 period 8 for 1 cycles\n"
+      "drive 1 0 period 8 for 2 cycles\n"
+      "drive -1 0 period 8 for 1 cycles\n"
       "drive 0 0\n",
       "short.txt", firmware::table_limits(set));
   host_sim::MujocoErrorScope errors;
@@ -28,7 +29,7 @@ void a_short_drive_script_walks_and_reports(void**) {
   const host_sim::ScriptResult r = host_sim::run_drive_script(sim, script);
   if (!r.completed) print_error("%s", host_sim::format_script_result(r).c_str());
   assert_true(r.completed);
-  assert_int_equal(r.steps.size(), 2);
+  assert_int_equal(r.steps.size(), 3);
   assert_int_equal(sim.core().controller().deadman_stops(), 0);
   const host_sim::StepResult& fwd = r.steps[0];
   assert_true(fwd.gait == "crawl_forward");
@@ -36,15 +37,21 @@ void a_short_drive_script_walks_and_reports(void**) {
     print_error("reply: %s\n", fwd.reply.c_str());
     fail();
   }
-  assert_int_equal(fwd.cycles, 1);
-  assert_near(fwd.commanded_dx_m, tables::builtin_table_set().gaits[tables::find_gait(set, "crawl_forward")]->step_m[0], 1e-15);
-  // Forward by most of its step (measured 0.057 m), little sideways.
-  assert_true(fwd.dx_m > 0.04 && fwd.dx_m < 0.08);
-  assert_true(std::fabs(fwd.dy_m) < 0.02);
-  assert_true(r.steps[1].gait.empty());
-  // Ended standing where it walked to: closure = the distance covered.
+  assert_int_equal(fwd.cycles, 2);
+  assert_near(fwd.commanded_dx_m, 2 * set.gaits[tables::find_gait(set, "crawl_forward")]->step_m[0], 1e-15);
+  // Forward by most of its two steps, little sideways.
+  assert_true(fwd.dx_m > 0.08 && fwd.dx_m < 0.16);
+  assert_true(std::fabs(fwd.dy_m) < 0.03);
+  // The backward line counts its own cycle, not the forward one's still stopping when it came.
+  const host_sim::StepResult& back = r.steps[1];
+  assert_true(back.gait == "crawl_backward");
+  assert_int_equal(back.cycles, 1);
+  assert_true(back.dx_m < -0.03 && back.dx_m > -0.09);
+  assert_true(back.start_t_s >= fwd.end_t_s);
+  assert_true(r.steps[2].gait.empty());
+  // Ended standing two steps forward, one back: closure = that distance.
   assert_near(r.closure_m, std::hypot(r.end_com_m[0] - r.start_com_m[0], r.end_com_m[1] - r.start_com_m[1]), 1e-12);
-  assert_true(r.closure_m > 0.03);
+  assert_true(r.closure_m > 0.02 && r.closure_m < 0.1);
   assert_int_equal(r.falls, 0);
   assert_true(std::isfinite(r.straight_trim_deg_per_cycle));
   const std::string text = host_sim::format_script_result(r);
