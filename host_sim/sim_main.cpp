@@ -336,7 +336,7 @@ int run(int argc, char** argv) {
   host_sim::MujocoErrorScope mujoco_errors;
   host_sim::Simulation sim(config, set);
   std::printf("crawl6-sim: robot %s (%s), %s\n", robot.name.c_str(), robot.content_hash.c_str(),
-              sc.gait.empty() ? "stand scenario" : ("gait " + sc.gait).c_str());
+              script ? ("script " + a.script_path).c_str() : sc.gait.empty() ? "stand scenario" : ("gait " + sc.gait).c_str());
   std::fflush(stdout);
 #ifdef CRAWL6_SIM_FRAMES
   std::unique_ptr<host_sim::FrameRenderer> renderer;
