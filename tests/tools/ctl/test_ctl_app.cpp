@@ -376,6 +376,39 @@ static void interactive_mode_jogs_with_arrow_keys_on_a_pty(void**) {
   assert_contains(r.out, "bye");
 }
 
+// crawl6ctl drive on a pty: keys typed ahead become drive lines the daemon's parser takes, and
+// leaving sends drive 0 0 whatever was driven; without a terminal it refuses (exit 2).
+static void drive_mode_sends_drive_lines_from_arrow_keys_on_a_pty(void**) {
+  int slave = -1;
+  std::string why;
+  const int master = open_pty(&slave, &why);
+  if (master < 0) {
+    print_message("no pseudo-terminal can be opened here (%s): skipped\n", why.c_str());
+    skip();
+  }
+  Fixture f;
+  // Up, Left, '+', space, Down, quit.
+  const std::string keys = "\x1b[A\x1b[D+ \x1b[Bq";
+  assert_int_equal(::write(master, keys.data(), keys.size()), static_cast<ssize_t>(keys.size()));
+  CtlEnv env;
+  env.terminal_fd = slave;
+  const Run r = ctl({"drive"}, f.sock(), env);
+  ::close(slave);
+  ::close(master);
+  assert_int_equal(r.rc, 0);
+  std::vector<std::string> requests;
+  for (const std::string& l : f.lines()) {
+    if (l != "status" && l != "gaits") requests.push_back(l);
+  }
+  assert_true(requests == (std::vector<std::string>{"drive 0.5 0", "drive 0.5 0.5", "drive 0.5 0.5 period 22",
+                                                    "drive 0 0", "drive -0.5 0 period 22", "drive 0 0"}));
+  assert_contains(r.out, "drive 0.5 0.5 period 22: ok");
+  assert_contains(r.out, "bye");
+  const Run no_tty = ctl({"drive"}, f.sock());
+  assert_int_equal(no_tty.rc, 2);
+  assert_contains(no_tty.err, "drive needs a terminal on stdin");
+}
+
 // --direct refuses while a daemon answers (the Linux opening path, no hardware needed).
 static void refuses_while_the_daemon_answers_on_its_socket(void**) {
   TempDir dir;
@@ -410,6 +443,7 @@ int main() {
       cmocka_unit_test(calib_check_stops_at_a_refused_move_and_sends_the_servo_back),
       cmocka_unit_test(calib_check_reports_a_servo_that_never_arrives),
       cmocka_unit_test(interactive_mode_jogs_with_arrow_keys_on_a_pty),
+      cmocka_unit_test(drive_mode_sends_drive_lines_from_arrow_keys_on_a_pty),
       cmocka_unit_test(refuses_while_the_daemon_answers_on_its_socket),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
