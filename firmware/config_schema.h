@@ -119,7 +119,7 @@ inline constexpr Param kControlMaxLineBytes =
     integer("control.max_line_bytes", 256, 64, 4096, "bytes", "longest request line; a longer one gets one ERR");
 inline constexpr Param kControlMaxClients = integer("control.max_clients", 8, 1, 64, "", "clients connected at once");
 inline constexpr Param kControlReservedClients = integer("control.reserved_clients", 1, 0, 8, "",
-                                                         "extra connections past max_clients that take only stop and off");
+                                                         "extra connections past max_clients that take only stop, off and drive 0 0");
 inline constexpr Param kControlHalfLineTimeoutS =
     number("control.half_line_timeout_s", 5, 0.5, 600, "s", "a request line begun and not finished within this is dropped");
 inline constexpr Param kControlIdleTimeoutS =

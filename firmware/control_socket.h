@@ -4,11 +4,11 @@
 // waits up to a tick for the real-time core), so who gets served when is a safety question:
 // `stop` or `off` from a new client must get through whatever the other clients do.
 //  - Fair turns: one request line per client per turn, round robin, and a client whose next
-//    line is stop/off goes first. A pipelined burst delays another client by about one line.
+//    line is stop/off/drive 0 0 goes first. A pipelined burst delays another client by about one line.
 //  - Replies are sent as they are made. A client whose unsent replies pass
 //    max_pending_reply_bytes is not served further until it reads; it is dropped only when
 //    the socket has taken none of its replies for stalled_reader_timeout_s.
-//  - Slots: max_clients regular clients plus reserved_clients connections for stop and off
+//  - Slots: max_clients regular clients plus reserved_clients connections for stop, off and drive 0 0
 //    only. When the regular slots are full, a newcomer takes the slot of the client that has
 //    been idle longest, if it has been idle evict_idle_s; else it gets a reserved slot.
 //  - Timeouts count activity, not connection age: a line begun and not ended within
@@ -36,7 +36,7 @@ class LineHandler {
   virtual std::string handle_line(std::string_view line) = 0;
   // The single reply to a request longer than the limit.
   virtual std::string too_long_reply(std::size_t max_line_bytes) = 0;
-  // Lines served first and on the reserved slots (default: the protocol's stop and off).
+  // Lines served first and on the reserved slots (default: the protocol's stop, off and drive 0 0).
   virtual bool is_urgent(std::string_view line);
 };
 
