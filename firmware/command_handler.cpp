@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "firmware/calibration_limits.h"
+#include "firmware/drive.h"
 #include "units/units.h"
 
 namespace crawl6::firmware {
@@ -31,6 +32,45 @@ std::string strip_kind(const char* msg) {
 }
 
 }  // namespace
+
+control::ProtocolLimits table_limits(const tables::TableSet& tables) {
+  control::ProtocolLimits l;
+  for (std::size_t i = 0; i < tables.gait_count; ++i) {
+    const tables::GaitTable& g = *tables.gaits[i];
+    l.gaits.push_back({g.name, g.description, g.default_period_s, g.min_period_s, g.max_period_s, g.step_m[0],
+                       g.step_m[1], g.rotation_rad * kDegPerRad, is_drive_gait(tables, i)});
+  }
+  const DriveAxes axes = drive_axes(tables);
+  l.drive_max_speed_m_s = axes.max_speed_m_s;
+  l.drive_max_turn_deg_s = axes.max_turn_rad_s * kDegPerRad;
+  l.max_heading_trim_deg = kMaxHeadingTrimDegPerCycle;
+  return l;
+}
+
+CoreCommand drive_core_command(const tables::TableSet& tables, const control::Command& c, double trim_deg_per_cycle,
+                               double deadman_s, std::string* reply_text) {
+  const DriveChoice choice = choose_drive_gait(tables, c.drive_v, c.drive_w, trim_deg_per_cycle / kDegPerRad);
+  const std::string asked = "drive " + c.drive_text + " (V " + control::format_value(c.drive_v) + " W " +
+                            control::format_value(c.drive_w) + " of the maximum)";
+  if (choice.gait < 0) {
+    *reply_text = asked + ": stopping at the next transition point with an exit";
+    return CoreCommand::drive("", c.drive_v, c.drive_w);
+  }
+  const tables::GaitTable& g = *tables.gaits[choice.gait];
+  const double period = c.period_s.value_or(drive_period_s(g, c.drive_v, c.drive_w));
+  char per_cycle[96];
+  std::snprintf(per_cycle, sizeof per_cycle, "step %.1f mm and turn %.2f deg per cycle", g.step_m[0] * 1e3,
+                g.rotation_rad * kDegPerRad);
+  std::string text = asked + ": " + g.name + ", " + per_cycle + " at period " + control::format_value(period) + " s";
+  if (choice.trim_applied) {
+    text += "; heading trim " + control::format_value(trim_deg_per_cycle) + " deg per cycle: ";
+    text += choice.gait != choice.untrimmed_gait ? std::string("chose it over ") + tables.gaits[choice.untrimmed_gait]->name
+                                                 : std::string("no gait turns nearer that, straight");
+  }
+  text += "; re-send within " + control::format_value(deadman_s) + " s";
+  *reply_text = text;
+  return CoreCommand::drive(g.name, c.drive_v, c.drive_w, period);
+}
 
 void StatusCache::update(const CoreStatus& s) {
   std::lock_guard<std::mutex> lock(mutex_);
@@ -89,11 +129,7 @@ control::Reply CoreCommandHandler::run(const Post& post, const std::string& ok_t
 }
 
 control::ProtocolLimits CoreCommandHandler::limits() {
-  control::ProtocolLimits l;
-  for (std::size_t i = 0; i < tables_.gait_count; ++i) {
-    const tables::GaitTable& g = *tables_.gaits[i];
-    l.gaits.push_back({g.name, g.description, g.default_period_s, g.min_period_s, g.max_period_s});
-  }
+  control::ProtocolLimits l = table_limits(tables_);
   for (int i = 0; i < control::kProtocolServos; ++i) {
     const ServoCalibration e = effective(i);
     l.min_angle_deg[i] = e.min_angle_rad * kDegPerRad;
@@ -158,6 +194,14 @@ control::Reply CoreCommandHandler::execute(const control::Command& c) {
       return run(CoreCommand::jog(c.servo, target_rad),
                  "servo " + std::to_string(c.servo) + " to " + control::format_value(c.angle_deg) + " deg");
     }
+    case K::drive: return drive(c);
+    case K::calib_trim: {
+      std::string why;
+      if (!validate_heading_trim(c.angle_deg, &why)) return {false, why};
+      active_.heading_trim_deg_per_cycle = c.angle_deg;
+      return {true, "heading_trim_deg_per_cycle " + control::format_value(c.angle_deg) +
+                        " (in use for the next drive; calib save writes it to the file)"};
+    }
     case K::calib_zero: return calib_zero(c.servo);
     case K::calib_show: return {true, calibration_json(active_)};
     case K::calib_save: {
@@ -180,6 +224,14 @@ control::Reply CoreCommandHandler::execute(const control::Command& c) {
     case K::help: break;  // answered by the protocol layer
   }
   return {false, "not handled"};
+}
+
+// The mapping runs here, on the socket thread; the core gets a plain gait name.
+control::Reply CoreCommandHandler::drive(const control::Command& c) {
+  std::string text;
+  const CoreCommand cc =
+      drive_core_command(tables_, c, active_.heading_trim_deg_per_cycle, core_.controller().drive_deadman_s(), &text);
+  return run(cc, text);
 }
 
 // "outputs off" only once the chip has been read back dark (RtCore retries every tick).
@@ -249,6 +301,13 @@ std::string CoreCommandHandler::status_json() {
   o.phase = s.phase;
   o.cycle = static_cast<std::uint64_t>(s.cycle < 0 ? 0 : s.cycle);
   if (s.cycles_requested > 0) o.cycles_target = static_cast<std::uint32_t>(s.cycles_requested);
+  o.drive.active = s.drive_active;
+  o.drive.gait = s.drive_gait;
+  o.drive.v = s.drive_v;
+  o.drive.w = s.drive_w;
+  o.drive.deadman_s = core_.controller().drive_deadman_s();
+  o.drive.deadman_remaining_s = s.drive_deadman_remaining_s;
+  o.drive.deadman_stops = static_cast<std::uint64_t>(s.deadman_stops);
   for (int i = 0; i < control::kProtocolServos; ++i) {
     o.commanded_deg[i] = s.commanded_angle_rad[i] * kDegPerRad;
     o.relaxed[i] = s.relaxed[i];

@@ -117,6 +117,10 @@ bool standing_hold(const Sample& s) {
 
 }  // namespace
 
+bool is_falling(const Sample& s, const SimulationConfig& config) {
+  return s.body_clearance_m < config.body_contact_clearance_m || s.tilt_excess_rad > config.fall_tilt_excess_rad;
+}
+
 std::string default_gait_name(const tables::TableSet& tables) {
   for (const char* name : {"crawl", "crawl_forward"}) {
     if (tables::find_gait(tables, name) >= 0) return name;
@@ -280,7 +284,7 @@ void add_stability_figures(const std::vector<Sample>& v, const SimulationConfig&
     out->min_body_clearance_m = std::min(out->min_body_clearance_m, s.body_clearance_m);
     const bool body_contact = s.body_clearance_m < config.body_contact_clearance_m;
     out->body_contact_samples += body_contact ? 1 : 0;
-    const bool now_falling = body_contact || s.tilt_excess_rad > config.fall_tilt_excess_rad;
+    const bool now_falling = is_falling(s, config);
     if (now_falling && !falling) ++out->falls;
     falling = now_falling;
     if (!s.outputs_live) continue;

@@ -102,6 +102,11 @@ inline constexpr double kUnplannedLiftM = 0.005;
 // on one core (thread CPU time).
 inline constexpr double kRealTimeGoal = 4.0;
 
+// The fall test, one sample: body-floor contact or base tilt from the planned attitude beyond
+// SimulationConfig::fall_tilt_excess_rad. crawl6-sim, --script and crawl6-campaign all count
+// episodes of this.
+bool is_falling(const Sample& s, const SimulationConfig& config);
+
 // Runs the scenario on a fresh simulation (post stand, wait for the hold, walk, wait for the exit,
 // hold). Never throws for daemon refusals: they land in Summary::problems.
 Summary run_scenario(Simulation& sim, const ScenarioConfig& scenario);
