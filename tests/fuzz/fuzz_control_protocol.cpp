@@ -101,6 +101,11 @@ std::string canonical(const Command& c) {
     case CommandKind::relax:
     case CommandKind::hold:
     case CommandKind::calib_zero: s += " " + std::to_string(c.servo); break;
+    case CommandKind::calib_trim: s += " " + num(c.angle_deg); break;
+    case CommandKind::drive:
+      s += " " + num(c.drive_v) + " " + num(c.drive_w);  // as fractions (drive_text is cut for show)
+      if (c.period_s) s += " period " + num(*c.period_s);
+      break;
     default: break;
   }
   return s;
@@ -108,7 +113,7 @@ std::string canonical(const Command& c) {
 
 bool same(const Command& a, const Command& b) {
   return a.kind == b.kind && a.gait == b.gait && a.period_s == b.period_s && a.cycles == b.cycles &&
-         a.servo == b.servo && a.angle_deg == b.angle_deg;
+         a.servo == b.servo && a.angle_deg == b.angle_deg && a.drive_v == b.drive_v && a.drive_w == b.drive_w;
 }
 
 }  // namespace
