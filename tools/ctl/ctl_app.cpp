@@ -112,6 +112,23 @@ class RawTerminal {
   termios saved_{};
 };
 
+// Waits up to idle_ms for terminal input (50 ms while a key sequence is pending: that tells a
+// lone Esc from the start of an arrow sequence) and appends what came to *pending. *timed_out:
+// nothing came (an EINTR is neither). False when polling failed or the terminal closed.
+bool read_keys(int fd, int idle_ms, std::string* pending, bool* timed_out) {
+  pollfd p{fd, POLLIN, 0};
+  const int r = ::poll(&p, 1, pending->empty() ? idle_ms : 50);
+  *timed_out = r == 0;
+  if (r < 0 && errno != EINTR) return false;
+  if (r > 0) {
+    char buf[64];
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n <= 0) return false;  // terminal closed
+    pending->append(buf, static_cast<std::size_t>(n));
+  }
+  return true;
+}
+
 int run_interactive(Session& s, double step_deg) {
   const int fd = s.env.terminal_fd;
   if (!::isatty(fd)) {
@@ -126,17 +143,9 @@ int run_interactive(Session& s, double step_deg) {
   RawTerminal raw(fd);
   std::string pending;
   for (;;) {
-    pollfd p{fd, POLLIN, 0};
-    // 50 ms tells a lone Esc from the start of an arrow sequence.
-    const int r = ::poll(&p, 1, pending.empty() ? 500 : 50);
-    if (r < 0 && errno != EINTR) break;
-    if (r > 0) {
-      char buf[64];
-      const ssize_t n = ::read(fd, buf, sizeof buf);
-      if (n <= 0) break;  // terminal closed
-      pending.append(buf, static_cast<std::size_t>(n));
-    }
-    for (const Key& key : parse_keys(pending, r == 0)) {
+    bool timed_out = false;
+    if (!read_keys(fd, 500, &pending, &timed_out)) break;
+    for (const Key& key : parse_keys(pending, timed_out)) {
       const KeyAction a = interpret_key(key, st);
       if (a.kind == KeyAction::Kind::quit) {
         s.out << "bye\n";
@@ -201,17 +210,10 @@ int run_drive(Session& s) {
   };
   for (;;) {
     const double wait_s = std::clamp(next_resend_s(last_sent_s, deadman_s) - now_s(), 0.0, 0.25);
-    pollfd p{fd, POLLIN, 0};
-    const int r = ::poll(&p, 1, pending.empty() ? static_cast<int>(wait_s * 1000) : 50);
-    if (r < 0 && errno != EINTR) break;
-    if (r > 0) {
-      char buf[64];
-      const ssize_t n = ::read(fd, buf, sizeof buf);
-      if (n <= 0) break;  // terminal closed
-      pending.append(buf, static_cast<std::size_t>(n));
-    }
+    bool timed_out = false;
+    if (!read_keys(fd, static_cast<int>(wait_s * 1000), &pending, &timed_out)) break;
     bool quit = false;
-    for (const Key& key : parse_keys(pending, r == 0)) {
+    for (const Key& key : parse_keys(pending, timed_out)) {
       const DriveAction a = interpret_drive_key(key, st, period_of(status));
       if (a.kind == DriveAction::Kind::quit) quit = true;
       if (a.kind == DriveAction::Kind::help) s.out << "\r\033[K" << drive_keys_help() << "\n";
