@@ -399,6 +399,27 @@ std::string format_summary(const Summary& s, bool with_timing) {
   std::snprintf(line, sizeof line, "total:    dx %+.1f mm, lateral drift %+.1f mm, heading change %+.2f deg\n",
                 mm(s.total_dx_m), mm(s.total_dy_m), units::deg_from_rad(s.heading_change_rad));
   os << line;
+  if (!s.cycles.empty() && (step > 0 || s.commanded_rotation_rad != 0)) {
+    // Achieved vs commanded over the whole cycles (turning gaits are judged on both).
+    double along_m = 0.0, turn_rad = 0.0;
+    for (const CycleFigures& c : s.cycles) {
+      if (step > 0) along_m += (c.dx_m * sx + c.dy_m * sy) / step;
+      turn_rad += c.dyaw_rad;
+    }
+    const double n = static_cast<double>(s.cycles.size());
+    os << "achieved: over " << s.cycles.size() << " cycle(s)";
+    if (step > 0) {
+      std::snprintf(line, sizeof line, ", progress %.0f%% of the commanded step", 100.0 * along_m / (n * step));
+      os << line;
+    }
+    if (s.commanded_rotation_rad != 0) {
+      std::snprintf(line, sizeof line, ", turn %.0f%% of the commanded %+.2f deg per cycle (%+.2f deg per cycle)",
+                    100.0 * turn_rad / (n * s.commanded_rotation_rad), units::deg_from_rad(s.commanded_rotation_rad),
+                    units::deg_from_rad(turn_rad / n));
+      os << line;
+    }
+    os << "\n";
+  }
   std::snprintf(line, sizeof line,
                 "feet:     max slip while down %.2f mm (contact point slid %.1f mm in all), max sink %.3f mm, %s at the "
                 "end (%d touching, highest %.1f mm up)\n",

@@ -53,6 +53,14 @@ std::array<Eigen::Vector3d, kLegCount> on_floor(const std::array<Vec2, kFeet>& f
   return feet_on_floor(xy, foot_radius_m);
 }
 
+// Floor point at `offset_m` (base frame, x forward, y left) from the base's floor point of stance r.
+Vec2 body_floor_point(const IkResult& r, const Vec2& offset_m) {
+  const double yaw = std::atan2(r.base.rotation(1, 0), r.base.rotation(0, 0));
+  const double cs = std::cos(yaw), sn = std::sin(yaw);
+  return {r.base.position_m.x() + cs * offset_m.x - sn * offset_m.y,
+          r.base.position_m.y() + sn * offset_m.x + cs * offset_m.y};
+}
+
 Eigen::Vector3d centre_of(const Vec3& contact, double foot_radius_m) {
   return Eigen::Vector3d(contact.x, contact.y, contact.z + foot_radius_m);
 }
@@ -250,11 +258,13 @@ float spin_transition_margin(const Kinematics& kin, std::array<Vec2, kFeet> feet
   return m;
 }
 
-}  // namespace
-
-SpinSearch search_spin(const Kinematics& kin, const ConfigTable& t, const GaitSequence& gait,
-                       const std::vector<double>& betas_rad, const std::vector<Vec2>& centres_m, int k,
-                       const PathOptions& opt, int threads, double lift_height_m) {
+// The grid's rotation trials: every layout of `t` feasible with the CoM in SP of gait[0], every
+// motion; motion_for(layout, motion index, &m) may move the motion's centre with the layout
+// (arcs: fixed to the body) or refuse the layout. The best `k` by transition margin are
+// simulated and ranked.
+SpinSearch rotation_trials(const Kinematics& kin, const ConfigTable& t, const GaitSequence& gait,
+                           const std::vector<CycleMotion>& motions, int k, const PathOptions& opt, int threads,
+                           const std::function<bool(uint32_t, size_t, CycleMotion*)>& motion_for) {
   if (!t.complete()) throw std::invalid_argument("spin search needs a complete configuration table");
   if (gait[0] != 1) throw std::invalid_argument("spin gait " + gait_name(gait) + ": must start with foot 1");
   const GridDefinition& g = t.id.grid;
@@ -263,23 +273,18 @@ SpinSearch search_spin(const Kinematics& kin, const ConfigTable& t, const GaitSe
     const ConfigRecord& r = t.records[I];
     if (r.has(kFeasible) && r.in_support(gait[0])) layouts.push_back(I);
   }
-  std::vector<CycleMotion> motions;
-  for (double beta : betas_rad) {
-    for (const Vec2& c : centres_m) {
-      CycleMotion m;
-      m.spin = true;
-      m.beta_rad = beta;
-      m.centre_m = c;
-      m.lift_height_m = lift_height_m;
-      motions.push_back(m);
-    }
-  }
   // Trial i = (motion i / layouts, layout i % layouts): enumeration order is the tie-break.
   const size_t trials = motions.size() * layouts.size();
   std::vector<float> margin(trials);
+  std::vector<CycleMotion> used(trials);
   parallel_for(trials, threads, [&](size_t i) {
     const uint32_t I = layouts[i % layouts.size()];
-    margin[i] = spin_transition_margin(kin, g.feet_xy_m(grid_coords(I, g.n)), gait, motions[i / layouts.size()],
+    used[i] = motions[i / layouts.size()];
+    if (!motion_for(I, i / layouts.size(), &used[i])) {
+      margin[i] = -std::numeric_limits<float>::infinity();
+      return;
+    }
+    margin[i] = spin_transition_margin(kin, g.feet_xy_m(grid_coords(I, g.n)), gait, used[i],
                                        t.records[I].margin_m[gait[0] - 1], opt.ik);
   });
   SpinSearch out;
@@ -294,11 +299,74 @@ SpinSearch search_spin(const Kinematics& kin, const ConfigTable& t, const GaitSe
   out.paths.resize(order.size());
   parallel_for(order.size(), threads, [&](size_t i) {
     const uint32_t I = layouts[order[i] % layouts.size()];
-    out.paths[i] = evaluate_cycle(kin, g.feet_xy_m(grid_coords(I, g.n)), gait, motions[order[i] / layouts.size()], opt);
+    out.paths[i] = evaluate_cycle(kin, g.feet_xy_m(grid_coords(I, g.n)), gait, used[order[i]], opt);
     out.paths[i].initial = I;
     out.paths[i].transition_margin_m = margin[order[i]];
   });
   rank_paths(kin, opt, threads, &out.paths);
+  return out;
+}
+
+CycleMotion rotation_motion(double beta_rad, const Vec2& centre_m, double lift_height_m) {
+  CycleMotion m;
+  m.spin = true;
+  m.beta_rad = beta_rad;
+  m.centre_m = centre_m;
+  m.lift_height_m = lift_height_m;
+  return m;
+}
+
+}  // namespace
+
+SpinSearch search_spin(const Kinematics& kin, const ConfigTable& t, const GaitSequence& gait,
+                       const std::vector<double>& betas_rad, const std::vector<Vec2>& centres_m, int k,
+                       const PathOptions& opt, int threads, double lift_height_m) {
+  std::vector<CycleMotion> motions;
+  for (double beta : betas_rad)
+    for (const Vec2& c : centres_m) motions.push_back(rotation_motion(beta, c, lift_height_m));
+  return rotation_trials(kin, t, gait, motions, k, opt, threads, [](uint32_t, size_t, CycleMotion*) { return true; });
+}
+
+Vec2 arc_centre_offset_m(double step_x_m, double turn_rad) {
+  if (step_x_m == 0.0 || turn_rad == 0.0) throw std::invalid_argument("arc: needs a step and a turn, both non-zero");
+  const double r = std::fabs(step_x_m) / (2.0 * std::sin(std::fabs(turn_rad) / 2.0));
+  return {0.0, (step_x_m > 0) == (turn_rad > 0) ? r : -r};
+}
+
+ArcSearch search_arc(const Kinematics& kin, const ConfigTable& t, const std::array<Vec2, kFeet>& home_feet_m,
+                     const GaitSequence& gait, double step_x_m, double turn_rad, const ArcOptions& aopt,
+                     const PathOptions& opt, int threads, double lift_height_m) {
+  const Vec2 offset = arc_centre_offset_m(step_x_m, turn_rad);
+  ArcSearch out;
+  if (aopt.grid_k > 0) {
+    const RobotDescription& d = kin.description();
+    // The centre follows each layout's base: its TP0 stance is solved once more for the pose.
+    const SpinSearch g = rotation_trials(
+        kin, t, gait, {rotation_motion(turn_rad, {0.0, 0.0}, lift_height_m)}, aopt.grid_k, opt, threads,
+        [&](uint32_t I, size_t, CycleMotion* m) {
+          const IkResult r = kin.solve_stance(on_floor(t.id.grid.feet_xy_m(grid_coords(I, t.id.grid.n)),
+                                                       d.rod.foot_radius_m), nullptr, opt.ik);
+          if (!r.report.converged || !r.assembly_ok) return false;
+          m->centre_m = body_floor_point(r, offset);
+          return true;
+        });
+    out.grid_trials = g.trials;
+    out.grid_transition_feasible = g.transition_feasible;
+    out.grid_paths = g.paths.size();
+    out.paths = g.paths;
+  }
+  if (aopt.refine.starts > 0) {
+    SpinRefineOptions ro = aopt.refine;
+    ro.centre_on_body = true;
+    ro.centre_offset_m = offset;
+    out.refined = refine_spin(kin, home_feet_m, gait, turn_rad, ro, opt, threads, lift_height_m);
+    PathResult best = out.refined.best;
+    if (opt.ranking == PathRanking::robust && best.feasible && !best.robustness.evaluated)
+      best.robustness = evaluate_robustness(kin, best, opt.robustness);
+    out.paths.push_back(best);
+  }
+  std::stable_sort(out.paths.begin(), out.paths.end(),
+                   [&](const PathResult& x, const PathResult& y) { return ranks_before(x, y, opt.ranking); });
   return out;
 }
 
@@ -447,7 +515,7 @@ SpinRefinement refine_spin(const Kinematics& kin, const std::array<Vec2, kFeet>&
     const std::array<Eigen::Vector3d, kLegCount> target = on_floor(*feet, d.rod.foot_radius_m);
     const IkResult r = kin.solve_stance(target);
     if (!r.report.converged || !r.assembly_ok) return false;
-    m->centre_m = {r.base.position_m.x(), r.base.position_m.y()};
+    m->centre_m = body_floor_point(r, ro.centre_offset_m);
     return true;
   };
   parallel_for(slots.size(), threads, [&](size_t i) {

@@ -152,9 +152,12 @@ struct SpinRefineOptions {
   int samples_per_part = 5;        // of the cycles simulated inside the search
   double limit_slack_rad = 0.003;
   double clearance_slack_m = 0.0005;
-  // Rotate about the base origin's floor point at TP0 instead of a free centre: the body then turns
-  // on the spot (no displacement per cycle); otherwise it circles the centre.
+  // Rotate about the base origin's floor point at TP0 (plus centre_offset_m) instead of a free
+  // centre: with a zero offset the body turns on the spot (no displacement per cycle); with an
+  // offset it walks an arc about a point fixed to the body (arc_centre_offset_m); without
+  // centre_on_body it circles the free centre.
   bool centre_on_body = false;
+  Vec2 centre_offset_m{0.0, 0.0};  // base frame at TP0 (x forward, y left), with centre_on_body
   uint64_t seed = 1;
   // Which start's optimum is returned: nominal = the best objective; robust = every feasible
   // optimum simulated with the caller's PathOptions and ranked by ranks_before (robustly).
@@ -171,6 +174,34 @@ struct SpinRefinement {
 SpinRefinement refine_spin(const Kinematics& kin, const std::array<Vec2, kFeet>& home_feet_m, const GaitSequence& gait,
                            double beta_rad, const SpinRefineOptions& ropt, const PathOptions& opt, int threads,
                            double lift_height_m = 0.03);
+
+// Arcs (turning crawl gaits): every swing turns its foot by the turn per cycle about a centre at
+// lateral distance R from the base, so the four transition stances are related by a rigid motion
+// (a translation plus a rotation per step) and the cycle closes like a spin's. The offset of that
+// centre from the base's floor point at TP0, base frame at TP0: (0, +-R) with
+// R = |step| / (2 sin(|turn| / 2)), so that the base moves the chord |step| per cycle; the sign puts
+// the centre on the side the base turns toward (forward and anticlockwise: left). step_x_m > 0
+// forward, < 0 backward; turn_rad != 0 (> 0 anticlockwise seen from above).
+Vec2 arc_centre_offset_m(double step_x_m, double turn_rad);
+
+// Arc search for one (sequence, step, turn): on the grid (search_spin's trials with the centre at
+// arc_centre_offset_m from each layout's TP0 base; the `grid_k` best transition margins simulated)
+// and off it (refine_spin with centre_on_body and that offset), merged and ordered by
+// opt.ranking. refine.centre_on_body / centre_offset_m are set by the search.
+struct ArcOptions {
+  int grid_k = 20;                  // 0: no grid search
+  SpinRefineOptions refine;         // refine.starts = 0: no refinement
+};
+struct ArcSearch {
+  uint64_t grid_trials = 0, grid_transition_feasible = 0;
+  size_t grid_paths = 0;            // grid candidates simulated (their initial = the grid index;
+                                    // the refined one has kNoConfig)
+  SpinRefinement refined;           // found = false when not run or nothing feasible
+  std::vector<PathResult> paths;    // grid candidates and the refined optimum, ranked
+};
+ArcSearch search_arc(const Kinematics& kin, const ConfigTable& t, const std::array<Vec2, kFeet>& home_feet_m,
+                     const GaitSequence& gait, double step_x_m, double turn_rad, const ArcOptions& aopt,
+                     const PathOptions& opt, int threads, double lift_height_m = 0.03);
 
 // Transition margins of a cycle (four feet down at each TP_k): lift = SP of g[k] (the thesis
 // criterion), touchdown = SP of g[k-1]. Infinite-negative when a stance does not solve feasibly.

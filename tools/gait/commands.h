@@ -36,6 +36,19 @@ struct SpinArgs {
   std::string ranking = "robust";     // search::PathRanking of the layouts and of the refined starts
 };
 
+// Arcs (turning crawls): one sequence and step, every turn in turn_deg to the left and right.
+struct ArcArgs {
+  std::string configs, robot, gait = "1342", step = "4,0", out_dir = ".";
+  std::vector<double> turn_deg{5.0, 10.0};
+  int k = 20;              // grid layouts simulated per turn
+  int refine_starts = 40;  // refinement starts per turn (0: grid only)
+  std::string objective = "liftoff";  // refine_spin objective
+  int threads = 2;
+  int samples_per_part = 20;
+  double lift_height_m = 0.03;
+  std::string ranking = "robust";
+};
+
 // The robustness report of a selection file's gaits (tools/tablegen/robustness_report.h).
 struct RobustnessArgs {
   std::string robot = "gait/robots/reference.json", selection = "tables/selection.json";
@@ -54,10 +67,12 @@ void add_path_options(CLI::App* cmd, PathsArgs* a);
 void add_spin_options(CLI::App* cmd, SpinArgs* a);
 void add_plot_options(CLI::App* cmd, PlotArgs* a);
 void add_robustness_options(CLI::App* cmd, RobustnessArgs* a);
+void add_arc_options(CLI::App* cmd, ArcArgs* a);
 int run_paths(const PathsArgs& a);
 int run_spin(const SpinArgs& a);
 int run_plot(const PlotArgs& a);
 int run_robustness(const RobustnessArgs& a);
+int run_arc(const ArcArgs& a);
 
 // Shared helpers (crawl6_gait.cpp).
 crawl6::gait::search::ConfigTable load_checked(const std::string& path, const std::string& robot_path);

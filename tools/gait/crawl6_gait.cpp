@@ -267,6 +267,9 @@ int main(int argc, char** argv) {
   SpinArgs spa;
   CLI::App* spin = app.add_subcommand("spin", "spinning gaits (5.1.2), both directions");
   add_spin_options(spin, &spa);
+  ArcArgs aa;
+  CLI::App* arc = app.add_subcommand("arc", "turning crawl gaits along arcs, left and right, on and off the grid");
+  add_arc_options(arc, &aa);
   RobustnessArgs ra;
   CLI::App* robust = app.add_subcommand(
       "robustness", "the margin of each gait of a selection file under servo-angle errors (default +-1 deg on all six)");
@@ -282,6 +285,7 @@ int main(int argc, char** argv) {
     if (cand->parsed()) return run_candidates(ca);
     if (paths->parsed()) return run_paths(pa);
     if (spin->parsed()) return run_spin(spa);
+    if (arc->parsed()) return run_arc(aa);
     if (plot->parsed()) return run_plot(pla);
     if (robust->parsed()) return run_robustness(ra);
     return 2;

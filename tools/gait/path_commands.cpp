@@ -126,6 +126,13 @@ void add_ranking_option(CLI::App* c, std::string* ranking) {
       ->capture_default_str();
 }
 
+search::SpinObjective spin_objective(const std::string& name) {
+  return name == "lift"          ? search::SpinObjective::lift
+         : name == "transitions" ? search::SpinObjective::transitions
+         : name == "liftoff"     ? search::SpinObjective::liftoff
+                                 : search::SpinObjective::cycle;
+}
+
 void run_gnuplot(const std::string& script) {
   const std::string cmd = "gnuplot '" + script + "'";
   if (std::system(cmd.c_str()) != 0) throw std::runtime_error("`" + cmd + "` failed (is gnuplot-nox installed?)");
@@ -176,6 +183,31 @@ void add_spin_options(CLI::App* c, SpinArgs* a) {
               "instead of a free centre");
   c->add_option("--threads", a->threads, "threads")->check(CLI::Range(1, 64));
   c->add_option("--out-dir", a->out_dir, "where spin_*.csv go");
+  add_ranking_option(c, &a->ranking);
+}
+
+void add_arc_options(CLI::App* c, ArcArgs* a) {
+  c->add_option("--configs", a->configs, "configuration table (initial layouts)")->required();
+  c->add_option("--robot", a->robot, "robot description (the table must be made for it)")->required();
+  c->add_option("--gait", a->gait, "crawl sequence, e.g. 1342 (forward), 1243 (backward); starts with foot 1")
+      ->capture_default_str();
+  c->add_option("--step", a->step, "step 'mx,0' in grid steps along the body's x axis (the arc's chord per cycle)")
+      ->capture_default_str();
+  c->add_option("--turn-deg", a->turn_deg, "turns per cycle to search, degrees; each to the left and to the right")
+      ->check(CLI::Range(0.1, 45.0))
+      ->delimiter(',');
+  c->add_option("--k", a->k, "grid layouts to simulate per turn (0: no grid search)")->check(CLI::Range(0, 100000));
+  c->add_option("--refine", a->refine_starts, "refinement starts off the grid per turn (0: none)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  c->add_option("--objective", a->objective, "what --refine maximises (see `spin --objective`)")
+      ->check(CLI::IsMember({"cycle", "liftoff", "lift", "transitions"}))
+      ->capture_default_str();
+  c->add_option("--lift", a->lift_height_m, "swing height h in m")->check(CLI::Range(0.001, 0.2));
+  c->add_option("--samples-per-part", a->samples_per_part, "time samples per lift/traverse/lower")
+      ->check(CLI::Range(2, 1000));
+  c->add_option("--threads", a->threads, "threads")->check(CLI::Range(1, 64));
+  c->add_option("--out-dir", a->out_dir, "where arc_*.csv go");
   add_ranking_option(c, &a->ranking);
 }
 
@@ -260,10 +292,7 @@ int run_spin(const SpinArgs& a) {
     ro.starts = a.refine_starts;
     ro.centre_on_body = a.centre_on_body;
     search::parse_ranking(a.ranking.c_str(), &ro.pick);
-    ro.objective = a.objective == "lift"          ? search::SpinObjective::lift
-                   : a.objective == "transitions" ? search::SpinObjective::transitions
-                   : a.objective == "liftoff"     ? search::SpinObjective::liftoff
-                                                  : search::SpinObjective::cycle;
+    ro.objective = spin_objective(a.objective);
     std::vector<search::PathResult> refined;
     for (double beta : betas) {
       const search::SpinRefinement r =
@@ -282,6 +311,52 @@ int run_spin(const SpinArgs& a) {
       write_trajectory(refined[i], p);
       std::printf("  joint trajectory (beta %.3f deg, centre %.4f %.4f m): %s\n", units::deg_from_rad(refined[i].motion.beta_rad),
                   refined[i].motion.centre_m.x, refined[i].motion.centre_m.y, p.c_str());
+    }
+  }
+  return 0;
+}
+
+int run_arc(const ArcArgs& a) {
+  const search::ConfigTable t = load_checked(a.configs, a.robot);
+  const crawl6::gait::Kinematics kin(crawl6::gait::load_robot_description(a.robot));
+  const search::GaitSequence gait = search::parse_gait(a.gait);
+  const search::StepVector step = parse_step(a.step);
+  if (step.mx == 0 || step.my != 0) throw std::invalid_argument("--step: an arc's step is 'mx,0' with mx != 0, got " + a.step);
+  if (gait[0] != 1) throw std::invalid_argument("--gait: an arc's sequence starts with foot 1, got " + a.gait);
+  make_dir(a.out_dir);
+  search::ArcOptions ao;
+  ao.grid_k = a.k;
+  ao.refine.starts = a.refine_starts;
+  ao.refine.objective = spin_objective(a.objective);
+  search::parse_ranking(a.ranking.c_str(), &ao.refine.pick);
+  search::GridCoords centre;
+  centre.fill(t.id.grid.n / 2);
+  const double step_m = step.mx * t.id.grid.spacing_m;
+  for (double deg : a.turn_deg) {
+    for (double sign : {1.0, -1.0}) {
+      const double turn = units::rad_from_deg(sign * deg);
+      const search::ArcSearch s = search::search_arc(kin, t, t.id.grid.feet_xy_m(centre), gait, step_m, turn, ao,
+                                                     path_options(a.samples_per_part, a.ranking), a.threads,
+                                                     a.lift_height_m);
+      const std::string name = std::string(step_m > 0 ? "forward" : "backward") + (sign > 0 ? "_left_" : "_right_") +
+                               std::to_string(static_cast<int>(std::lround(deg * 10))) + "ddeg";
+      const search::Vec2 off = search::arc_centre_offset_m(step_m, turn);
+      char title[300];
+      std::snprintf(title, sizeof title, "arc %s [%s], step %.4f m, turn %+.2f deg per cycle (centre %+.3f m to the side): "
+                    "%llu grid trials, %llu with feasible transitions, %zu simulated; refined %s",
+                    name.c_str(), a.gait.c_str(), step_m, sign * deg, off.y,
+                    static_cast<unsigned long long>(s.grid_trials), static_cast<unsigned long long>(s.grid_transition_feasible),
+                    s.grid_paths, a.refine_starts <= 0 ? "(not run)" : s.refined.found ? "feasible" : "none feasible");
+      const int best = report_paths(s.paths, a.out_dir + "/arc_" + name + ".csv", title);
+      if (best < 0) continue;
+      const search::PathResult& p = s.paths[best];
+      const search::TransitionMargins tm = search::transition_margins(kin, p.initial_feet_m, gait, p.motion);
+      std::printf("  best: %s, lift-off margin %.2f mm, touch-down %.2f mm\n",
+                  p.initial == search::kNoConfig ? "refined off the grid" : ("grid layout " + std::to_string(p.initial)).c_str(),
+                  tm.lift_m * 1e3, tm.touchdown_m * 1e3);
+      const std::string tp = a.out_dir + "/arc_" + name + "_trajectory.csv";
+      write_trajectory(p, tp);
+      std::printf("  joint trajectory: %s\n", tp.c_str());
     }
   }
   return 0;

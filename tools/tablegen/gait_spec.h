@@ -28,10 +28,13 @@ using Route = std::vector<FootMove>;
 struct GaitSpec {
   std::string name;          // command-line name, [a-z0-9_]+
   std::string description;   // one line
+  // spin: every swing turns its foot by beta_rad about spin_centre_m (kind "spin" and "arc");
+  // arc: that centre lies off the body (kind "arc": a turning crawl along an arc).
   bool spin = false;
+  bool arc = false;
   search::GaitSequence sequence{};
   search::Vec2 step_m{};     // crawling: body displacement per cycle (W)
-  double beta_rad = 0.0;     // spinning: rotation per step about spin_centre_m
+  double beta_rad = 0.0;     // spinning, arcs: rotation per step about spin_centre_m (= per cycle)
   search::Vec2 spin_centre_m{};
   std::array<search::Vec2, search::kFeet> initial_feet_m{};  // transition point 0, foot 1 first (W)
   double lift_height_m = 0.03;
@@ -82,10 +85,11 @@ struct Selection {
 struct GaitRequest {
   std::string name, description;
   bool spin = false;
+  bool arc = false;            // kind "arc": step (mx, 0) along the arc's chord and turn_deg per cycle
   std::string sequence;        // "1342"
-  search::StepVector step{};   // crawling, grid steps
-  double beta_deg = 0.0;       // spinning, per step (sign = direction)
-  bool lift_slides = false;    // spinning: slide feet before lifting (search::choose_lift_slides)
+  search::StepVector step{};   // crawling, arcs: grid steps
+  double beta_deg = 0.0;       // spinning: per step; arcs: turn per cycle (sign = direction, > 0 left)
+  bool lift_slides = false;    // spinning, arcs: slide feet before lifting (search::choose_lift_slides)
   // Candidate order for this gait; unset = GenerateOptions::ranking (select --ranking).
   bool has_ranking = false;
   search::PathRanking ranking = search::PathRanking::robust;

@@ -82,6 +82,38 @@ std::vector<search::PathResult> spin_paths(const Kinematics& kin, const Selectio
   return paths;
 }
 
+// Arcs: the grid's layouts with the arc's centre fixed to each layout's body, and the refinement
+// off the grid (the spin's, its centre at the same offset from the body), ranked together; the
+// thesis's lift-off criterion is the refinement's objective (walking forward, a foot that lifts
+// on an edge stays loaded in crawl6-sim, as with the spins).
+std::vector<search::PathResult> arc_paths(const Kinematics& kin, const search::ConfigTable& table, const Selection& sel,
+                                          const GaitRequest& r, const search::GaitSequence& seq,
+                                          const search::PathOptions& popt, int k, int threads, const GenerateOptions& opt,
+                                          std::vector<std::string>* notes) {
+  search::ArcOptions ao;
+  ao.grid_k = k;
+  ao.refine.objective = search::SpinObjective::liftoff;
+  ao.refine.pick = opt.ranking;
+  const double step_m = r.step.mx * table.id.grid.spacing_m;
+  const search::ArcSearch a =
+      search::search_arc(kin, table, sel.home_feet_m, seq, step_m, r.beta_deg * kPi / 180.0, ao, popt, threads);
+  std::vector<search::PathResult> paths = a.paths;
+  const auto best = std::find_if(paths.begin(), paths.end(), [](const search::PathResult& p) { return p.feasible; });
+  char buf[240];
+  std::snprintf(buf, sizeof buf, "%s: arc, %llu grid layouts with feasible transitions, refined %s; chosen: %s",
+                r.name.c_str(), static_cast<unsigned long long>(a.grid_transition_feasible),
+                a.refined.found ? "feasible" : "none feasible",
+                best == paths.end() ? "none" : best->initial == search::kNoConfig ? "the refined layout" : "a grid layout");
+  note(notes, buf);
+  if (best != paths.end() && r.lift_slides) {
+    std::vector<search::PathResult> slid{*best};
+    add_lift_slides(kin, r, seq, *best, popt, opt, &slid, notes);
+    slid.front().initial = best->initial;
+    return slid;
+  }
+  return paths;
+}
+
 // Says how far from statically stable the spin is (the thesis criterion: the CoM inside the
 // triangle of the other feet whenever a foot lifts; tipping onto a landing foot is allowed).
 std::string spin_stability_note(const search::PathResult& best) {
@@ -116,11 +148,12 @@ GaitSpec spec_of(const GaitRequest& r, const search::GaitSequence& seq, const se
   g.name = r.name;
   g.description = r.description;
   if (r.spin) g.description += spin_stability_note(best);
-  g.spin = r.spin;
+  g.spin = r.spin || r.arc;
+  g.arc = r.arc;
   g.sequence = seq;
-  g.beta_rad = r.spin ? best.motion.beta_rad : 0.0;
+  g.beta_rad = g.spin ? best.motion.beta_rad : 0.0;
   g.spin_centre_m = best.motion.centre_m;
-  if (!r.spin) g.step_m = {r.step.mx * grid.spacing_m, r.step.my * grid.spacing_m};
+  if (!g.spin) g.step_m = {r.step.mx * grid.spacing_m, r.step.my * grid.spacing_m};
   g.initial_feet_m = best.initial_feet_m;
   g.lift_height_m = best.motion.lift_height_m;
   g.lift_slide_m = best.motion.lift_slide_m;
@@ -170,8 +203,9 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
     popt.robustness = gopt.robustness;
     const search::GaitSequence seq = search::parse_gait(r.sequence);
     const std::vector<search::PathResult> paths =
-        r.spin ? spin_paths(kin, sel, r, seq, popt, threads, gopt, notes)
-               : search::evaluate_paths(kin, table, seq, r.step, k, popt, threads);
+        r.arc    ? arc_paths(kin, table, sel, r, seq, popt, k, threads, gopt, notes)
+        : r.spin ? spin_paths(kin, sel, r, seq, popt, threads, gopt, notes)
+                 : search::evaluate_paths(kin, table, seq, r.step, k, popt, threads);
     const auto best = std::find_if(paths.begin(), paths.end(), [](const search::PathResult& p) { return p.feasible; });
     if (best == paths.end()) {
       note(notes, r.name + ": no feasible path among the " + std::to_string(paths.size()) + " best candidates");

@@ -51,7 +51,7 @@ json gait_to_json(const GaitSpec& g) {
   for (const auto& f : g.initial_feet_m) feet.push_back({f.x, f.y});
   json j = {{"name", g.name},
             {"description", g.description},
-            {"kind", g.spin ? "spin" : "crawl"},
+            {"kind", g.arc ? "arc" : g.spin ? "spin" : "crawl"},
             {"sequence", search::gait_name(g.sequence)},
             {"initial_feet_m", feet},
             {"lift_height_m", g.lift_height_m},
@@ -139,6 +139,13 @@ void only_known_keys(const json& e, const std::set<std::string>& known, const st
     if (!known.count(it.key())) throw std::runtime_error(where + "." + it.key() + ": unknown key");
 }
 
+// An optional boolean key, false when absent.
+bool optional_flag(const json& e, const std::string& key, const std::string& where) {
+  if (!e.contains(key)) return false;
+  if (!e[key].is_boolean()) throw std::runtime_error(where + "." + key + ": true or false");
+  return e[key].get<bool>();
+}
+
 GaitRequest request_from_json(const json& e, const std::string& w) {
   if (!e.is_object()) throw std::runtime_error(w + ": an object {name, description, kind, sequence, ...}");
   GaitRequest r;
@@ -146,8 +153,10 @@ GaitRequest request_from_json(const json& e, const std::string& w) {
   if (!valid_name(r.name)) throw std::runtime_error(w + ".name: use [a-z0-9_]+, got \"" + r.name + "\"");
   r.description = text(e, "description", w);
   const std::string kind = text(e, "kind", w);
-  if (kind != "crawl" && kind != "spin") throw std::runtime_error(w + ".kind: crawl or spin, got \"" + kind + "\"");
+  if (kind != "crawl" && kind != "spin" && kind != "arc")
+    throw std::runtime_error(w + ".kind: crawl, spin or arc, got \"" + kind + "\"");
   r.spin = kind == "spin";
+  r.arc = kind == "arc";
   r.sequence = text(e, "sequence", w);
   search::GaitSequence seq{};
   try {
@@ -159,6 +168,21 @@ GaitRequest request_from_json(const json& e, const std::string& w) {
     if (!e["ranking"].is_string() || !search::parse_ranking(e["ranking"].get<std::string>().c_str(), &r.ranking))
       throw std::runtime_error(w + ".ranking: \"robust\" or \"nominal\"");
     r.has_ranking = true;
+  }
+  if (r.arc) {
+    only_known_keys(e, {"name", "description", "kind", "sequence", "step", "turn_deg", "lift_slides", "ranking", "note"}, w);
+    const std::string sw = w + ".step: [mx, 0] in grid steps along the body's x axis, mx a non-zero integer";
+    if (!e.contains("step") || !e["step"].is_array() || e["step"].size() != 2 || !e["step"][0].is_number_integer() ||
+        !e["step"][1].is_number_integer() || e["step"][0].get<int>() == 0 || e["step"][1].get<int>() != 0)
+      throw std::runtime_error(sw);
+    r.step = {e["step"][0].get<int>(), 0};
+    r.beta_deg = number(e, "turn_deg", w);
+    if (r.beta_deg == 0.0 || std::fabs(r.beta_deg) > 45.0)
+      throw std::runtime_error(w + ".turn_deg: turn per cycle in degrees, > 0 left (anticlockwise), < 0 right, "
+                               "magnitude in (0, 45], got " + std::to_string(r.beta_deg));
+    if (seq[0] != 1) throw std::runtime_error(w + ".sequence: an arc's sequence starts with foot 1, got \"" + r.sequence + "\"");
+    r.lift_slides = optional_flag(e, "lift_slides", w);
+    return r;
   }
   if (!r.spin) {
     only_known_keys(e, {"name", "description", "kind", "sequence", "step", "ranking", "note"}, w);
@@ -176,10 +200,7 @@ GaitRequest request_from_json(const json& e, const std::string& w) {
   // The grid's turning sense of a spin sequence (search::refine_spin): the sign must agree.
   if ((seq[1] == 2) != (r.beta_deg > 0))
     throw std::runtime_error(w + ".beta_deg: sequence 1234 turns anticlockwise (beta_deg > 0), 1432 clockwise (< 0)");
-  if (e.contains("lift_slides")) {
-    if (!e["lift_slides"].is_boolean()) throw std::runtime_error(w + ".lift_slides: true or false");
-    r.lift_slides = e["lift_slides"].get<bool>();
-  }
+  r.lift_slides = optional_flag(e, "lift_slides", w);
   return r;
 }
 
@@ -209,8 +230,10 @@ Selection selection_from_json(const std::string& text_in, const std::string& sou
       throw std::runtime_error(w + ".name: use [a-z0-9_]+, got \"" + g.name + "\"");
     g.description = text(e, "description", w);
     const std::string kind = text(e, "kind", w);
-    if (kind != "crawl" && kind != "spin") throw std::runtime_error(w + ".kind: crawl or spin, got \"" + kind + "\"");
-    g.spin = kind == "spin";
+    if (kind != "crawl" && kind != "spin" && kind != "arc")
+      throw std::runtime_error(w + ".kind: crawl, spin or arc, got \"" + kind + "\"");
+    g.spin = kind == "spin" || kind == "arc";
+    g.arc = kind == "arc";
     try {
       g.sequence = search::parse_gait(text(e, "sequence", w));
     } catch (const std::invalid_argument& ex) {

@@ -16,39 +16,22 @@
 #include "gait/search/stance_solver.h"
 #include "gait/statics.h"
 #include "tests/gait/gait_test_support.h"
+#include "tests/gait/search/rotation_fixtures.h"
 
 #include "tests/support/test_helpers.h"  // last: CMocka's fail() macro clashes with std::ios::fail()
 
 using namespace crawl6::gait::search;
 using crawl6::gait::IkResult;
+using namespace crawl6::gait::search::testing;
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-const crawl6::gait::Kinematics& kin() {
-  static const crawl6::gait::Kinematics k(crawl6::gait::test::reference());
-  return k;
-}
-
 PathOptions quick() {
   PathOptions o;
   o.samples_per_part = 5;
   return o;
-}
-
-IkResult stance(const std::array<Vec2, kFeet>& f) {
-  std::array<Eigen::Vector2d, 4> xy;
-  for (int i = 0; i < 4; ++i) xy[i] = {f[i].x, f[i].y};
-  return kin().solve_stance(crawl6::gait::feet_on_floor(xy, kin().description().rod.foot_radius_m));
-}
-
-double yaw_rad(const IkResult& r) { return std::atan2(r.base.rotation(1, 0), r.base.rotation(0, 0)); }
-
-// Independent of CycleMotion: p turned by angle about c, anticlockwise for angle > 0 (x to y).
-Vec2 turned(const Vec2& p, const Vec2& c, double angle) {
-  const double dx = p.x - c.x, dy = p.y - c.y;
-  return {c.x + dx * std::cos(angle) - dy * std::sin(angle), c.y + dx * std::sin(angle) + dy * std::cos(angle)};
 }
 
 void positive_beta_turns_anticlockwise_seen_from_above(void**) {
