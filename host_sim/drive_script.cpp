@@ -371,7 +371,8 @@ ScriptResult run_drive_script(Simulation& sim, const DriveScript& script, double
   int sides = 0;
   for (const StepResult& sr : r.steps) {
     const int gi = sr.gait.empty() ? -1 : tables::find_gait(set, sr.gait.c_str());
-    if (gi < 0 || sr.cycles == 0 || std::fabs(set.gaits[gi]->step_m[0]) < 1e-3) continue;
+    // Straight lines only: an arc's chord is a corner, not a side.
+    if (gi < 0 || sr.cycles == 0 || std::fabs(set.gaits[gi]->step_m[0]) < 1e-3 || set.gaits[gi]->rotation_rad != 0) continue;
     side += std::hypot(sr.dx_m, sr.dy_m);
     ++sides;
   }

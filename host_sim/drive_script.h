@@ -66,7 +66,7 @@ struct ScriptResult {
   double start_com_m[2] = {0, 0}, end_com_m[2] = {0, 0};  // W, standing before and after
   double closure_m = 0.0;       // |end - start| of the CoM
   double heading_change_rad = 0.0;
-  double mean_side_m = 0.0;     // mean |displacement| of the steps that walked a translating gait
+  double mean_side_m = 0.0;     // mean |displacement| of the steps that walked a straight gait (no rotation)
   int falls = 0;                // episodes of is_falling (scenario.h)
   // Heading trim that would cancel the drift of the straight steps: minus their mean turn per
   // cycle (NaN when no straight gait walked).

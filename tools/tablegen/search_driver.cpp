@@ -98,11 +98,19 @@ std::vector<search::PathResult> arc_paths(const Kinematics& kin, const search::C
   const search::ArcSearch a =
       search::search_arc(kin, table, sel.home_feet_m, seq, step_m, r.beta_deg * kPi / 180.0, ao, popt, threads);
   std::vector<search::PathResult> paths = a.paths;
+  // Feet that lift with the CoM at least 0.5 mm inside their triangle first (the routes' margin;
+  // in crawl6-sim a foot lifting on the edge stays loaded), robust order kept within each part.
+  const auto clear = std::stable_partition(paths.begin(), paths.end(), [&](const search::PathResult& p) {
+    return p.feasible && search::transition_margins(kin, p.initial_feet_m, seq, p.motion).lift_m >= opt.route_edge_margin_m;
+  });
   const auto best = std::find_if(paths.begin(), paths.end(), [](const search::PathResult& p) { return p.feasible; });
   char buf[240];
-  std::snprintf(buf, sizeof buf, "%s: arc, %llu grid layouts with feasible transitions, refined %s; chosen: %s",
+  std::snprintf(buf, sizeof buf,
+                "%s: arc, %llu grid layouts with feasible transitions, refined %s; %zu of %zu candidates lift every foot "
+                ">= %.1f mm inside; ranked first: %s",
                 r.name.c_str(), static_cast<unsigned long long>(a.grid_transition_feasible),
-                a.refined.found ? "feasible" : "none feasible",
+                a.refined.found ? "feasible" : "none feasible", static_cast<size_t>(clear - paths.begin()), paths.size(),
+                opt.route_edge_margin_m * 1e3,
                 best == paths.end() ? "none" : best->initial == search::kNoConfig ? "the refined layout" : "a grid layout");
   note(notes, buf);
   if (best != paths.end() && r.lift_slides) {
@@ -206,22 +214,32 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
         r.arc    ? arc_paths(kin, table, sel, r, seq, popt, k, threads, gopt, notes)
         : r.spin ? spin_paths(kin, sel, r, seq, popt, threads, gopt, notes)
                  : search::evaluate_paths(kin, table, seq, r.step, k, popt, threads);
-    const auto best = std::find_if(paths.begin(), paths.end(), [](const search::PathResult& p) { return p.feasible; });
-    if (best == paths.end()) {
-      note(notes, r.name + ": no feasible path among the " + std::to_string(paths.size()) + " best candidates");
-      continue;
+    // The best feasible candidate with an entry route (a gait the daemon cannot enter is no use);
+    // the next ones are tried only when it has none.
+    constexpr int kRouteTries = 5;
+    int tried = 0;
+    bool chosen = false;
+    for (const search::PathResult& p : paths) {
+      if (!p.feasible) continue;
+      if (tried++ == kRouteTries) break;
+      GaitSpec g = spec_of(r, seq, p, table.id.grid);
+      g.ranking = gopt.ranking;
+      plan_routes(kin, table, sel, p.motion, gopt, &g, notes);
+      if (g.routes[0].empty()) {
+        note(notes, r.name + ": candidate " + std::to_string(tried) + " has no entry route");
+        continue;
+      }
+      std::string why;
+      g.robustness = gait_robustness(kin, g, opt.robustness, &why);
+      if (!g.robustness.evaluated) note(notes, g.name + ": robustness not evaluated: " + why);
+      if (tried > 1) note(notes, r.name + ": took candidate " + std::to_string(tried) + " of the ranking, the first with an entry route");
+      sel.gaits.push_back(g);
+      chosen = true;
+      break;
     }
-    GaitSpec g = spec_of(r, seq, *best, table.id.grid);
-    g.ranking = gopt.ranking;
-    std::string why;
-    g.robustness = gait_robustness(kin, g, opt.robustness, &why);
-    if (!g.robustness.evaluated) note(notes, g.name + ": robustness not evaluated: " + why);
-    plan_routes(kin, table, sel, best->motion, gopt, &g, notes);
-    if (g.routes[0].empty()) {
-      note(notes, r.name + ": left out, it has no entry route");
-      continue;
-    }
-    sel.gaits.push_back(g);
+    if (!chosen)
+      note(notes, r.name + (tried == 0 ? ": no feasible path among the " + std::to_string(paths.size()) + " best candidates"
+                                       : ": left out, none of its " + std::to_string(tried) + " best feasible candidates has an entry route"));
   }
   return sel;
 }

@@ -6,7 +6,9 @@
 #include <cmath>
 
 #include "gait/kinematics.h"
+#include "gait/search/config_eval.h"
 #include "gait/search/path_eval.h"
+#include "gait/search/stance_solver.h"
 #include "gait/statics.h"
 #include "tests/gait/gait_test_support.h"
 
@@ -29,6 +31,31 @@ inline double yaw_rad(const IkResult& r) { return std::atan2(r.base.rotation(1, 
 inline Vec2 turned(const Vec2& p, const Vec2& c, double angle) {
   const double dx = p.x - c.x, dy = p.y - c.y;
   return {c.x + dx * std::cos(angle) - dy * std::sin(angle), c.y + dx * std::sin(angle) + dy * std::cos(angle)};
+}
+
+// The transition criterion of the grid's rotation trials, recomputed from scratch: turning the feet
+// of layout f one by one (sequence seq) about c by angle, each of the three turned transitions is
+// feasible, clear of self-collision, with the CoM in SP of the next foot.
+inline bool turned_transitions_pass(std::array<Vec2, kFeet> f, const GaitSequence& seq, const Vec2& c, double angle) {
+  const RobotDescription& d = kin().description();
+  for (int k = 1; k < 4; ++k) {
+    f[seq[k - 1] - 1] = turned(f[seq[k - 1] - 1], c, angle);
+    const IkResult s = stance(f);
+    if (!(s.feasible() && self_clearance(d, s.legs).ok && stability(d, s).sp[seq[k] - 1].contains_com)) return false;
+  }
+  return true;
+}
+
+// A complete n^6 configuration table of the reference robot (n = 3: 729 IK solves).
+inline ConfigTable small_real_table(int n) {
+  GridParams p;
+  p.n = n;
+  const GridDefinition g = make_grid(kin().description(), p);
+  ConfigTable t = make_table(TableIdentity{kin().description().content_hash, g});
+  EvalOptions eo;
+  eo.threads = 1;
+  evaluate_configs(&t, stance_solver_factory(kin()), eo);
+  return t;
 }
 
 }  // namespace crawl6::gait::search::testing

@@ -118,20 +118,11 @@ void the_four_transition_points_are_related_by_one_rigid_motion(void**) {
 // turned transitions feasible with the CoM in SP of the next foot.
 uint64_t brute_force_passes(const ConfigTable& t, const GaitSequence& seq, double step, double turn) {
   const GridDefinition& g = t.id.grid;
-  const auto& d = kin().description();
   uint64_t n = 0;
   for (uint32_t I = 0; I < t.records.size(); ++I) {
     if (!t.records[I].has(kFeasible) || !t.records[I].in_support(1)) continue;
-    std::array<Vec2, kFeet> f = g.feet_xy_m(grid_coords(I, g.n));
-    const Vec2 c = body_point(stance(f), arc_centre_offset_m(step, turn));
-    bool ok = true;
-    for (int k = 1; k < 4 && ok; ++k) {
-      f[seq[k - 1] - 1] = turned(f[seq[k - 1] - 1], c, turn);
-      const IkResult s = stance(f);
-      ok = s.feasible() && crawl6::gait::self_clearance(d, s.legs).ok &&
-           crawl6::gait::stability(d, s).sp[seq[k] - 1].contains_com;
-    }
-    n += ok;
+    const std::array<Vec2, kFeet> f = g.feet_xy_m(grid_coords(I, g.n));
+    n += turned_transitions_pass(f, seq, body_point(stance(f), arc_centre_offset_m(step, turn)), turn);
   }
   return n;
 }
@@ -140,13 +131,8 @@ uint64_t brute_force_passes(const ConfigTable& t, const GaitSequence& seq, doubl
 // candidates carry a centre at the arc's offset from their own TP0 base, the refined one (off the
 // grid, kNoConfig) too, and the list is ranked.
 void arc_search_centres_every_candidate_on_its_body_and_ranks_them(void**) {
-  GridParams p;
-  p.n = 3;
-  const GridDefinition g = make_grid(kin().description(), p);
-  ConfigTable t = make_table(TableIdentity{kin().description().content_hash, g});
-  EvalOptions eo;
-  eo.threads = 1;
-  evaluate_configs(&t, stance_solver_factory(kin()), eo);
+  const ConfigTable t = small_real_table(3);
+  const GridDefinition& g = t.id.grid;
   ArcOptions ao;
   ao.grid_k = 6;
   ao.refine.starts = 2;  // short under ASan and qemu

@@ -131,14 +131,8 @@ void time_reversed_clockwise_spin_is_the_same_motion_anticlockwise(void**) {
 // search_spin's transition criterion, recomputed from scratch on a small real table: the same
 // number of trials pass, and each simulated candidate's margin is the brute-force one.
 void spin_search_transition_criterion_matches_brute_force(void**) {
-  GridParams p;
-  p.n = 3;
-  const GridDefinition g = make_grid(kin().description(), p);
-  ConfigTable t = make_table(TableIdentity{kin().description().content_hash, g});
-  EvalOptions eo;
-  eo.threads = 1;
-  evaluate_configs(&t, stance_solver_factory(kin()), eo);
-  const auto& d = kin().description();
+  const ConfigTable t = small_real_table(3);
+  const GridDefinition& g = t.id.grid;
   for (const char* name : {"1432", "1234"}) {
     const GaitSequence seq = parse_gait(name);
     const double sign = seq[1] == 2 ? 1.0 : -1.0;
@@ -148,19 +142,12 @@ void spin_search_transition_criterion_matches_brute_force(void**) {
     for (double beta : betas)
       for (const Vec2& c : centres)
         for (uint32_t I = 0; I < t.records.size(); ++I) {
-          std::array<Vec2, kFeet> f = g.feet_xy_m(grid_coords(I, g.n));
+          const std::array<Vec2, kFeet> f = g.feet_xy_m(grid_coords(I, g.n));
           // The initial layout as the search defines it: feasible on the table with the CoM in SP_1
           // (symmetric layouts put the CoM on a diagonal, margin +-1e-17: the record decides).
           if (!t.records[I].has(kFeasible) || !t.records[I].in_support(1)) continue;
           ++trials;
-          bool ok = true;
-          for (int k = 1; k < 4 && ok; ++k) {
-            f[seq[k - 1] - 1] = turned(f[seq[k - 1] - 1], c, beta);
-            const IkResult s = stance(f);
-            ok = s.feasible() && crawl6::gait::self_clearance(d, s.legs).ok &&
-                 crawl6::gait::stability(d, s).sp[seq[k] - 1].contains_com;
-          }
-          expect += ok;
+          expect += turned_transitions_pass(f, seq, c, beta);
         }
     const SpinSearch s = search_spin(kin(), t, seq, betas, centres, 1000, quick(), 1);
     print_message("%s: %llu trials, %llu pass the transition criterion\n", name, static_cast<unsigned long long>(s.trials),
