@@ -11,6 +11,10 @@ endforeach()
 crawl6_add_test(test_controller_builtin SOURCES test_controller_builtin.cpp
                 LIBS crawl6_firmware_core
                      $<IF:$<TARGET_EXISTS:crawl6_tables_builtin>,crawl6_tables_builtin,crawl6d_stand_only_tables>)
+# The drive mapping on the tables crawl6d links.
+crawl6_add_test(test_drive_builtin SOURCES test_drive_builtin.cpp
+                LIBS crawl6_firmware_core
+                     $<IF:$<TARGET_EXISTS:crawl6_tables_builtin>,crawl6_tables_builtin,crawl6d_stand_only_tables>)
 # Calibrations against the tables crawl6d links and a hand-made fixture.
 crawl6_add_test(test_calibration_limits SOURCES test_calibration_limits.cpp
                 LIBS crawl6_firmware_core crawl6_firmware_config

@@ -41,7 +41,7 @@ void write_file(const std::string& path, const std::string& text) {
 
 int main(int argc, char** argv) {
   CLI::App app{"crawl6-tablegen: turn gait-search results into the daemon's compiled-in gait tables.\n"
-               "  select:   run the path/spin search for the gaits of a requests file (tables/gaits.json) on a\n"
+               "  select:   run the path/spin/arc search for the gaits of a requests file (tables/gaits.json) on a\n"
                "            configuration table (crawl6-gait configs) and record the chosen gaits in a\n"
                "            selection file (tables/selection.json)\n"
                "  generate: rebuild every trajectory from the selection and the robot description and write\n"

@@ -214,32 +214,44 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
         r.arc    ? arc_paths(kin, table, sel, r, seq, popt, k, threads, gopt, notes)
         : r.spin ? spin_paths(kin, sel, r, seq, popt, threads, gopt, notes)
                  : search::evaluate_paths(kin, table, seq, r.step, k, popt, threads);
-    // The best feasible candidate with an entry route (a gait the daemon cannot enter is no use);
-    // the next ones are tried only when it has none.
+    // The best feasible candidate with routes to all four transition points (a stop then never
+    // walks on), else the best with an entry route (a gait the daemon cannot enter is no use);
+    // later candidates are planned only while the earlier ones lack routes.
     constexpr int kRouteTries = 5;
-    int tried = 0;
-    bool chosen = false;
+    int tried = 0, chosen_rank = 0;
+    std::vector<std::string> route_notes;
+    GaitSpec chosen;
     for (const search::PathResult& p : paths) {
       if (!p.feasible) continue;
       if (tried++ == kRouteTries) break;
       GaitSpec g = spec_of(r, seq, p, table.id.grid);
       g.ranking = gopt.ranking;
-      plan_routes(kin, table, sel, p.motion, gopt, &g, notes);
-      if (g.routes[0].empty()) {
-        note(notes, r.name + ": candidate " + std::to_string(tried) + " has no entry route");
-        continue;
+      std::vector<std::string> why;
+      plan_routes(kin, table, sel, p.motion, gopt, &g, &why);
+      if (g.routes[0].empty()) continue;
+      if (chosen_rank == 0) {
+        chosen = g;
+        chosen_rank = tried;
+        route_notes = why;
       }
-      std::string why;
-      g.robustness = gait_robustness(kin, g, opt.robustness, &why);
-      if (!g.robustness.evaluated) note(notes, g.name + ": robustness not evaluated: " + why);
-      if (tried > 1) note(notes, r.name + ": took candidate " + std::to_string(tried) + " of the ranking, the first with an entry route");
-      sel.gaits.push_back(g);
-      chosen = true;
-      break;
+      if (why.empty()) {  // every transition point has a route
+        chosen = g;
+        chosen_rank = tried;
+        route_notes.clear();
+        break;
+      }
     }
-    if (!chosen)
+    if (chosen_rank == 0) {
       note(notes, r.name + (tried == 0 ? ": no feasible path among the " + std::to_string(paths.size()) + " best candidates"
                                        : ": left out, none of its " + std::to_string(tried) + " best feasible candidates has an entry route"));
+      continue;
+    }
+    for (const std::string& n : route_notes) note(notes, n);
+    if (chosen_rank > 1) note(notes, r.name + ": took candidate " + std::to_string(chosen_rank) + " of the ranking for its routes");
+    std::string why;
+    chosen.robustness = gait_robustness(kin, chosen, opt.robustness, &why);
+    if (!chosen.robustness.evaluated) note(notes, chosen.name + ": robustness not evaluated: " + why);
+    sel.gaits.push_back(chosen);
   }
   return sel;
 }

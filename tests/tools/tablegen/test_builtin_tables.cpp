@@ -1,6 +1,7 @@
 // The compiled-in gait tables pass the daemon's start-up validation and every gait can start from
 // and return to the stand pose. Runs on armhf too, against the tables crawl6d links. (That they
 // belong to the reference description is test_daemon's builtin_tables_are_for_the_reference_robot.)
+#include <cstring>
 #include <string>
 
 #include "tables/builtin_tables.h"
@@ -30,13 +31,24 @@ void every_gait_starts_from_the_stand_pose_and_can_stop(void**) {
   }
 }
 
-// Exit routes were planned to every transition point (on the grid or off it), so a stop never has
-// to walk on to a later one; both spin directions are compiled in.
+// Exit routes were planned to every transition point (on the grid or off it) of the straight
+// gaits and the spins, so a stop there never walks on to a later one; an arc may lack some (its
+// best layouts are partly out of the routes' reach) at most two, never transition point 0, so a
+// stop walks on by at most two steps; both spin directions are compiled in.
 void every_gait_has_an_exit_at_every_transition_point_and_both_spins_exist(void**) {
   const crawl6::tables::TableSet& set = crawl6::tables::builtin_table_set();
-  for (std::size_t g = 0; g < set.gait_count; ++g)
-    for (int k = 0; k < 4; ++k)
-      if (set.gaits[g]->exit[k] == nullptr) fail_msg("%s: no exit from transition point %d", set.gaits[g]->name, k);
+  for (std::size_t g = 0; g < set.gait_count; ++g) {
+    const crawl6::tables::GaitTable& t = *set.gaits[g];
+    const bool arc = std::strncmp(t.name, "arc_", 4) == 0;
+    int missing = 0;
+    for (int k = 0; k < 4; ++k) {
+      if (t.exit[k] != nullptr) continue;
+      ++missing;
+      print_message("%s: no exit from transition point %d\n", t.name, k);
+      if (!arc || k == 0) fail_msg("%s: no exit from transition point %d", t.name, k);
+    }
+    if (missing > 2) fail_msg("%s: %d transition points without an exit", t.name, missing);
+  }
   const int ccw = crawl6::tables::find_gait(set, "spin_anticlockwise");
   const int cw = crawl6::tables::find_gait(set, "spin_clockwise");
   assert_true(ccw >= 0 && cw >= 0);

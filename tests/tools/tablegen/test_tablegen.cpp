@@ -126,7 +126,9 @@ void an_exit_that_retraces_the_entry_is_stored_once_and_played_reversed(void**) 
     assert_true(t.exit[0]->reversed && t.exit[0]->poses == t.entry->poses);
     for (int k = 1; k < 4; ++k) {
       assert_false(g.exit_reverses_entry[k]);
-      assert_false(t.exit[k]->reversed);
+      // A transition point the selection has no route for has no exit (a stop walks on).
+      assert_true((t.exit[k] == nullptr) == g.spec.routes[k].empty());
+      if (t.exit[k]) assert_false(t.exit[k]->reversed);
     }
   }
   assert_true(src.find("Exit0Poses") == std::string::npos);
@@ -143,7 +145,8 @@ void the_shipped_requests_are_the_selected_gaits(void**) {
   assert_int_equal(r.size(), sel.gaits.size());
   for (std::size_t i = 0; i < r.size(); ++i) {
     assert_true(r[i].name == sel.gaits[i].name);
-    assert_true(r[i].spin == sel.gaits[i].spin);
+    assert_true((r[i].spin || r[i].arc) == sel.gaits[i].spin);  // an arc's swings turn about a centre
+    assert_true(r[i].arc == sel.gaits[i].arc);
     assert_true(r[i].sequence == search::gait_name(sel.gaits[i].sequence));
   }
 }
@@ -167,6 +170,17 @@ void requests_errors_name_the_file_and_field(void**) {
       {"\"lift_slides\": true", "\"lift_slide\": true", "gaits[4].lift_slide: unknown key"},
       {"\"step\": [4, 0]", "\"step\": [4, 0], \"ranking\": \"best\"", "gaits[0].ranking"},
       {"\"lift_slides\": true, \"ranking\": \"nominal\"", "\"lift_slides\": true, \"ranking\": 1", "gaits[4].ranking"},
+      {"\"kind\": \"arc\"", "\"kind\": \"arch\"", "gaits[6].kind: crawl, spin or arc"},
+      {"\"step\": [4, 0], \"turn_deg\": 10.0", "\"step\": [4, 1], \"turn_deg\": 10.0", "gaits[6].step: [mx, 0]"},
+      {"\"step\": [4, 0], \"turn_deg\": 10.0", "\"step\": [0, 0], \"turn_deg\": 10.0", "gaits[6].step: [mx, 0]"},
+      {"\"step\": [4, 0], \"turn_deg\": 10.0", "\"step\": [4.0, 0], \"turn_deg\": 10.0", "gaits[6].step: [mx, 0]"},
+      {"\"step\": [4, 0], \"turn_deg\": 10.0", "\"step\": [4, 0]", "gaits[6].turn_deg: missing"},
+      {"\"step\": [4, 0], \"turn_deg\": 10.0", "\"step\": [4, 0], \"turn_deg\": 0", "gaits[6].turn_deg: turn per cycle"},
+      {"\"step\": [4, 0], \"turn_deg\": -10.0", "\"step\": [4, 0], \"turn_deg\": -50", "gaits[7].turn_deg: turn per cycle"},
+      {"\"step\": [4, 0], \"turn_deg\": 10.0", "\"step\": [4, 0], \"turn_deg\": \"10\"", "gaits[6].turn_deg: missing or not a number"},
+      {"\"step\": [4, 0], \"turn_deg\": 10.0", "\"step\": [4, 0], \"beta_deg\": 10.0", "gaits[6].beta_deg: unknown key"},
+      {"\"step\": [-4, 0], \"turn_deg\": 10.0", "\"step\": [-4, 0], \"turn_deg\": 10.0, \"lift_slides\": 2", "gaits[8].lift_slides: true or false"},
+      {"\"sequence\": \"1342\", \"step\": [4, 0], \"turn_deg\": 10.0", "\"sequence\": \"3421\", \"step\": [4, 0], \"turn_deg\": 10.0", "gaits[6].sequence"},
   }, "gaits.json", tg::requests_from_json);
   try {
     tg::requests_from_json("[1, 2", "x.json");
