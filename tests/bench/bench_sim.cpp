@@ -11,7 +11,8 @@
 // stand pose alone would leave the solver idle and flatter the figure).
 // Wall time on a shared machine includes other processes; the thread CPU time is the one-core figure.
 // Then the walking goals, each from its own run (3 cycles, spins 10): the default crawl at
-// a 20 s and a 10 s cycle (and 20 s at a 2e-4 s time step), and every spin gait at its default cycle.
+// a 20 s and a 10 s cycle (and 20 s at a 2e-4 s time step), every spin gait at its default cycle,
+// and every arc (turning crawl) for the crawl's cycles: progress and turn against its table.
 // --profile: MuJoCo's per-stage timers and the model sizes of both models, then exit.
 // --chain-model: the goal figures on the chains model (the one before the translating rods).
 // --cone pyramidal: all of it on MuJoCo's friction pyramid instead of the ellipse (crawl6-sim --cone).
@@ -308,11 +309,29 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < builtin.gait_count; ++i) {
       const tables::GaitTable& g = *builtin.gaits[i];
       if (g.rotation_rad == 0.0) continue;
+      const double step_m = std::hypot(g.step_m[0], g.step_m[1]);
       host_sim::ScenarioConfig sc;
       sc.gait = g.name;
-      sc.cycles = spin_cycles;
+      const bool arc = step_m > 0.02;  // a turning crawl; a spin turns on the spot
+      sc.cycles = arc ? cycles : spin_cycles;
       const host_sim::Summary s = run(robot, builtin, sc, bare_us, chain, 1e-4, true);
       ok = ok && s.completed;
+      if (arc) {
+        // Achieved over the whole cycles against the table's step and turn per cycle.
+        double along_m = 0.0, turn_rad = 0.0;
+        for (const host_sim::CycleFigures& c : s.cycles) {
+          along_m += (c.dx_m * g.step_m[0] + c.dy_m * g.step_m[1]) / step_m;
+          turn_rad += c.dyaw_rad;
+        }
+        const double n = s.cycles.empty() ? 1.0 : static_cast<double>(s.cycles.size());
+        const double progress = along_m / (n * step_m), turn = turn_rad / (n * g.rotation_rad);
+        const auto within = [](double f) { return f >= 0.8 && f <= 1.2; };
+        std::printf("  goal arc %s (%zu cycles): progress %.0f%% and turn %.0f%% of the table's %.1f mm and %+.1f deg per "
+                    "cycle, each 80-120%% -> %s\n",
+                    g.name, s.cycles.size(), 100 * progress, 100 * turn, 1e3 * step_m,
+                    g.rotation_rad * 180 / 3.14159265358979323846, within(progress) && within(turn) ? "met" : "NOT met");
+        continue;
+      }
       double worst = 1e9, best = -1e9, sum = 0.0;
       std::string each;
       for (const host_sim::CycleFigures& c : s.cycles) {

@@ -102,7 +102,9 @@ void spin_gaits_turn_the_way_their_tables_say(void**) {
   int spins = 0;
   for (std::size_t i = 0; i < set.gait_count; ++i) {
     const tables::GaitTable& g = *set.gaits[i];
-    if (g.rotation_rad == 0.0) continue;
+    // Spins only (turning on the spot): the arcs' turn is a crawl6-sim figure (docs/measurements.md),
+    // four more MuJoCo walks would double this test's time.
+    if (g.rotation_rad == 0.0 || std::hypot(g.step_m[0], g.step_m[1]) > 0.02) continue;
     ++spins;
     // Highest rise of each foot in each step of the walked cycle.
     double rise_m[4][4] = {};
