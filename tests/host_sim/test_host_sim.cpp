@@ -534,8 +534,34 @@ void identical_runs_give_identical_csv_bytes_and_realtime_changes_nothing(void**
 
 }  // namespace
 
+// The summary's "achieved" line: progress along the commanded step and turn against the
+// commanded turn, over all cycles (a turning gait is judged on both); none for a gait that
+// neither moves nor turns.
+void summary_reports_achieved_progress_and_turn_against_the_commanded(void**) {
+  host_sim::Summary s;
+  s.scenario = "synthetic";
+  s.commanded_step_m[0] = 0.06;
+  s.commanded_rotation_rad = 10 * kDeg;
+  host_sim::CycleFigures a, b;
+  a.dx_m = 0.057;
+  a.dy_m = 0.01;  // across the step: not progress
+  a.dyaw_rad = 8 * kDeg;
+  b.dx_m = 0.063;
+  b.dyaw_rad = 9 * kDeg;
+  s.cycles = {a, b};
+  const std::string text = host_sim::format_summary(s, false);
+  std::printf("%s", text.c_str());
+  assert_true(text.find("achieved: over 2 cycle(s), progress 100% of the commanded step, turn 85% of the commanded "
+                        "+10.00 deg per cycle (+8.50 deg per cycle)") != std::string::npos);
+  host_sim::Summary still;
+  still.scenario = "synthetic";
+  still.cycles = {a};
+  assert_true(host_sim::format_summary(still, false).find("achieved:") == std::string::npos);
+}
+
 int main() {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(summary_reports_achieved_progress_and_turn_against_the_commanded),
       cmocka_unit_test(servo_ignores_pulses_within_its_deadband_and_follows_larger_ones),
       cmocka_unit_test(servo_response_approaches_a_new_setpoint_as_a_first_order_lag),
       cmocka_unit_test(servo_side_offset_and_scale_shift_the_setpoint),
