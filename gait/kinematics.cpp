@@ -518,6 +518,7 @@ IkResult Kinematics::solve_stance_from(const std::array<Vector3d, kLegCount>& ta
   while (res >= opt.tolerance_m && out.report.iterations < opt.max_iterations) {
     IkVector dx = newton_step(*j, g);
     double gn = g.norm(), t = 1.0;
+    int halvings = 0;
     for (int h = 0;; ++h, t *= 0.5) {
       // The full step is nearly always taken, so its trial computes the Jacobian it will need
       // next. Halved trials (a diverging solve tries up to twelve per iteration) evaluate the
@@ -532,10 +533,16 @@ IkResult Kinematics::solve_stance_from(const std::array<Vector3d, kLegCount>& ta
         g = g1;
         std::swap(j, j1);
         res = res1;
+        halvings = h;
         break;
       }
     }
     ++out.report.iterations;
+    if (halvings > 0 && opt.stall_after_iterations > 0 && out.report.iterations > opt.stall_after_iterations &&
+        res >= opt.tolerance_m) {
+      out.report.stalled = true;
+      break;
+    }
   }
   out.report.residual_m = res;
   out.report.converged = res < opt.tolerance_m;

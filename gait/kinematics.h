@@ -28,12 +28,18 @@ struct SolveOptions {
   // After a warm start that fails or ends on another assembly mode, solve again from the standing
   // pose (FK per leg, IK as a whole). Off: return the wrong-branch result as it is (flagged).
   bool retry_cold_on_wrong_branch = true;
+  // Whole-robot IK only. > 0: give up (report.stalled) at the first Newton step after this many
+  // whose full step the line search rejects. Far from any solution Newton halves its steps; near
+  // one it takes them whole, so a screening caller (the grid search) can stop a hopeless solve
+  // early. 0 (default): always run to max_iterations.
+  int stall_after_iterations = 0;
 };
 
 struct SolveReport {
   int iterations = 0;           // Newton updates applied (0 = the start already solved it)
   double residual_m = 0.0;      // max over links of | |link vector| - length | at the result
   bool converged = false;
+  bool stalled = false;         // stopped by SolveOptions::stall_after_iterations (not converged)
 };
 
 // Pose of one leg in B: enough to draw every bar and to place every mass.

@@ -36,6 +36,7 @@ EvalStats evaluate_configs(ConfigTable* t, const SolverFactory& make_solver, con
   auto worker = [&] {
     try {
       std::unique_ptr<ConfigSolver> solver = make_solver();
+      solver->set_prefilter(opt.prefilter);
       for (size_t i = next++; i < todo.size(); i = next++) {
         const Chunk& ch = t->chunks[todo[i]];
         bool abandoned = false;
@@ -52,7 +53,6 @@ EvalStats evaluate_configs(ConfigTable* t, const SolverFactory& make_solver, con
             r = solver->solve_cold(feet);
           } else if (opt.prefilter && solver->rejects(feet)) {
             r.flags = kRejected;
-            ++chunk_rejected;
           } else {
             r = solver->solve_warm(feet);
           }
@@ -60,6 +60,7 @@ EvalStats evaluate_configs(ConfigTable* t, const SolverFactory& make_solver, con
           if (r.has(kRejected)) {  // a solver's stray fields must not leak into a rejected record
             r = ConfigRecord{};
             r.flags = kRejected;
+            ++chunk_rejected;
           }
           if (r.has(kIkOk) && r.has(kWithinLimits) && r.has(kClearanceOk)) r.flags |= kFeasible;
           r.flags |= kEvaluated;

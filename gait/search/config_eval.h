@@ -40,14 +40,19 @@ class ConfigSolver {
     (void)feet;
     return false;
   }
+  // Told once, before the first solve, whether EvalOptions::prefilter is on. With it on, a solve
+  // may also give up on a configuration it finds hopeless and return a record flagged kRejected,
+  // under the same contract as `rejects`. The default ignores it.
+  virtual void set_prefilter(bool on) { (void)on; }
 };
 using SolverFactory = std::function<std::unique_ptr<ConfigSolver>()>;
 
 struct EvalOptions {
   int threads = 2;
-  // Ask ConfigSolver::rejects before each warm solve. Same feasibility flags and the same bytes
-  // of every feasible record either way (tested); off solves every configuration, which the
-  // infeasible records' diagnostics (why, by how much) need.
+  // Ask ConfigSolver::rejects before each warm solve, and let solves give up early on hopeless
+  // configurations (ConfigSolver::set_prefilter). Same feasibility flags and the same bytes of
+  // every record not rejected either way (tested); off solves every configuration to the end,
+  // which the infeasible records' diagnostics (why, by how much) need.
   bool prefilter = true;
   // Set (e.g. from a SIGINT handler) to stop: running chunks are abandoned and left undone.
   const std::atomic<bool>* stop = nullptr;
@@ -59,7 +64,7 @@ struct EvalOptions {
 struct EvalStats {
   uint64_t evaluated = 0;  // configurations evaluated by this call
   uint64_t to_do = 0;      // configurations in the chunks that were not done at the start
-  uint64_t rejected = 0;   // of `evaluated`, rejected by the prefilter (kRejected)
+  uint64_t rejected = 0;   // of `evaluated`, rejected by the prefilter or given up (kRejected)
   double wall_s = 0.0;
   bool interrupted = false;
 };

@@ -97,23 +97,35 @@ ConfigRecord StanceSolver::solve(const FeetXY& feet, const IkResult* warm) {
   const std::array<Eigen::Vector3d, kLegCount> target = targets_of(feet, d.rod.foot_radius_m);
   // The warm attempt without solve_stance's own cold retry, which is done here: a cold retry that
   // ends outside the limits would otherwise be solved a second time below, to the same result.
-  SolveOptions warm_only = opt_.ik;
+  SolveOptions ik = opt_.ik;
+  if (prefilter_) ik.stall_after_iterations = opt_.prefilter_stall_after_iterations;
+  SolveOptions warm_only = ik;
   warm_only.retry_cold_on_wrong_branch = false;
-  last_ = kin_.solve_stance(target, warm, warm ? warm_only : opt_.ik);
-  if (warm && opt_.ik.retry_cold_on_wrong_branch && !(last_.report.converged && last_.assembly_ok)) {
+  last_ = kin_.solve_stance(target, warm, warm ? warm_only : ik);
+  bool stalled = last_.report.stalled;
+  if (warm && ik.retry_cold_on_wrong_branch && !(last_.report.converged && last_.assembly_ok)) {
     const int spent = last_.report.iterations;
-    last_ = kin_.solve_stance(target, nullptr, opt_.ik);
+    last_ = kin_.solve_stance(target, nullptr, ik);
     last_.report.iterations += spent;
+    stalled = stalled || last_.report.stalled;
   } else if (warm && last_.report.converged && last_.assembly_ok && !last_.within_limits()) {
     // The loop closures have more than one motor-angle solution per stance (each servo pin
     // circle meets its link sphere twice). A warm start can slide onto an out-of-limit one while
     // the in-limit one exists; the cold start from the standing pose (mid-range) finds the latter.
-    IkResult cold = kin_.solve_stance(target, nullptr, opt_.ik);
+    IkResult cold = kin_.solve_stance(target, nullptr, ik);
+    stalled = stalled || cold.report.stalled;
     if (cold.feasible()) last_ = cold;
   }
   const IkResult& r = last_;
 
   ConfigRecord rec;
+  if (stalled && !(r.report.converged && r.assembly_ok && r.within_limits())) {
+    // Given up without an in-limit solution: what the full solve would have stored is unknown,
+    // so it is a rejection, and like one it leaves no warm start and no prefilter base.
+    prev_ok_ = false;
+    rec.flags = kRejected;
+    return rec;
+  }
   for (int i = 0; i < kLegCount; ++i) {
     if (!r.assembly[i].ok) rec.branch |= static_cast<uint8_t>(1u << i);
   }

@@ -26,6 +26,12 @@ struct StanceSolverOptions {
   double prefilter_max_step_rad = 0.15;
   double prefilter_max_step_m = 0.031;      // base -> configuration, L1 over the foot coordinates
   double prefilter_max_distance_m = 0.061;  // solved base -> configuration through rejected ones
+  // With the prefilter on, an IK attempt whose line search halves a step after this many Newton
+  // steps gives up (SolveOptions::stall_after_iterations), and a configuration left without an
+  // in-limit solution by it is stored kRejected. Measured on the 9^6 grid: no in-limit solution
+  // ever halves a step after the first, while 97 % of the unsolvable stances halve one by the fifth:
+  // see gait/search/README.md. 0: off.
+  int prefilter_stall_after_iterations = 2;
   static SolveOptions default_ik_options() {
     SolveOptions o;
     o.max_iterations = 10;
@@ -40,6 +46,7 @@ class StanceSolver : public ConfigSolver {
   ConfigRecord solve_cold(const FeetXY& feet) override;
   ConfigRecord solve_warm(const FeetXY& feet) override;
   bool rejects(const FeetXY& feet) override;
+  void set_prefilter(bool on) override { prefilter_ = on; }
   // Largest limit excess (rad, < 0 inside) of the prediction `rejects` judges by; NaN when it
   // gives no verdict (no base close enough, a base that cannot lead beyond the margin, a step
   // longer than the cap). For tests and tuning; changes no state that a solve reads.
@@ -52,6 +59,7 @@ class StanceSolver : public ConfigSolver {
 
   const Kinematics& kin_;
   StanceSolverOptions opt_;
+  bool prefilter_ = false;
   IkResult last_;
   IkResult last_good_;
   // Warm starts come only from the previous configuration, and only when it was solved inside

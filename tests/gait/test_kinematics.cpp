@@ -291,6 +291,40 @@ void thesis_stances_are_solved_or_reported(void** /*state*/) {
   assert_false(r.problem().empty());
 }
 
+// SolveOptions::stall_after_iterations: a reachable stance solves to the same bits as without it
+// (its Newton steps are taken whole), an unreachable one gives up early instead of running to
+// max_iterations.
+void stall_option_gives_up_only_on_hopeless_solves(void** /*state*/) {
+  const RobotDescription& d = test::reference();
+  SolveOptions stall;
+  stall.stall_after_iterations = 2;
+  for (int s = 0; s < 2; ++s) {
+    auto feet = feet_on_floor(test::thesis_stance_xy_m(9 + s), d.rod.foot_radius_m);
+    IkResult a = kin().solve_stance(feet);
+    IkResult b = kin().solve_stance(feet, nullptr, stall);
+    assert_true(b.feasible());
+    assert_false(b.report.stalled);
+    assert_int_equal(a.report.iterations, b.report.iterations);
+    for (int j = 0; j < kServoCount; ++j) assert_true(a.q_rad[j] == b.q_rad[j]);
+    assert_true(a.base.position_m == b.base.position_m);
+  }
+  auto far = feet_on_floor({Vector2d(0.25, 0.25), Vector2d(-0.25, 0.25), Vector2d(-0.25, -0.25),
+                            Vector2d(0.25, -0.25)},
+                           d.rod.foot_radius_m);
+  SolveOptions full;
+  full.max_iterations = 10;
+  stall.max_iterations = 10;
+  IkResult a = kin().solve_stance(far, nullptr, full);
+  IkResult b = kin().solve_stance(far, nullptr, stall);
+  std::printf("feet at (+-0.25, +-0.25): %d iterations without the stall test, %d with it\n", a.report.iterations,
+              b.report.iterations);
+  assert_false(a.report.stalled);
+  assert_int_equal(a.report.iterations, 10);
+  assert_true(b.report.stalled);
+  assert_false(b.report.converged);
+  assert_true(b.report.iterations > 2 && b.report.iterations < 10);
+}
+
 void ik_reports_limit_violations_without_clamping(void** /*state*/) {
   const RobotDescription& d = test::reference();
   MotorAngles q = d.standing_pose_rad;
@@ -392,6 +426,7 @@ int main() {
       cmocka_unit_test(ik_inverts_fk_from_home_and_from_a_neighbour),
       cmocka_unit_test(thesis_stances_are_solved_or_reported),
       cmocka_unit_test(ik_reports_limit_violations_without_clamping),
+      cmocka_unit_test(stall_option_gives_up_only_on_hopeless_solves),
       cmocka_unit_test(step_keeps_stance_feet_and_moves_swing_foot),
       cmocka_unit_test(solves_a_description_that_is_not_an_exact_parallelogram),
       cmocka_unit_test(ik_of_half_turned_stance_maps_servos),

@@ -242,8 +242,9 @@ int main(int argc, char** argv) {
   configs->add_flag("--resume", cfa.resume, "finish a partial table left by Ctrl-C");
   configs->add_flag("--quiet", cfa.quiet, "no progress line");
   configs->add_flag("--no-prefilter", cfa.no_prefilter,
-                    "solve every configuration: without it, ones a Newton-step prediction puts far beyond a "
-                    "servo limit are stored as rejected (same feasible records; IK outcome and CoM unknown)");
+                    "solve every configuration to the end: without it, ones a Newton-step prediction puts far "
+                    "beyond a servo limit, and ones whose IK stalls (halves a step after the second), are "
+                    "stored as rejected (same feasible records; IK outcome and CoM unknown)");
 
   SamplesArgs sa;
   CLI::App* samples = app.add_subcommand("samples", "sample evaluation (3.3.2): counts per gait and step vector");

@@ -1,7 +1,8 @@
 // Tests of gait/search/config_eval with a synthetic solver: every configuration is evaluated once,
 // warm starts come from a one-step neighbour, a stop
 // leaves only whole chunks, resuming reproduces the uninterrupted result, and prefilter
-// rejections are stored as kRejected records with nothing else in them.
+// rejections (before a solve or from a solve that gives up) are stored as kRejected records with
+// nothing else in them.
 #include <atomic>
 #include <cstring>
 #include <stdexcept>
@@ -153,6 +154,54 @@ void prefilter_rejections_are_stored_as_rejected_records(void**) {
   assert_int_equal(st.evaluated, t.records.size());
 }
 
+// A solver may give up inside a solve (ConfigSolver::set_prefilter): told whether the prefilter is
+// on, it returns kRejected with stray fields for foot 4 at x >= 0.15 m; the driver stores
+// flags only and counts it.
+class GivingUpSolver : public SyntheticSolver {
+ public:
+  using SyntheticSolver::SyntheticSolver;
+  void set_prefilter(bool on) override { on_ = on; }
+  ConfigRecord solve_warm(const FeetXY& f) override {
+    ConfigRecord r = SyntheticSolver::solve_warm(f);
+    if (on_ && f[3].x >= 0.15) r.flags |= kRejected;  // motor_rad etc. left filled in
+    return r;
+  }
+
+ private:
+  bool on_ = false;
+};
+
+void solves_that_give_up_are_stored_as_rejected_records(void**) {
+  const int n = 4;
+  ConfigTable t = make_table(TableIdentity{"00000000000000aa", small_grid(n)});
+  const double spacing = t.id.grid.spacing_m;
+  auto factory = [spacing] { return std::make_unique<GivingUpSolver>(spacing); };
+  EvalOptions opt;
+  opt.threads = 2;
+  opt.prefilter = false;
+  ConfigTable off = t;
+  assert_int_equal(evaluate_configs(&off, factory, opt).rejected, 0);
+  opt.prefilter = true;
+  const EvalStats st = evaluate_configs(&t, factory, opt);
+  uint64_t rejected = 0;
+  for (size_t I = 0; I < t.records.size(); ++I) {
+    const ConfigRecord& r = t.records[I];
+    assert_false(off.records[I].has(kRejected));
+    const bool outside = t.id.grid.feet_xy_m(grid_coords(static_cast<uint32_t>(I), n))[3].x >= 0.15;
+    if (!r.has(kRejected)) {
+      assert_memory_equal(&r, &off.records[I], sizeof r);
+      continue;
+    }
+    assert_true(outside);
+    ++rejected;
+    ConfigRecord expect;
+    expect.flags = kEvaluated | kRejected;
+    assert_memory_equal(&r, &expect, sizeof r);
+  }
+  assert_true(rejected > 0);
+  assert_int_equal(st.rejected, rejected);
+}
+
 void solver_errors_reach_the_caller(void**) {
   class Throwing : public SyntheticSolver {
    public:
@@ -179,6 +228,7 @@ int main() {
       cmocka_unit_test(every_configuration_evaluated_from_a_neighbour),
       cmocka_unit_test(stop_leaves_whole_chunks_and_resume_matches),
       cmocka_unit_test(prefilter_rejections_are_stored_as_rejected_records),
+      cmocka_unit_test(solves_that_give_up_are_stored_as_rejected_records),
       cmocka_unit_test(solver_errors_reach_the_caller),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
