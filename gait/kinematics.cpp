@@ -538,10 +538,17 @@ IkResult Kinematics::solve_stance_from(const std::array<Vector3d, kLegCount>& ta
       }
     }
     ++out.report.iterations;
-    if (halvings > 0 && opt.stall_after_iterations > 0 && out.report.iterations > opt.stall_after_iterations &&
-        res >= opt.tolerance_m) {
+    if (res < opt.tolerance_m) break;
+    if (halvings > 0 && opt.stall_after_iterations > 0 && out.report.iterations > opt.stall_after_iterations) {
       out.report.stalled = true;
       break;
+    }
+    if (opt.stall_beyond_limits_rad > 0 && res < opt.stall_residual_m) {
+      for (int i = 0; i < kServoCount && !out.report.stalled; ++i) {
+        const ServoDescription& s = d_.servos[i];
+        out.report.stalled = std::max(s.min_angle_rad - x.q[i], x.q[i] - s.max_angle_rad) > opt.stall_beyond_limits_rad;
+      }
+      if (out.report.stalled) break;
     }
   }
   out.report.residual_m = res;
@@ -549,11 +556,12 @@ IkResult Kinematics::solve_stance_from(const std::array<Vector3d, kLegCount>& ta
   out.q_rad = x.q;
   out.base.position_m = x.p;
   out.base.rotation = x.r;
-  out.assembly_ok = true;
+  out.assembly_ok = !out.report.stalled;  // a given-up solve is not worth the assembly check
   double c[kServoCount], sn[kServoCount];
   trig(x.q, c, sn);
   for (int leg = 0; leg < kLegCount; ++leg) {
     fill_leg_pose(leg, c, sn, x.r.transpose() * (target[leg] - x.p), x.u[leg], &out.legs[leg]);
+    if (out.report.stalled) continue;
     out.assembly[leg] = check_assembly(leg, out.legs[leg]);
     out.assembly_ok = out.assembly_ok && out.assembly[leg].ok;
   }

@@ -33,13 +33,20 @@ struct SolveOptions {
   // one it takes them whole, so a screening caller (the grid search) can stop a hopeless solve
   // early. 0 (default): always run to max_iterations.
   int stall_after_iterations = 0;
+  // Whole-robot IK only. > 0: also give up once every link is within stall_residual_m of its
+  // length while a motor angle lies beyond its limit by more than this: so close to a solution
+  // Newton moves the angles far less than that, so the solution is beyond the limits too.
+  double stall_beyond_limits_rad = 0.0;
+  double stall_residual_m = 1e-3;
 };
 
 struct SolveReport {
   int iterations = 0;           // Newton updates applied (0 = the start already solved it)
   double residual_m = 0.0;      // max over links of | |link vector| - length | at the result
   bool converged = false;
-  bool stalled = false;         // stopped by SolveOptions::stall_after_iterations (not converged)
+  // Stopped by SolveOptions::stall_after_iterations or stall_beyond_limits_rad: not converged,
+  // and the assembly is not checked (assembly_ok false).
+  bool stalled = false;
 };
 
 // Pose of one leg in B: enough to draw every bar and to place every mass.

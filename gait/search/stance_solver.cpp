@@ -98,7 +98,11 @@ ConfigRecord StanceSolver::solve(const FeetXY& feet, const IkResult* warm) {
   // The warm attempt without solve_stance's own cold retry, which is done here: a cold retry that
   // ends outside the limits would otherwise be solved a second time below, to the same result.
   SolveOptions ik = opt_.ik;
-  if (prefilter_) ik.stall_after_iterations = opt_.prefilter_stall_after_iterations;
+  if (prefilter_) {
+    ik.stall_after_iterations = opt_.prefilter_stall_after_iterations;
+    ik.stall_beyond_limits_rad = opt_.prefilter_stall_beyond_limits_rad;
+    ik.stall_residual_m = opt_.prefilter_stall_residual_m;
+  }
   SolveOptions warm_only = ik;
   warm_only.retry_cold_on_wrong_branch = false;
   last_ = kin_.solve_stance(target, warm, warm ? warm_only : ik);

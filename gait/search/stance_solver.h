@@ -32,6 +32,13 @@ struct StanceSolverOptions {
   // ever halves a step after the first, while 97 % of the unsolvable stances halve one by the fifth:
   // see gait/search/README.md. 0: off.
   int prefilter_stall_after_iterations = 2;
+  // With the prefilter on, an IK attempt also gives up once its link residual is below
+  // prefilter_stall_residual_m with a motor angle beyond a limit by more than
+  // prefilter_stall_beyond_limits_rad (SolveOptions::stall_beyond_limits_rad). Measured on the 9^6
+  // grid: an attempt that ends inside the limits is never more than 0.013 rad beyond one once its
+  // residual is below 1 mm. 0: off.
+  double prefilter_stall_beyond_limits_rad = 0.1;
+  double prefilter_stall_residual_m = 1e-3;
   static SolveOptions default_ik_options() {
     SolveOptions o;
     o.max_iterations = 10;
