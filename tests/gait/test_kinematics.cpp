@@ -323,6 +323,32 @@ void stall_option_gives_up_only_on_hopeless_solves(void** /*state*/) {
   assert_true(b.report.stalled);
   assert_false(b.report.converged);
   assert_true(b.report.iterations > 2 && b.report.iterations < 10);
+
+  // Beyond the limits: servo 1 0.076 rad above its limit, servo 5 0.065 rad below. Given up once
+  // within stall_residual_m of closing when the threshold is below the excess; solved to the same
+  // bits when it is above it.
+  MotorAngles q = d.standing_pose_rad;
+  q[0] = 0.60;
+  q[4] = -0.85;
+  FkResult fk = kin().forward(q);
+  std::array<Vector3d, kLegCount> beyond;
+  for (int i = 0; i < kLegCount; ++i) beyond[i] = fk.legs[i].foot_centre_m + Vector3d(0, 0, 0.14);
+  const IkResult plain = kin().solve_stance(beyond);
+  SolveOptions limits;
+  limits.stall_beyond_limits_rad = 0.2;
+  const IkResult kept = kin().solve_stance(beyond, nullptr, limits);
+  assert_true(plain.report.converged && kept.report.converged);
+  assert_false(kept.report.stalled);
+  for (int j = 0; j < kServoCount; ++j) assert_true(plain.q_rad[j] == kept.q_rad[j]);
+  limits.stall_beyond_limits_rad = 0.05;
+  const IkResult given_up = kin().solve_stance(beyond, nullptr, limits);
+  std::printf("servos 1 and 5 beyond their limits: %d iterations to converge, given up after %d\n",
+              plain.report.iterations, given_up.report.iterations);
+  assert_true(given_up.report.stalled);
+  assert_false(given_up.report.converged);
+  assert_false(given_up.assembly_ok);
+  assert_true(given_up.report.residual_m < limits.stall_residual_m);
+  assert_true(given_up.report.iterations < plain.report.iterations);
 }
 
 void ik_reports_limit_violations_without_clamping(void** /*state*/) {
