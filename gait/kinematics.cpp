@@ -518,6 +518,7 @@ IkResult Kinematics::solve_stance_from(const std::array<Vector3d, kLegCount>& ta
   while (res >= opt.tolerance_m && out.report.iterations < opt.max_iterations) {
     IkVector dx = newton_step(*j, g);
     double gn = g.norm(), t = 1.0;
+    int halvings = 0;
     for (int h = 0;; ++h, t *= 0.5) {
       // The full step is nearly always taken, so its trial computes the Jacobian it will need
       // next. Halved trials (a diverging solve tries up to twelve per iteration) evaluate the
@@ -532,21 +533,35 @@ IkResult Kinematics::solve_stance_from(const std::array<Vector3d, kLegCount>& ta
         g = g1;
         std::swap(j, j1);
         res = res1;
+        halvings = h;
         break;
       }
     }
     ++out.report.iterations;
+    if (res < opt.tolerance_m) break;
+    if (halvings > 0 && opt.stall_after_iterations > 0 && out.report.iterations > opt.stall_after_iterations) {
+      out.report.stalled = true;
+      break;
+    }
+    if (opt.stall_beyond_limits_rad > 0 && res < opt.stall_residual_m) {
+      for (int i = 0; i < kServoCount && !out.report.stalled; ++i) {
+        const ServoDescription& s = d_.servos[i];
+        out.report.stalled = std::max(s.min_angle_rad - x.q[i], x.q[i] - s.max_angle_rad) > opt.stall_beyond_limits_rad;
+      }
+      if (out.report.stalled) break;
+    }
   }
   out.report.residual_m = res;
   out.report.converged = res < opt.tolerance_m;
   out.q_rad = x.q;
   out.base.position_m = x.p;
   out.base.rotation = x.r;
-  out.assembly_ok = true;
+  out.assembly_ok = !out.report.stalled;  // a given-up solve is not worth the assembly check
   double c[kServoCount], sn[kServoCount];
   trig(x.q, c, sn);
   for (int leg = 0; leg < kLegCount; ++leg) {
     fill_leg_pose(leg, c, sn, x.r.transpose() * (target[leg] - x.p), x.u[leg], &out.legs[leg]);
+    if (out.report.stalled) continue;
     out.assembly[leg] = check_assembly(leg, out.legs[leg]);
     out.assembly_ok = out.assembly_ok && out.assembly[leg].ok;
   }

@@ -291,6 +291,66 @@ void thesis_stances_are_solved_or_reported(void** /*state*/) {
   assert_false(r.problem().empty());
 }
 
+// SolveOptions::stall_after_iterations: a reachable stance solves to the same bits as without it
+// (its Newton steps are taken whole), an unreachable one gives up early instead of running to
+// max_iterations.
+void stall_option_gives_up_only_on_hopeless_solves(void** /*state*/) {
+  const RobotDescription& d = test::reference();
+  SolveOptions stall;
+  stall.stall_after_iterations = 2;
+  for (int s = 0; s < 2; ++s) {
+    auto feet = feet_on_floor(test::thesis_stance_xy_m(9 + s), d.rod.foot_radius_m);
+    IkResult a = kin().solve_stance(feet);
+    IkResult b = kin().solve_stance(feet, nullptr, stall);
+    assert_true(b.feasible());
+    assert_false(b.report.stalled);
+    assert_int_equal(a.report.iterations, b.report.iterations);
+    for (int j = 0; j < kServoCount; ++j) assert_true(a.q_rad[j] == b.q_rad[j]);
+    assert_true(a.base.position_m == b.base.position_m);
+  }
+  auto far = feet_on_floor({Vector2d(0.25, 0.25), Vector2d(-0.25, 0.25), Vector2d(-0.25, -0.25),
+                            Vector2d(0.25, -0.25)},
+                           d.rod.foot_radius_m);
+  SolveOptions full;
+  full.max_iterations = 10;
+  stall.max_iterations = 10;
+  IkResult a = kin().solve_stance(far, nullptr, full);
+  IkResult b = kin().solve_stance(far, nullptr, stall);
+  std::printf("feet at (+-0.25, +-0.25): %d iterations without the stall test, %d with it\n", a.report.iterations,
+              b.report.iterations);
+  assert_false(a.report.stalled);
+  assert_int_equal(a.report.iterations, 10);
+  assert_true(b.report.stalled);
+  assert_false(b.report.converged);
+  assert_true(b.report.iterations > 2 && b.report.iterations < 10);
+
+  // Beyond the limits: servo 1 0.076 rad above its limit, servo 5 0.065 rad below. Given up once
+  // within stall_residual_m of closing when the threshold is below the excess; solved to the same
+  // bits when it is above it.
+  MotorAngles q = d.standing_pose_rad;
+  q[0] = 0.60;
+  q[4] = -0.85;
+  FkResult fk = kin().forward(q);
+  std::array<Vector3d, kLegCount> beyond;
+  for (int i = 0; i < kLegCount; ++i) beyond[i] = fk.legs[i].foot_centre_m + Vector3d(0, 0, 0.14);
+  const IkResult plain = kin().solve_stance(beyond);
+  SolveOptions limits;
+  limits.stall_beyond_limits_rad = 0.2;
+  const IkResult kept = kin().solve_stance(beyond, nullptr, limits);
+  assert_true(plain.report.converged && kept.report.converged);
+  assert_false(kept.report.stalled);
+  for (int j = 0; j < kServoCount; ++j) assert_true(plain.q_rad[j] == kept.q_rad[j]);
+  limits.stall_beyond_limits_rad = 0.05;
+  const IkResult given_up = kin().solve_stance(beyond, nullptr, limits);
+  std::printf("servos 1 and 5 beyond their limits: %d iterations to converge, given up after %d\n",
+              plain.report.iterations, given_up.report.iterations);
+  assert_true(given_up.report.stalled);
+  assert_false(given_up.report.converged);
+  assert_false(given_up.assembly_ok);
+  assert_true(given_up.report.residual_m < limits.stall_residual_m);
+  assert_true(given_up.report.iterations < plain.report.iterations);
+}
+
 void ik_reports_limit_violations_without_clamping(void** /*state*/) {
   const RobotDescription& d = test::reference();
   MotorAngles q = d.standing_pose_rad;
@@ -392,6 +452,7 @@ int main() {
       cmocka_unit_test(ik_inverts_fk_from_home_and_from_a_neighbour),
       cmocka_unit_test(thesis_stances_are_solved_or_reported),
       cmocka_unit_test(ik_reports_limit_violations_without_clamping),
+      cmocka_unit_test(stall_option_gives_up_only_on_hopeless_solves),
       cmocka_unit_test(step_keeps_stance_feet_and_moves_swing_foot),
       cmocka_unit_test(solves_a_description_that_is_not_an_exact_parallelogram),
       cmocka_unit_test(ik_of_half_turned_stance_maps_servos),
