@@ -74,6 +74,7 @@ const char* to_string(Stage s) {
     case Stage::cycle: return "cycle";
     case Stage::exit: return "exit";
     case Stage::hold: return "hold";
+    case Stage::transfer: return "switch";
   }
   return "?";
 }
@@ -160,10 +161,20 @@ Controller::Controller(const tables::TableSet& tables, const ControllerConfig& c
       gait_rate_at_keyframe(gt, gt.transition_keyframe[k], jr.rate_rad_s);
       join_rate_.push_back(jr);
     }
-    const double* at0 = join_rate(static_cast<int>(i), 0);
-    double seq = max_rate_of_sequence(gt.entry, nullptr, at0);
+  }
+  for (std::size_t i = 0; i < tables.gait_count; ++i) {  // a switch joins two gaits' rates
+    const tables::GaitTable& gt = *tables.gaits[i];
+    const double* at_entry = join_rate(static_cast<int>(i), gt.entry_transition);
+    double seq = max_rate_of_sequence(gt.entry, nullptr, at_entry);
     for (std::size_t k = 0; k < kTransitionPoints; ++k) {
       if (gt.exit[k]) seq = std::max(seq, max_rate_of_sequence(gt.exit[k], join_rate(static_cast<int>(i), k), nullptr));
+    }
+    for (std::size_t s = 0; s < tables.switch_count; ++s) {
+      const tables::GaitSwitch& sw = tables.switches[s];
+      if (sw.from_gait == i && sw.sequence) {
+        seq = std::max(seq, max_rate_of_sequence(sw.sequence, join_rate(static_cast<int>(i), sw.from_tp),
+                                                 join_rate(static_cast<int>(sw.to_gait), sw.to_tp)));
+      }
     }
     max_rate_seq_.push_back(seq);
   }
@@ -239,7 +250,7 @@ bool Controller::check_gait(const char* what, const char* gait, double period_s,
 
 double Controller::slew_needed_rad_per_s(int gait, double period_s) const {
   const tables::GaitTable& gt = *tables_.gaits[gait];
-  return std::max(max_rate_cycle_[gait] / period_s, max_rate_seq_[gait] * gt.default_period_s / period_s);
+  return std::max(max_rate_cycle_[gait] / period_s, max_rate_seq_[gait] / seq_scale_at(gt, period_s));
 }
 
 bool Controller::resolve_jog(const CoreCommand& c, double* angle_rad, char* err, std::size_t n) const {
@@ -297,6 +308,7 @@ bool Controller::apply_off(const CoreCommand& c, char* err, std::size_t n) {
   stage_ = Stage::none;
   gait_ = -1;
   pending_.valid = false;
+  switch_.valid = false;
   clear_relaxed();
   parked_ = parking_;
   return true;
@@ -319,6 +331,11 @@ bool Controller::apply_walk(const CoreCommand& c, char* err, std::size_t n) {
   }
   if (state_ == State::walking || state_ == State::stopping) {
     if (parking_) return reject(err, n, "walk: not allowed while shutting down");
+    if (gi == gait_ && state_ == State::walking && switch_.valid) {  // walk on instead of the switch
+      switch_.valid = false;
+      stop_progress_ = -1.0;
+      return true;
+    }
     if (gi == gait_ && state_ == State::walking) {
       return reject(err, n, "walk: already walking %s (use period S to change its period)", c.gait);
     }
@@ -329,18 +346,112 @@ bool Controller::apply_walk(const CoreCommand& c, char* err, std::size_t n) {
   return reject(err, n, "walk: not allowed in state %s (send stand first)", to_string(state_));
 }
 
+double Controller::switch_cost_s(double p, std::size_t k, const tables::GaitSwitch* sw, int gait,
+                                 double period_s) const {
+  const tables::GaitTable& to = *tables_.gaits[gait];
+  double s = (p - progress_) * period_s_;
+  if (sw != nullptr) {
+    if (sw->sequence) s += sequence_duration_s(*sw->sequence) * seq_scale();
+    return s;
+  }
+  return s + sequence_duration_s(*gait_table().exit[k]) * seq_scale() +
+         sequence_duration_s(*to.entry) * seq_scale_at(to, period_s);
+}
+
 void Controller::switch_gait(int gait, double period_s, std::int64_t cycles) {
-  // Through the stand pose: stop at the next transition point with an exit, exit to
-  // standing, then enter the new gait (step() starts it once standing still).
+  if (stage_ == Stage::transfer) {  // finish this switch, stop the gait it reaches, then enter
+    state_ = State::stopping;
+    stop_after_entry_ = true;
+    pending_ = {true, gait, period_s, cycles};
+    return;
+  }
+  switch_.valid = false;
+  pending_.valid = false;
+  if (stage_ == Stage::cycle && !parking_) {
+    // Of the next four transition points and both ways from each, the soonest first step.
+    double best_s = 1e300, best_p = -1.0;
+    std::size_t best_k = 0;
+    const tables::GaitSwitch* best_sw = nullptr;
+    double ps[kTransitionPoints];
+    std::size_t ks[kTransitionPoints];
+    next_transition_points(ps, ks);
+    for (std::size_t n = 0; n < kTransitionPoints; ++n) {
+      {
+        const double p = ps[n];
+        const std::size_t k = ks[n];
+        const tables::GaitSwitch* sw = tables::find_switch(tables_, static_cast<std::size_t>(gait_), k,
+                                                           static_cast<std::size_t>(gait));
+        const double direct = sw ? switch_cost_s(p, k, sw, gait, period_s) : 1e300;
+        const double stand = gait_table().exit[k] ? switch_cost_s(p, k, nullptr, gait, period_s) : 1e300;
+        const double cost = std::min(direct, stand);
+        if (cost < best_s - 1e-9) {
+          best_s = cost;
+          best_p = p;
+          best_k = k;
+          best_sw = direct <= stand ? sw : nullptr;
+        }
+      }
+    }
+    if (best_sw != nullptr) {
+      state_ = State::walking;
+      stop_progress_ = best_p;
+      stop_transition_ = best_k;
+      switch_ = {true, best_sw, gait, period_s, cycles};
+      return;
+    }
+    if (best_p >= 0) {
+      // Through the stand pose from the point found (step() enters the new gait once standing).
+      state_ = State::stopping;
+      stop_progress_ = best_p;
+      stop_transition_ = best_k;
+      pending_ = {true, gait, period_s, cycles};
+      return;
+    }
+  }
+  // Ramp, entry, exit or transfer under way: through the stand pose (stop, exit, enter).
   if (state_ == State::walking) begin_stop();
   pending_ = {true, gait, period_s, cycles};
+}
+
+void Controller::start_transfer(double over_s) {
+  if (switch_.sw->sequence == nullptr) {  // the stances coincide: the new gait walks on at once
+    finish_transfer(over_s);
+    return;
+  }
+  stage_ = Stage::transfer;
+  seq_ = switch_.sw->sequence;
+  seq_t_s_ = over_s / seq_scale();
+  sample_seq_target();
+}
+
+void Controller::finish_transfer(double over_s) {
+  const DirectSwitch s = switch_;
+  switch_.valid = false;
+  gait_ = s.gait;
+  start_tp_ = s.sw->to_tp;
+  period_s_ = s.period_s;
+  period_target_s_ = s.period_s;
+  cycles_ = s.cycles;
+  progress_ = 0.0;
+  stop_progress_ = -1.0;
+  seq_ = nullptr;
+  stage_ = Stage::cycle;
+  if (state_ == State::stopping || stop_after_entry_) {  // a stop came during the transfer
+    stop_after_entry_ = false;
+    state_ = State::stopping;
+    stop_progress_ = next_stop_progress(&stop_transition_);
+    if (stop_progress_ <= kProgressEps) {
+      arrive_at_stop(over_s);
+      return;
+    }
+  }
+  advance_cycle(over_s);
 }
 
 bool Controller::apply_drive(const CoreCommand& c, char* err, std::size_t n) {
   if (c.gait[0] == '\0') {  // drive 0 0: a stop that is never refused
     drive_.active = false;
-    pending_.valid = false;
-    if (state_ == State::walking) begin_stop();
+    apply_stop(nullptr, 0);  // refused only where nothing walks: nothing to stop then
     return true;
   }
   if (parking_) return reject(err, n, "drive: not allowed while shutting down");
@@ -352,13 +463,19 @@ bool Controller::apply_drive(const CoreCommand& c, char* err, std::size_t n) {
   if (state_ == State::standing) {
     pending_.valid = false;
     start_walk(gi, period, 0);
-  } else if (state_ == State::walking && gi == gait_) {
+  } else if (state_ == State::walking && gi == gait_ && stage_ != Stage::transfer) {
     pending_.valid = false;
+    if (switch_.valid) {  // a switch was planned away from this gait: walk on
+      switch_.valid = false;
+      stop_progress_ = -1.0;
+    }
     if (period != period_target_s_) {
       CoreCommand p = CoreCommand::set_period(period);
       if (!apply_set_period(p, err, n)) return false;
     }
-  } else if (!(pending_.valid && pending_.gait == gi && pending_.period_s == period)) {
+  } else if (!(pending_.valid && pending_.gait == gi && pending_.period_s == period) &&
+             !(switch_.valid && switch_.gait == gi && switch_.period_s == period) &&
+             !(stage_ == Stage::transfer && gi == gait_)) {
     switch_gait(gi, period, 0);
   }
   drive_.active = true;
@@ -371,6 +488,15 @@ bool Controller::apply_drive(const CoreCommand& c, char* err, std::size_t n) {
 
 bool Controller::apply_stop(char* err, std::size_t n) {
   pending_.valid = false;
+  if (stage_ == Stage::transfer) {  // finish the switch, then stop the new gait
+    state_ = State::stopping;
+    stop_after_entry_ = true;
+    return true;
+  }
+  if (switch_.valid) {
+    switch_.valid = false;
+    stop_progress_ = -1.0;
+  }
   if (state_ == State::walking) {
     begin_stop();
     return true;
@@ -438,6 +564,7 @@ bool Controller::apply_set_period(const CoreCommand& c, char* err, std::size_t n
 
 void Controller::start_walk(int gait, double period_s, std::int64_t cycles) {
   gait_ = gait;
+  start_tp_ = tables_.gaits[gait]->entry_transition;
   period_s_ = period_s;
   period_target_s_ = period_s;
   cycles_ = cycles;
@@ -453,7 +580,7 @@ void Controller::start_walk(int gait, double period_s, std::int64_t cycles) {
 void Controller::begin_stop() {
   if (stage_ == Stage::ramp) {
     go_standing_ramp();
-  } else if (stage_ == Stage::entry) {
+  } else if (stage_ == Stage::entry || stage_ == Stage::transfer) {
     state_ = State::stopping;
     stop_after_entry_ = true;
   } else {
@@ -475,6 +602,7 @@ void Controller::rebase(const double* cmd_rad, const double* hold_rad, const dou
 
 void Controller::fault() {
   pending_.valid = false;
+  switch_.valid = false;
   drive_.active = false;
   clear_relaxed();
   state_ = State::fault;
@@ -487,18 +615,22 @@ void Controller::begin_park(double budget_s) {
   parking_ = true;
   pending_.valid = false;
   drive_.active = false;
+  if (switch_.valid) {  // not started: park on this gait instead
+    switch_.valid = false;
+    stop_progress_ = -1.0;
+  }
   if (state_ == State::walking || state_ == State::stopping) {
     if (stage_ == Stage::ramp) {
       go_standing_ramp();
       parked_ = true;
-    } else if (stage_ == Stage::entry) {
+    } else if (stage_ == Stage::entry || stage_ == Stage::transfer) {
       state_ = State::stopping;
       stop_after_entry_ = true;
     } else if (stage_ == Stage::cycle) {
       // Like stop: a transition point with an exit, so the pose it is powered off in is one
       // the tables can leave (one without may be nearer, but has no route to stand).
       state_ = State::stopping;
-      stop_progress_ = next_stop_progress(&stop_transition_);
+      stop_progress_ = next_stop_progress(&stop_transition_, true, false);
       if ((stop_progress_ - progress_) * period_s_ > budget_s) {
         stop_progress_ = next_stop_progress(&stop_transition_, false);
       }
@@ -518,8 +650,10 @@ double Controller::phase() const {
   if (gait_ < 0) return 0.0;
   const tables::GaitTable& gt = gait_table();
   const double n = static_cast<double>(gt.keyframe_count);
-  const double start = static_cast<double>(gt.transition_keyframe[0]) / n;
-  if (stage_ == Stage::exit) return static_cast<double>(gt.transition_keyframe[stop_transition_]) / n;
+  const double start = static_cast<double>(gt.transition_keyframe[start_tp_]) / n;
+  if (stage_ == Stage::exit || stage_ == Stage::transfer) {
+    return static_cast<double>(gt.transition_keyframe[stop_transition_]) / n;
+  }
   if (stage_ == Stage::cycle || stage_ == Stage::hold) return wrap_phase(start + progress_);
   return start;
 }
@@ -530,24 +664,59 @@ std::int64_t Controller::cycle() const {
 
 double Controller::transition_progress(std::int64_t c, std::size_t k) const {
   const tables::GaitTable& gt = gait_table();
-  const double base = static_cast<double>(gt.transition_keyframe[k] - gt.transition_keyframe[0]) /
-                      static_cast<double>(gt.keyframe_count);
-  return static_cast<double>(c) + base;
+  // Measured from the start transition point, so the ones before it in the table come last.
+  const std::size_t n = gt.keyframe_count;
+  const std::size_t ahead = (gt.transition_keyframe[k] + n - gt.transition_keyframe[start_tp_]) % n;
+  return static_cast<double>(c) + static_cast<double>(ahead) / static_cast<double>(n);
 }
 
-double Controller::next_stop_progress(std::size_t* which, bool need_exit) const {
+void Controller::next_transition_points(double* progress, std::size_t* which) const {
   const std::int64_t c0 = static_cast<std::int64_t>(std::floor(progress_));
-  for (std::int64_t c = c0; c <= c0 + 2; ++c) {
-    for (std::size_t k = 0; k < kTransitionPoints; ++k) {
+  std::size_t seen = 0;
+  for (std::int64_t c = c0; c <= c0 + 2 && seen < kTransitionPoints; ++c) {
+    for (std::size_t kk = 0; kk < kTransitionPoints && seen < kTransitionPoints; ++kk) {
+      const std::size_t k = (start_tp_ + kk) % kTransitionPoints;
       const double p = transition_progress(c, k);
       if (p + kProgressEps < progress_) continue;
-      if (need_exit && gait_table().exit[k] == nullptr) continue;
-      *which = k;
-      return p;
+      progress[seen] = p;
+      which[seen++] = k;
     }
   }
-  *which = 0;  // unreachable for validated tables (at least one exit exists)
-  return transition_progress(c0 + 1, 0);
+}
+
+double Controller::next_stop_progress(std::size_t* which, bool need_exit, bool soonest_standing) const {
+  const tables::GaitTable& gt = gait_table();
+  const std::int64_t c0 = static_cast<std::int64_t>(std::floor(progress_));
+  // need_exit: of the next four transition points, the one standing soonest (walking there plus
+  // its exit), the nearest on a tie: a long exit at the next point can lose to a short one later.
+  double best_p = -1.0, best_s = 0.0;
+  double ps[kTransitionPoints];
+  std::size_t ks[kTransitionPoints];
+  next_transition_points(ps, ks);
+  for (std::size_t n = 0; n < kTransitionPoints; ++n) {
+    {
+      const double p = ps[n];
+      const std::size_t k = ks[n];
+      if (!need_exit) {
+        *which = k;
+        return p;
+      }
+      if (gt.exit[k] == nullptr) continue;
+      if (!soonest_standing) {
+        *which = k;
+        return p;
+      }
+      const double done_s = (p - progress_) * period_s_ + sequence_duration_s(*gt.exit[k]) * seq_scale();
+      if (best_p < 0 || done_s < best_s - 1e-9) {
+        best_p = p;
+        best_s = done_s;
+        *which = k;
+      }
+    }
+  }
+  if (best_p >= 0) return best_p;
+  *which = start_tp_;  // unreachable for validated tables (at least one exit exists)
+  return transition_progress(c0 + 1, start_tp_);
 }
 
 void Controller::clear_relaxed() {
@@ -574,6 +743,11 @@ void Controller::arrive_at_stop(double over_s) {
   progress_ = stop_progress_;
   stop_progress_ = -1.0;
   const tables::GaitTable& gt = gait_table();
+  if (switch_.valid && !parking_ && switch_.sw->from_tp == stop_transition_) {
+    start_transfer(over_s);
+    return;
+  }
+  switch_.valid = false;
   if (parking_) {
     // Hold the transition keyframe itself: the pose that may be powered off.
     stage_ = Stage::hold;
@@ -591,8 +765,22 @@ void Controller::arrive_at_stop(double over_s) {
 void Controller::sample_seq_target() {
   JointSample js;
   // C1 joins: the entry ends, and an exit starts, at the cycle's own velocity.
-  const double* start_rate = stage_ == Stage::exit ? join_rate(gait_, stop_transition_) : nullptr;
-  const double* end_rate = stage_ == Stage::entry ? join_rate(gait_, 0) : nullptr;
+  // The join rates are at time scale 1; the sequence plays at seq_scale(), the cycle at
+  // period / default, so the cycle's velocity in sequence time is the ratio times it.
+  const double* join = stage_ == Stage::entry ? join_rate(gait_, start_tp_) : join_rate(gait_, stop_transition_);
+  const double ratio = seq_scale() * gait_table().default_period_s / period_s_;
+  double rate[kJoints];
+  for (std::size_t j = 0; j < kJoints; ++j) rate[j] = join[j] * ratio;
+  // A transfer also ends on the new gait's cycle at its own period.
+  double to_rate[kJoints];
+  if (stage_ == Stage::transfer) {
+    const tables::GaitTable& to = *tables_.gaits[switch_.gait];
+    const double* tj = join_rate(switch_.gait, switch_.sw->to_tp);
+    const double to_ratio = seq_scale() * to.default_period_s / switch_.period_s;
+    for (std::size_t j = 0; j < kJoints; ++j) to_rate[j] = tj[j] * to_ratio;
+  }
+  const double* start_rate = stage_ == Stage::entry ? nullptr : rate;
+  const double* end_rate = stage_ == Stage::entry ? rate : stage_ == Stage::transfer ? to_rate : nullptr;
   sample_sequence(*seq_, std::min(seq_t_s_, sequence_duration_s(*seq_)), &js, start_rate, end_rate);
   std::copy(js.angle_rad, js.angle_rad + kJoints, target_);
 }
@@ -600,7 +788,7 @@ void Controller::sample_seq_target() {
 void Controller::advance_cycle(double dt_s) {
   const tables::GaitTable& gt = gait_table();
   const double next = progress_ + dt_s / period_s_;
-  if (state_ == State::walking && cycles_ > 0 && next >= static_cast<double>(cycles_)) {
+  if (state_ == State::walking && cycles_ > 0 && !switch_.valid && next >= static_cast<double>(cycles_)) {
     progress_ = static_cast<double>(cycles_);
     state_ = State::stopping;
     stop_progress_ = next_stop_progress(&stop_transition_);
@@ -611,7 +799,7 @@ void Controller::advance_cycle(double dt_s) {
   }
   progress_ = next;
   JointSample js;
-  const double start = static_cast<double>(gt.transition_keyframe[0]) / static_cast<double>(gt.keyframe_count);
+  const double start = static_cast<double>(gt.transition_keyframe[start_tp_]) / static_cast<double>(gt.keyframe_count);
   sample_gait(gt, start + progress_, &js);
   std::copy(js.angle_rad, js.angle_rad + kJoints, target_);
 }
@@ -641,11 +829,16 @@ void Controller::compute_target(double dt_s) {
     case Stage::ramp:
       return;
     case Stage::entry:
-    case Stage::exit: {
+    case Stage::exit:
+    case Stage::transfer: {
       seq_t_s_ += dt_s / seq_scale();
       const double dur = sequence_duration_s(*seq_);
       if (seq_t_s_ < dur) {
         sample_seq_target();
+        return;
+      }
+      if (stage_ == Stage::transfer) {
+        finish_transfer((seq_t_s_ - dur) * seq_scale());
         return;
       }
       if (stage_ == Stage::exit) {

@@ -1,6 +1,6 @@
 // Daemon state machine: off -> standing -> walking -> stopping -> standing, jog, fault.
-// A walk while walking another gait switches through the stand pose (stop at the next
-// transition point with an exit, exit, enter the new gait). A drive (a gait chosen by the
+// A walk while walking another gait switches through the stand pose (stop at the transition
+// point with an exit that stands soonest, exit, enter the new gait at its entry's transition point). A drive (a gait chosen by the
 // socket thread from a speed and turn request, see firmware/drive.h) walks like walk but must be
 // re-sent within the deadman time, else the robot stops at its next transition point. Every stop -- stop, the end of
 // `cycles`, a switch, SIGTERM's park -- ends on a transition point that has an exit, so the
@@ -10,6 +10,7 @@
 // and step() from the tick; the thread-safe mailbox lives in rt_core.h.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -23,7 +24,8 @@ namespace crawl6::firmware {
 enum class State : std::uint8_t { off, standing, walking, stopping, jog, fault };
 // What the state is doing right now: ramp = slewing to a start pose, entry/exit = playing a
 // sequence, cycle = playing the periodic table, hold = holding a pose.
-enum class Stage : std::uint8_t { none, ramp, entry, cycle, exit, hold };
+// transfer = playing a direct switch sequence from one gait's transition point to another's.
+enum class Stage : std::uint8_t { none, ramp, entry, cycle, exit, hold, transfer };
 const char* to_string(State s);
 const char* to_string(Stage s);
 
@@ -117,7 +119,10 @@ class Controller {
   Stage stage() const { return stage_; }
   int gait_index() const { return gait_; }
   // Gait a walk-while-walking switches to once standing, or "" when none is queued.
-  const char* pending_gait_name() const { return pending_.valid ? tables_.gaits[pending_.gait]->name : ""; }
+  // (or, for a direct switch, once at the switch's transition point).
+  const char* pending_gait_name() const {
+    return switch_.valid ? tables_.gaits[switch_.gait]->name : pending_.valid ? tables_.gaits[pending_.gait]->name : "";
+  }
   const char* gait_name() const;
   double phase() const;  // 0..1 within the cycle (0 outside walking)
   std::int64_t cycle() const;
@@ -149,19 +154,34 @@ class Controller {
   bool apply_drive(const CoreCommand& c, char* err, std::size_t n);
   // Gait known, period in its range and within the slew limit (walk and drive).
   bool check_gait(const char* what, const char* gait, double period_s, char* err, std::size_t n) const;
-  // Walking or stopping: go on with `gait` from the next transition point. Today through the
-  // stand pose (stop at a transition point with an exit, exit, enter); a direct gait-to-gait
-  // move replaces this one function.
+  // Walking or stopping: go on with `gait` from one of the next four transition points, the
+  // one where the new gait's first step comes soonest: a direct switch of the tables there
+  // (tables::GaitSwitch) or the way through the stand pose (that point's exit, then the entry).
   void switch_gait(int gait, double period_s, std::int64_t cycles);
+  // Seconds from now until `gait` (at period_s) walks its cycle when leaving at transition point
+  // k, progress p: directly (sw) or through the stand pose (sw == nullptr; needs an exit at k).
+  double switch_cost_s(double p, std::size_t k, const tables::GaitSwitch* sw, int gait, double period_s) const;
+  // At the direct switch's transition point with over_s of this tick left over.
+  void start_transfer(double over_s);
+  // The transfer sequence ended over_s ago: walk the new gait from its transition point.
+  void finish_transfer(double over_s);
   // A jog's absolute target (relative ones against the jog target), inside the joint limits.
   bool resolve_jog(const CoreCommand& c, double* angle_rad, char* err, std::size_t n) const;
   // Joint speed gait `gait` needs at `period_s` (its cycle and its sequences, scaled).
   double slew_needed_rad_per_s(int gait, double period_s) const;
-  double seq_scale() const { return period_s_ / gait_table().default_period_s; }
-  // Progress (cycles since the start transition point) of transition point k in cycle c.
+  // Entry/exit time scale: their own quasi-static speed, slowed with a longer period but never
+  // sped up with a shorter one (the cycle's pace says nothing about a sequence's limits).
+  static double seq_scale_at(const tables::GaitTable& g, double period_s) {
+    return std::max(1.0, period_s / g.default_period_s);
+  }
+  double seq_scale() const { return seq_scale_at(gait_table(), period_s_); }
+  // Progress (cycles since the start transition point start_tp_) of transition point k in cycle c.
   double transition_progress(std::int64_t c, std::size_t k) const;
-  // First transition-point progress >= progress_ that has an exit (need_exit) or any.
-  double next_stop_progress(std::size_t* which, bool need_exit = true) const;
+  // The next four transition points at or after progress_, in walking order: progress and index.
+  void next_transition_points(double* progress, std::size_t* which) const;
+  // need_exit: of the next four transition-point progresses >= progress_ with an exit, the one
+  // reaching the stand pose soonest (soonest_standing) or the first; else the first of any.
+  double next_stop_progress(std::size_t* which, bool need_exit = true, bool soonest_standing = true) const;
   void go_standing_ramp();
   void clear_relaxed();
   void start_walk(int gait, double period_s, std::int64_t cycles);
@@ -190,6 +210,7 @@ class Controller {
   State state_ = State::off;
   Stage stage_ = Stage::none;
   int gait_ = -1;
+  std::size_t start_tp_ = 0;  // transition point walking started at (the entry's end)
   double period_s_ = 0.0;
   double period_target_s_ = 0.0;
   std::int64_t cycles_ = 0;
@@ -204,6 +225,13 @@ class Controller {
     double period_s = 0.0;
     std::int64_t cycles = 0;
   } pending_;  // walk requested while walking another gait: starts once standing
+  struct DirectSwitch {
+    bool valid = false;
+    const tables::GaitSwitch* sw = nullptr;
+    int gait = -1;
+    double period_s = 0.0;
+    std::int64_t cycles = 0;
+  } switch_;  // planned at stop_transition_ (stop_progress_), or playing (Stage::transfer)
   bool parked_ = false;
   struct Drive {
     bool active = false;

@@ -334,6 +334,17 @@ void add_tracking_figures(const std::vector<Sample>& v, Summary* out) {
   }
 }
 
+// Summary::command_t_s .. standing_t_s from the daemon's state and stage per sample.
+void add_start_stop_times(const std::vector<Sample>& v, Summary* out) {
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const Sample& s = v[i];
+    if (out->command_t_s < 0 && s.state == firmware::State::walking) out->command_t_s = i ? v[i - 1].t_s : 0.0;
+    if (out->command_t_s >= 0 && out->first_step_t_s < 0 && s.stage == firmware::Stage::cycle) out->first_step_t_s = s.t_s;
+    if (out->first_step_t_s >= 0 && out->exit_t_s < 0 && s.stage == firmware::Stage::exit) out->exit_t_s = s.t_s;
+    if (out->exit_t_s >= 0 && out->standing_t_s < 0 && standing_hold(s)) out->standing_t_s = s.t_s;
+  }
+}
+
 }  // namespace
 
 Summary summarize(const Simulation& sim, const ScenarioConfig& sc) {
@@ -362,6 +373,7 @@ Summary summarize(const Simulation& sim, const ScenarioConfig& sc) {
   add_foot_figures(v, sim.physics_robot().rod.foot_radius_m, &out);
   add_stability_figures(v, sim.config(), sim.physics_robot().rod.foot_radius_m, sim.tick_period_s(), &out);
   add_tracking_figures(v, &out);
+  add_start_stop_times(v, &out);
   return out;
 }
 
@@ -391,6 +403,17 @@ std::string format_summary(const Summary& s, bool with_timing) {
     if (s.commanded_rotation_rad != 0) {
       std::snprintf(line, sizeof line, " (%.0f%% of the commanded %+.2f deg)", 100.0 * c.dyaw_rad / s.commanded_rotation_rad,
                     units::deg_from_rad(s.commanded_rotation_rad));
+      os << line;
+    }
+    os << "\n";
+  }
+  if (s.first_step_t_s >= 0) {
+    std::snprintf(line, sizeof line, "timing:   walk at %.2f s, first step %.2f s later", s.command_t_s,
+                  s.first_step_t_s - s.command_t_s);
+    os << line;
+    if (s.standing_t_s >= 0) {
+      std::snprintf(line, sizeof line, "; stop: exit at the transition point at %.2f s, standing still %.2f s later",
+                    s.exit_t_s, s.standing_t_s - s.exit_t_s);
       os << line;
     }
     os << "\n";

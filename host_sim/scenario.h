@@ -85,6 +85,11 @@ struct Summary {
   double max_tracking_error_rad = 0.0;  // |commanded - actual| over live, non-limp samples
   int max_tracking_servo = 0;           // 1..6
   double max_foot_space_error_m = 0.0;  // while walking (stage cycle); NaN when not walking
+  // Start and stop times (simulated s; < 0 when the run has none): the walk command (the last
+  // sample before the daemon walks), the first sample of the periodic cycle (the first step),
+  // the first sample of the exit after it (the stop's transition point) and standing still after
+  // that exit.
+  double command_t_s = -1.0, first_step_t_s = -1.0, exit_t_s = -1.0, standing_t_s = -1.0;
   bool ended_all_feet_down = false;
   int end_feet_touching = 0;       // carrying load at the end (the rest hover within the gap)
   double end_max_hover_m = 0.0;    // highest foot-sphere bottom above the floor at the end

@@ -136,7 +136,10 @@ bool check_gait(const TableSet& set, const GaitTable& g, std::string* why) {
   if (std::strcmp(g.robot_hash, set.robot_hash) != 0) {
     return fail(why, where + ": robot_hash " + g.robot_hash + " differs from the table set's " + set.robot_hash);
   }
-  const Pose& first = g.keyframes[g.transition_keyframe[0]];
+  if (g.entry_transition >= kTransitionPoints) {
+    return fail(why, where + ": entry_transition (" + std::to_string(g.entry_transition) + ") must be < 4");
+  }
+  const Pose& first = g.keyframes[g.transition_keyframe[g.entry_transition]];
   if (!check_sequence(where + " entry", g.entry, set.stand, first, set.limits, why)) return false;
   bool any_exit = false;
   for (std::size_t t = 0; t < kTransitionPoints; ++t) {
@@ -149,6 +152,35 @@ bool check_gait(const TableSet& set, const GaitTable& g, std::string* why) {
   }
   if (!any_exit) return fail(why, where + ": needs an exit sequence from at least one transition point");
   return true;
+}
+
+bool check_switch(const TableSet& set, std::size_t i, std::string* why) {
+  const GaitSwitch& s = set.switches[i];
+  std::string where = "switch " + std::to_string(i);
+  if (s.from_gait >= set.gait_count || s.to_gait >= set.gait_count || s.from_gait == s.to_gait) {
+    return fail(why, where + ": gaits " + std::to_string(s.from_gait) + " -> " + std::to_string(s.to_gait) +
+                         " must be two different gaits of the " + std::to_string(set.gait_count));
+  }
+  const GaitTable& a = *set.gaits[s.from_gait];
+  const GaitTable& b = *set.gaits[s.to_gait];
+  where += std::string(" (") + a.name + " TP" + std::to_string(s.from_tp) + " -> " + b.name + " TP" +
+           std::to_string(s.to_tp) + ")";
+  if (s.from_tp >= kTransitionPoints || s.to_tp >= kTransitionPoints) {
+    return fail(why, where + ": transition points must be < 4");
+  }
+  for (std::size_t j = 0; j < i; ++j) {
+    const GaitSwitch& o = set.switches[j];
+    if (o.from_gait == s.from_gait && o.from_tp == s.from_tp && o.to_gait == s.to_gait) {
+      return fail(why, where + ": duplicates switch " + std::to_string(j));
+    }
+  }
+  const Pose& from = a.keyframes[a.transition_keyframe[s.from_tp]];
+  const Pose& to = b.keyframes[b.transition_keyframe[s.to_tp]];
+  if (s.sequence == nullptr) {
+    if (!same_pose(from, to)) return fail(why, where + ": has no sequence but the two transition poses differ");
+    return true;
+  }
+  return check_sequence(where, s.sequence, from, to, set.limits, why);
 }
 
 }  // namespace
@@ -175,7 +207,19 @@ bool validate(const TableSet& set, std::string* why) {
       }
     }
   }
+  if (set.switch_count > 0 && set.switches == nullptr) return fail(why, "table set: switches is null");
+  for (std::size_t i = 0; i < set.switch_count; ++i) {
+    if (!check_switch(set, i, why)) return false;
+  }
   return true;
+}
+
+const GaitSwitch* find_switch(const TableSet& set, std::size_t from, std::size_t tp, std::size_t to) {
+  for (std::size_t i = 0; i < set.switch_count; ++i) {
+    const GaitSwitch& s = set.switches[i];
+    if (s.from_gait == from && s.from_tp == tp && s.to_gait == to) return &s;
+  }
+  return nullptr;
 }
 
 int find_gait(const TableSet& set, const char* name) {

@@ -21,7 +21,8 @@ struct Pose {
 };
 
 // Non-periodic sequence (entry, exit, switch): poses at uniform time spacing segment_s at
-// time scale 1, starting and ending at rest.
+// time scale 1, starting and ending at rest. Sequences have their own (quasi-static) speed: the
+// daemon plays them at time scale max(1, period / default_period_s), never faster than stored.
 struct PoseSequence {
   const char* name;
   const Pose* poses;
@@ -51,13 +52,16 @@ struct GaitTable {
   std::size_t transition_keyframe[kTransitionPoints];
   double step_m[2];     // body displacement per cycle, body frame (x forward, y left), m
   double rotation_rad;  // body yaw per cycle, anticlockwise seen from above positive
-  // stand pose -> keyframes[transition_keyframe[0]]; walking always starts there.
+  // stand pose -> keyframes[transition_keyframe[entry_transition]]; walking from standing
+  // starts there (the generator picks the transition point with the shortest route).
   const PoseSequence* entry;
   // keyframes[transition_keyframe[k]] -> stand pose; nullptr where the table has none
   // (a stop then continues to the next transition point that has one).
   const PoseSequence* exit[kTransitionPoints];
   const char* robot_hash;   // kHashChars hex digits of the robot description it was built for
   const char* search_hash;  // kHashChars hex digits of the gait-search inputs
+  // Transition point (0..3) the entry ends at; last so that tables written before it keep TP 0.
+  std::size_t entry_transition = 0;
 };
 
 // Joint limits of the robot description the tables were built for, rad, servo 1..6 at
@@ -68,6 +72,14 @@ struct JointLimits {
   double max_angle_rad[kJoints];
 };
 
+// A direct gait-to-gait move: from gait `from_gait` at its transition point from_tp to gait
+// `to_gait` at to_tp by single statically stable foot moves, without the stand pose (indices into
+// TableSet::gaits). sequence == nullptr: the two stances coincide (within 1e-9 rad), zero moves.
+struct GaitSwitch {
+  std::size_t from_gait, from_tp, to_gait, to_tp;
+  const PoseSequence* sequence;
+};
+
 // Everything compiled into one daemon build.
 struct TableSet {
   const char* robot_hash;  // every gait must carry the same hash
@@ -75,13 +87,22 @@ struct TableSet {
   JointLimits limits;      // of the robot description (robot_hash)
   const GaitTable* const* gaits;
   std::size_t gait_count;
+  // Direct switches, at most one per (from_gait, from_tp, to_gait); none = switch through the
+  // stand pose. Last so that table sets written before them have none.
+  const GaitSwitch* switches = nullptr;
+  std::size_t switch_count = 0;
 };
+
+// The switch from gait `from` at transition point tp to gait `to`, or nullptr.
+const GaitSwitch* find_switch(const TableSet& set, std::size_t from, std::size_t tp, std::size_t to);
 
 // Start-up check of a table set: finite angles, period ranges, keyframe counts, ascending
 // transition points, hashes of 16 hex digits that agree, entry/exit sequences that start and
 // end on the poses they join in playing order (within 1e-9 rad; reversed ones start on their
 // last stored pose), ordered joint limits that hold the stand pose,
-// every keyframe and every entry/exit pose. On failure *why names gait and field,
+// every keyframe and every entry/exit pose, and switches between distinct gaits whose sequences
+// join the two transition keyframes (at most one per from gait, point and to gait). On failure
+// *why names gait and field,
 // e.g. "gait 'crawl_forward': min_period_s (3) must be <= default_period_s (2)".
 bool validate(const TableSet& set, std::string* why);
 

@@ -1,6 +1,8 @@
 // Tests of firmware/controller: state transitions, stops at transition points, ramps, rejections.
 #include <cmath>
 #include <cstring>
+#include <memory>
+#include <string>
 #include <vector>
 
 #include "firmware/controller.h"
@@ -176,10 +178,10 @@ static void stop_always_ends_on_a_transition_point_that_has_an_exit(void**) {
 
 // Largest tick-to-tick change of the commanded rate at the entry->cycle and cycle->exit joins
 // for one cycle of the wave walked with tick dt.
-static double worst_join_rate_change(double dt) {
+static double worst_join_rate_change(double dt, double period_s = 2.0) {
   ControllerHarness b;
   b.to_standing();
-  assert_true(b.ok(CoreCommand::walk("wave", 2.0, 1)));
+  assert_true(b.ok(CoreCommand::walk("wave", period_s, 1)));
   double prev_rate[6] = {0, 0, 0, 0, 0, 0};
   double worst = 0;
   Stage prev_stage = b.c.stage();
@@ -205,6 +207,97 @@ static void entry_and_exit_join_the_cycle_without_a_velocity_jump(void**) {
   const double coarse = worst_join_rate_change(0.02);
   const double fine = worst_join_rate_change(0.005);
   if (!(fine < coarse / 3.0 && coarse < 0.15)) fail_msg("join rate change %g (20 ms) vs %g (5 ms)", coarse, fine);
+  // At half the default period the cycle runs twice as fast but the sequences keep their own
+  // pace: their end tangents must take the cycle's real velocity, not its scale-1 one.
+  const double coarse_fast = worst_join_rate_change(0.02, 1.0);
+  const double fine_fast = worst_join_rate_change(0.005, 1.0);
+  if (!(fine_fast < coarse_fast / 3.0 && coarse_fast < 0.3))
+    fail_msg("period 1 s: join rate change %g (20 ms) vs %g (5 ms)", coarse_fast, fine_fast);
+}
+
+static void sequences_keep_their_own_pace_at_a_shorter_period_and_slow_with_a_longer_one(void**) {
+  // wave's entry lasts 1 s at time scale 1 (default period 2 s).
+  for (const double period : {1.0, 2.0, 4.0}) {
+    ControllerHarness b;
+    b.to_standing();
+    assert_true(b.ok(CoreCommand::walk("wave", period)));
+    const int t = b.run_until([&] { return b.c.stage() == Stage::cycle; }, 1000);
+    const int want = static_cast<int>(std::lround(std::fmax(1.0, period / 2.0) / kDt));
+    if (std::abs(t - want) > 1) fail_msg("period %g: entry took %d ticks, want %d", period, t, want);
+  }
+}
+
+// The wave with its entry ending on transition point 2 (the stored exit 2, played backwards) and
+// a slow exit 0 (4 s): walking starts at phase 0.5, and a stop takes the transition point that
+// stands soonest, not the nearest.
+struct StartAtTp2 {
+  test::WaveFixture f;
+  tables::PoseSequence entry2;
+  firmware::ControllerConfig cfg;
+  std::unique_ptr<Controller> c;
+  char err[firmware::kErrorChars] = {};
+  StartAtTp2() {
+    entry2 = {"wave_entry2", f.exit2_poses, 2, 0.5, true};
+    f.wave.entry = &entry2;
+    f.wave.entry_transition = 2;
+    f.exit0.segment_s = 2.0;
+    std::string why;
+    if (!tables::validate(f.set, &why)) fail_msg("fixture: %s", why.c_str());
+    c = std::make_unique<Controller>(f.set, cfg);
+  }
+  bool ok(const CoreCommand& cmd) { return c->apply(cmd, err, sizeof err); }
+  template <typename P>
+  void run_until(P pred, int max_ticks) {
+    for (int i = 0; i < max_ticks && !pred(); ++i) c->step(kDt);
+    assert_true(pred());
+  }
+};
+
+static void walking_starts_on_the_transition_point_the_entry_ends_on(void**) {
+  StartAtTp2 s;
+  assert_true(s.ok(CoreCommand::simple(CommandKind::stand)));
+  s.run_until([&] { return s.c->stage() == Stage::hold; }, 500);
+  assert_true(s.ok(CoreCommand::walk("wave", 2.0)));
+  s.run_until([&] { return s.c->stage() == Stage::cycle; }, 500);
+  assert_near(s.c->phase(), 0.5, 0.011);  // one tick into the cycle
+  for (int j = 0; j < 6; ++j) assert_near(s.c->angle_rad()[j], test::wave_angle_rad(j, s.c->phase()), 1e-3);
+  // One cycle later it is back at phase 0.5, cycle 1.
+  s.run_until([&] { return s.c->cycle() == 1; }, 200);
+  assert_near(s.c->phase(), 0.5, 0.011);
+}
+
+static void a_stop_takes_the_transition_point_that_stands_soonest(void**) {
+  // Stop at phase p (period 2 s): TP0 is ahead by (1 - p) cycles and exits in 4 s, TP2 by
+  // (1.5 - p) and exits in 1 s at 0.5 s.
+  struct Case {
+    double phase;
+    double want_exit_phase;
+  } cases[] = {{0.9, 0.5}, {0.6, 0.5}, {0.2, 0.5}};
+  for (const Case& k : cases) {
+    StartAtTp2 s;
+    assert_true(s.ok(CoreCommand::simple(CommandKind::stand)));
+    s.run_until([&] { return s.c->stage() == Stage::hold; }, 500);
+    assert_true(s.ok(CoreCommand::walk("wave", 2.0)));
+    s.run_until([&] { return s.c->stage() == Stage::cycle; }, 500);
+    s.run_until([&] { return std::fabs(s.c->phase() - k.phase) < 0.006; }, 200);
+    assert_true(s.ok(CoreCommand::simple(CommandKind::stop)));
+    s.run_until([&] { return s.c->stage() == Stage::exit; }, 500);
+    if (std::fabs(s.c->phase() - k.want_exit_phase) > 1e-12)
+      fail_msg("stop at %.2f exited at %.3f, want %.3f", k.phase, s.c->phase(), k.want_exit_phase);
+    s.run_until([&] { return s.c->state() == State::standing; }, 500);
+  }
+  // With exit 0 as quick as exit 2, the nearer one wins: at 0.9 that is TP0 (0.2 s + 1 s).
+  StartAtTp2 s;
+  s.f.exit0.segment_s = 0.5;
+  s.c = std::make_unique<Controller>(s.f.set, s.cfg);
+  assert_true(s.ok(CoreCommand::simple(CommandKind::stand)));
+  s.run_until([&] { return s.c->stage() == Stage::hold; }, 500);
+  assert_true(s.ok(CoreCommand::walk("wave", 2.0)));
+  s.run_until([&] { return s.c->stage() == Stage::cycle; }, 500);
+  s.run_until([&] { return std::fabs(s.c->phase() - 0.9) < 0.006; }, 200);
+  assert_true(s.ok(CoreCommand::simple(CommandKind::stop)));
+  s.run_until([&] { return s.c->stage() == Stage::exit; }, 500);
+  assert_near(s.c->phase(), 0.0, 1e-12);
 }
 
 static void stop_during_entry_finishes_it_then_exits(void**) {
@@ -330,6 +423,128 @@ static void set_period_eases_the_phase_rate_without_a_jump(void**) {
   assert_near(prev_step, kDt / 10.0, 1e-12);
   // A stepped period would change the rate by up to 0.63 - 0.126 = 0.5 rad/s in one tick.
   assert_true(worst_rate_change < 0.06);
+}
+
+// The wave fixture with two direct switches: wave TP1 -> wave_slow TP3 by a 1 s sequence, and
+// wave_slow TP2 -> wave TP2 with no sequence (both gaits share their keyframes).
+struct Switches {
+  test::WaveFixture f;
+  tables::Pose poses[3];
+  tables::PoseSequence seq;
+  tables::GaitSwitch sw[2];
+  firmware::ControllerConfig cfg;
+  std::unique_ptr<Controller> c;
+  char err[firmware::kErrorChars] = {};
+  int ticks = 0;
+  Switches() {
+    poses[0] = f.keyframes[6];
+    poses[2] = f.keyframes[18];
+    for (int j = 0; j < 6; ++j) poses[1].angle_rad[j] = 0.5 * (poses[0].angle_rad[j] + poses[2].angle_rad[j]);
+    seq = {"wave_tp1_to_wave_slow_tp3", poses, 3, 0.5};
+    sw[0] = {0, 1, 1, 3, &seq};
+    sw[1] = {1, 2, 0, 2, nullptr};
+    f.set.switches = sw;
+    f.set.switch_count = 2;
+    std::string why;
+    if (!tables::validate(f.set, &why)) fail_msg("fixture: %s", why.c_str());
+    c = std::make_unique<Controller>(f.set, cfg);
+  }
+  bool ok(const CoreCommand& cmd) { return c->apply(cmd, err, sizeof err); }
+  // Steps until pred(), asserting the slew limit; counts ticks.
+  template <typename P>
+  void run_until(P pred, int max_ticks) {
+    for (int i = 0; i < max_ticks && !pred(); ++i) {
+      double before[6];
+      std::memcpy(before, c->angle_rad(), sizeof before);
+      c->step(kDt);
+      ++ticks;
+      for (int j = 0; j < 6; ++j) assert_near(c->angle_rad()[j], before[j], cfg.max_slew_rad_per_s * kDt + 1e-12);
+      assert_true(c->state() != State::standing);
+    }
+    assert_true(pred());
+  }
+  void walk(const char* gait, double period, double to_phase) {
+    assert_true(ok(CoreCommand::simple(CommandKind::stand)));
+    for (int i = 0; i < 500 && c->stage() != Stage::hold; ++i) c->step(kDt);
+    assert_true(ok(CoreCommand::walk(gait, period)));
+    run_until([&] { return c->stage() == Stage::cycle; }, 1000);
+    run_until([&] { return std::fabs(c->phase() - to_phase) < 0.003; }, 1000);
+  }
+};
+
+static void a_switch_plays_the_direct_sequence_when_it_starts_the_new_gait_soonest(void**) {
+  Switches s;
+  s.walk("wave", 2.0, 0.05);
+  // Direct at TP1: 0.2 cycle (0.4 s) + 1 s. Through the stand pose at TP2: 0.9 s + exit 0.5 s +
+  // wave_slow's entry 1 s.
+  assert_true(s.ok(CoreCommand::walk("wave_slow", 8.0)));
+  assert_true(s.c->state() == State::walking);
+  assert_string_equal(s.c->pending_gait_name(), "wave_slow");
+  s.ticks = 0;
+  s.run_until([&] { return s.c->stage() == Stage::transfer; }, 500);
+  assert_near(s.c->phase(), 0.25, 1e-12);
+  assert_string_equal(firmware::to_string(s.c->stage()), "switch");
+  s.run_until([&] { return s.c->gait_index() == 1; }, 500);
+  assert_true(s.c->stage() == Stage::cycle && s.c->state() == State::walking);
+  assert_near(s.c->phase(), 0.75, 0.005);  // wave_slow's TP3, a tick on at 8 s
+  assert_true(s.c->period_s() == 8.0);
+  if (std::abs(s.ticks - 70) > 2) fail_msg("switch took %d ticks, want 70", s.ticks);
+  assert_string_equal(s.c->pending_gait_name(), "");
+  // And it walks on: one cycle later, back at TP3 with cycle 1.
+  s.run_until([&] { return s.c->cycle() == 1; }, 500);
+  assert_near(s.c->phase(), 0.75, 0.005);
+}
+
+static void a_switch_between_coinciding_stances_needs_no_move(void**) {
+  Switches s;
+  s.walk("wave_slow", 8.0, 0.3);
+  // Direct at TP2: 0.2 cycle = 1.6 s and nothing to play; through the stand pose only from TP0.
+  assert_true(s.ok(CoreCommand::walk("wave", 2.0)));
+  bool transfer = false;
+  s.ticks = 0;
+  s.run_until(
+      [&] {
+        transfer = transfer || s.c->stage() == Stage::transfer;
+        return s.c->gait_index() == 0;
+      },
+      500);
+  assert_false(transfer);
+  if (std::abs(s.ticks - 80) > 1) fail_msg("switch took %d ticks, want 80", s.ticks);
+  assert_near(s.c->phase(), 0.5, 0.011);  // wave walks on from its TP2 at 2 s
+  assert_true(s.c->stage() == Stage::cycle);
+}
+
+static void a_switch_goes_through_the_stand_pose_when_that_is_sooner(void**) {
+  Switches s;
+  s.walk("wave", 2.0, 0.3);
+  // Direct at TP1 of the next cycle: 0.95 cycle (1.9 s) + 1 s; through the stand pose at TP2:
+  // 0.4 s + exit 0.5 s + entry 1 s.
+  assert_true(s.ok(CoreCommand::walk("wave_slow", 8.0)));
+  assert_true(s.c->state() == State::stopping);
+  for (int i = 0; i < 200 && s.c->stage() != Stage::exit; ++i) s.c->step(kDt);
+  assert_true(s.c->stage() == Stage::exit);
+  assert_near(s.c->phase(), 0.5, 1e-12);
+}
+
+static void a_stop_during_a_switch_stops_the_new_gait(void**) {
+  Switches s;
+  s.walk("wave", 2.0, 0.05);
+  assert_true(s.ok(CoreCommand::walk("wave_slow", 8.0)));
+  s.run_until([&] { return s.c->stage() == Stage::transfer; }, 500);
+  assert_true(s.ok(CoreCommand::simple(CommandKind::stop)));
+  s.run_until([&] { return s.c->stage() == Stage::exit; }, 2000);
+  assert_int_equal(s.c->gait_index(), 1);  // wave_slow's only exit, TP0
+  assert_near(s.c->phase(), 0.0, 1e-12);
+  for (int i = 0; i < 500 && s.c->state() != State::standing; ++i) s.c->step(kDt);
+  assert_true(s.c->state() == State::standing);
+  // Walking the same gait again instead cancels a planned switch.
+  Switches t;
+  t.walk("wave", 2.0, 0.05);
+  assert_true(t.ok(CoreCommand::walk("wave_slow", 8.0)));
+  assert_true(t.ok(CoreCommand::walk("wave", 2.0)));
+  assert_string_equal(t.c->pending_gait_name(), "");
+  t.run_until([&] { return t.c->phase() > 0.3; }, 500);
+  assert_true(t.c->gait_index() == 0 && t.c->stage() == Stage::cycle);
 }
 
 static void jog_moves_one_servo_at_jog_speed_and_stand_returns(void**) {
@@ -464,9 +679,10 @@ static void a_switch_runs_to_a_transition_point_with_an_exit_plays_it_then_the_n
   // and the new gait started from exactly the stand pose.
   assert_near(log.entries[1].phase, 0.0, 1e-12);
   for (int j = 0; j < 6; ++j) assert_true(log.entries[2].angle[j] == b.f.set.stand.angle_rad[j]);
-  // 0.9 cycle (3.6 s) + exit (1 s of table time at 4/8 s per s: 0.5 s) + entry (1 s at 2/2):
-  // 5.1 s = 255 ticks, plus a tick or two at the joins.
-  if (!(t >= 254 && t <= 258)) fail_msg("switch took %d ticks", t);
+  // 0.9 cycle (3.6 s) + exit (1 s of table time, never faster than stored: the period 4 s is
+  // below wave_slow's default 8 s) + entry (1 s at 2/2): 5.6 s = 280 ticks, plus a tick or two at
+  // the joins.
+  if (!(t >= 279 && t <= 283)) fail_msg("switch took %d ticks", t);
 }
 
 static void stop_and_the_end_of_cycles_skip_transition_points_without_an_exit(void**) {
@@ -542,11 +758,18 @@ int main() {
       cmocka_unit_test(stop_always_ends_on_a_transition_point_that_has_an_exit),
       cmocka_unit_test(walking_the_gait_that_is_stopping_walks_it_again_after_the_stop),
       cmocka_unit_test(entry_and_exit_join_the_cycle_without_a_velocity_jump),
+      cmocka_unit_test(sequences_keep_their_own_pace_at_a_shorter_period_and_slow_with_a_longer_one),
+      cmocka_unit_test(walking_starts_on_the_transition_point_the_entry_ends_on),
+      cmocka_unit_test(a_stop_takes_the_transition_point_that_stands_soonest),
       cmocka_unit_test(stop_during_entry_finishes_it_then_exits),
       cmocka_unit_test(walking_another_gait_switches_through_the_stand_pose),
       cmocka_unit_test(rejected_commands_name_the_problem_and_change_nothing),
       cmocka_unit_test(a_period_the_slew_limit_cannot_follow_is_refused),
       cmocka_unit_test(set_period_eases_the_phase_rate_without_a_jump),
+      cmocka_unit_test(a_switch_plays_the_direct_sequence_when_it_starts_the_new_gait_soonest),
+      cmocka_unit_test(a_switch_between_coinciding_stances_needs_no_move),
+      cmocka_unit_test(a_switch_goes_through_the_stand_pose_when_that_is_sooner),
+      cmocka_unit_test(a_stop_during_a_switch_stops_the_new_gait),
       cmocka_unit_test(jog_moves_one_servo_at_jog_speed_and_stand_returns),
       cmocka_unit_test(fault_is_latched_until_reset_or_off),
       cmocka_unit_test(parking_runs_on_past_transition_points_without_an_exit),

@@ -1,7 +1,7 @@
-// The state machine on the gait tables crawl6d really links: wherever a stop, a SIGTERM park or
-// a switch to another gait comes, it ends on a transition point that has an exit (every compiled
-// gait has one at each transition point today; the check holds for tables that do not), and
-// walking resumes from exactly the stand pose.
+// The state machine on the gait tables crawl6d really links: wherever a stop or a SIGTERM park
+// comes, it ends on a transition point that has an exit (every compiled gait has one at each
+// transition point today; the check holds for tables that do not), walking resumes from exactly
+// the stand pose, and a switch to another gait goes directly or through the stand pose.
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -36,8 +36,8 @@ double tp_phase(const tables::GaitTable& g, std::size_t k) {
 // Phase distance walked forward from `from` to `to`.
 double ahead(double from, double to) { return tables::wrap_phase(to - from + 1e-12) - 1e-12; }
 
-// The transition point a stop at `phase` must end on: the first at or after it with an exit.
-std::size_t expected_stop(const tables::GaitTable& g, double phase) {
+// The transition point a park at `phase` must end on: the first at or after it with an exit.
+std::size_t expected_park(const tables::GaitTable& g, double phase) {
   std::size_t best = 0;
   double best_d = 2;
   for (std::size_t k = 0; k < tables::kTransitionPoints; ++k) {
@@ -45,6 +45,24 @@ std::size_t expected_stop(const tables::GaitTable& g, double phase) {
     const double d = ahead(phase, tp_phase(g, k));
     if (d < best_d) {
       best_d = d;
+      best = k;
+    }
+  }
+  return best;
+}
+
+// The transition point a stop at `phase` must end on: of the next four with an exit, the one
+// standing soonest at this period (walking there plus its exit at max(1, period / default)), the
+// nearest on a tie.
+std::size_t expected_stop(const tables::GaitTable& g, double phase, double period_s) {
+  std::size_t best = 0;
+  double best_s = 1e300;
+  const double seq_scale = std::fmax(1.0, period_s / g.default_period_s);
+  for (std::size_t k = 0; k < tables::kTransitionPoints; ++k) {
+    if (g.exit[k] == nullptr) continue;
+    const double done_s = ahead(phase, tp_phase(g, k)) * period_s + tables::sequence_duration_s(*g.exit[k]) * seq_scale;
+    if (done_s < best_s - 1e-9 || (std::fabs(done_s - best_s) <= 1e-9 && ahead(phase, tp_phase(g, k)) < ahead(phase, tp_phase(g, best)))) {
+      best_s = done_s;
       best = k;
     }
   }
@@ -105,7 +123,7 @@ void for_each_stop_moment(F f, bool halfway = true) {
 
 }  // namespace
 
-static void stop_anywhere_ends_on_the_next_transition_point_with_an_exit(void**) {
+static void stop_anywhere_ends_on_the_transition_point_standing_soonest(void**) {
   std::size_t missing = 0;
   for (std::size_t gi = 0; gi < set().gait_count; ++gi) {
     for (const tables::PoseSequence* e : set().gaits[gi]->exit) missing += e == nullptr;
@@ -118,7 +136,7 @@ static void stop_anywhere_ends_on_the_next_transition_point_with_an_exit(void**)
     const double at_stop = r.c.phase();
     r.ok(CoreCommand::simple(CommandKind::stop));
     assert_true(r.until([&] { return r.c.stage() == Stage::exit; }, 20000));
-    const std::size_t want = expected_stop(g, at_stop);
+    const std::size_t want = expected_stop(g, at_stop, r.c.period_s());
     if (std::fabs(r.c.phase() - tp_phase(g, want)) > 1e-12) {
       fail_msg("%s: stop at phase %.3f exited at phase %.3f, want transition point %zu (%.3f)", g.name, at_stop,
                r.c.phase(), want, tp_phase(g, want));
@@ -136,29 +154,79 @@ static void sigterm_parks_on_the_next_transition_point_with_an_exit(void**) {
     const double at_park = r.c.phase();
     r.c.begin_park();  // no budget limit: always the exit point
     assert_true(r.until([&] { return r.c.parked(); }, 20000));
-    const std::size_t want = expected_stop(g, at_park);
+    const std::size_t want = expected_park(g, at_park);
     assert_near(r.c.phase(), tp_phase(g, want), 1e-12);
     const tables::Pose& p = g.keyframes[g.transition_keyframe[want]];
     for (std::size_t j = 0; j < tables::kJoints; ++j) assert_near(r.c.angle_rad()[j], p.angle_rad[j], 1e-12);
   }, false);
 }
 
-static void a_switch_leaves_through_an_exit_and_enters_the_new_gait_from_the_stand_pose(void**) {
+// Transition point of g at `phase` (exactly on one), or 4.
+std::size_t tp_at(const tables::GaitTable& g, double phase) {
+  for (std::size_t k = 0; k < tables::kTransitionPoints; ++k)
+    if (std::fabs(phase - tp_phase(g, k)) < 1e-12) return k;
+  return tables::kTransitionPoints;
+}
+
+// Every ordered pair from every stop moment: a switch leaves through an exit (then enters from the
+// stand pose exactly) or by a switch of the tables, and never reaches the new gait's cycle later
+// than the way through the stand pose from the stop's transition point would.
+static void a_switch_goes_directly_or_through_the_stand_pose_and_never_later(void**) {
   if (set().gait_count < 2) return;  // nothing to switch to
-  for_each_stop_moment([](int gi, double phase) {
-    const tables::GaitTable& g = *set().gaits[gi];
-    const int other = (gi + 1) % static_cast<int>(set().gait_count);
-    Run r;
-    r.walk_to(gi, phase);
-    const double at_switch = r.c.phase();
-    r.ok(CoreCommand::walk(set().gaits[other]->name, set().gaits[other]->default_period_s));
-    assert_true(r.until([&] { return r.c.stage() == Stage::exit; }, 20000));
-    assert_near(r.c.phase(), tp_phase(g, expected_stop(g, at_switch)), 1e-12);
-    assert_true(r.until([&] { return r.c.gait_index() == other; }, 40000));
-    // The new gait starts from the stand pose exactly, then plays its entry.
-    for (std::size_t j = 0; j < tables::kJoints; ++j) assert_true(r.c.angle_rad()[j] == set().stand.angle_rad[j]);
-    assert_true(r.until([&] { return r.c.stage() == Stage::entry; }, 10));
-  }, false);
+  std::size_t direct = 0, through_stand = 0;
+  for (int step = 1; step < static_cast<int>(set().gait_count); ++step) {
+    for_each_stop_moment([&](int gi, double phase) {
+      const tables::GaitTable& g = *set().gaits[gi];
+      const int other = (gi + step) % static_cast<int>(set().gait_count);
+      const tables::GaitTable& h = *set().gaits[other];
+      Run r;
+      r.walk_to(gi, phase);
+      const double at_switch = r.c.phase();
+      const double period = r.c.period_s();
+      r.ok(CoreCommand::walk(h.name, h.default_period_s));
+      const std::size_t k_stand = expected_stop(g, at_switch, period);
+      const double stand_s = ahead(at_switch, tp_phase(g, k_stand)) * period +
+                             tables::sequence_duration_s(*g.exit[k_stand]) * std::fmax(1.0, period / g.default_period_s) +
+                             tables::sequence_duration_s(*h.entry);
+      int ticks = 0;
+      bool saw_exit = false, saw_transfer = false, stand_exact = false;
+      std::size_t left_at = tables::kTransitionPoints;
+      assert_true(r.until(
+          [&] {
+            ++ticks;
+            if (!saw_exit && !saw_transfer && r.c.gait_index() == gi &&
+                (r.c.stage() == Stage::exit || r.c.stage() == Stage::transfer)) {
+              saw_exit = r.c.stage() == Stage::exit;
+              saw_transfer = !saw_exit;
+              left_at = tp_at(g, r.c.phase());
+            }
+            if (saw_exit && r.c.gait_index() == other && r.c.stage() == Stage::ramp) {
+              stand_exact = true;
+              for (std::size_t j = 0; j < tables::kJoints; ++j)
+                stand_exact = stand_exact && r.c.angle_rad()[j] == set().stand.angle_rad[j];
+            }
+            return r.c.gait_index() == other && r.c.stage() == Stage::cycle;
+          },
+          40000));
+      if (saw_exit) {
+        ++through_stand;
+        assert_true(left_at < tables::kTransitionPoints && g.exit[left_at] != nullptr);
+        assert_true(stand_exact);
+      } else {
+        // Directly: by a switch of the tables (a transfer, or none when the stances coincide).
+        ++direct;
+        bool any = false;
+        for (std::size_t k = 0; k < tables::kTransitionPoints; ++k)
+          any = any || tables::find_switch(set(), gi, k, other) != nullptr;
+        assert_true(any);
+        if (saw_transfer) assert_non_null(tables::find_switch(set(), gi, left_at, other));
+      }
+      // Slack: the stand-pose way spends a tick or two at each of its joins (exit, ramp, entry).
+      if ((ticks - 5) * kDt > stand_s + 1e-9)
+        fail_msg("%s -> %s at %.3f: %.1f s, the stand-pose way takes %.1f s", g.name, h.name, at_switch, ticks * kDt, stand_s);
+    }, false);
+  }
+  print_message("%zu switches direct, %zu through the stand pose\n", direct, through_stand);
 }
 
 // The tables store an exit that retraces the entry as the entry's poses marked reversed. Played
@@ -225,9 +293,9 @@ static void a_reversed_exit_plays_exactly_as_its_stored_reversed_copy(void**) {
 
 int main() {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(stop_anywhere_ends_on_the_next_transition_point_with_an_exit),
+      cmocka_unit_test(stop_anywhere_ends_on_the_transition_point_standing_soonest),
       cmocka_unit_test(sigterm_parks_on_the_next_transition_point_with_an_exit),
-      cmocka_unit_test(a_switch_leaves_through_an_exit_and_enters_the_new_gait_from_the_stand_pose),
+      cmocka_unit_test(a_switch_goes_directly_or_through_the_stand_pose_and_never_later),
       cmocka_unit_test(a_reversed_exit_plays_exactly_as_its_stored_reversed_copy),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);

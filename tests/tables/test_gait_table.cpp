@@ -77,6 +77,51 @@ static void sequences_must_join_the_poses_they_connect(void**) {
   expect_refused(f.set, "gait 'wave_slow': needs an exit sequence from at least one transition point");
 }
 
+static void the_entry_ends_on_the_transition_point_it_names(void**) {
+  test::WaveFixture f;
+  // exit 2 played backwards: stand -> keyframe 12 (transition point 2).
+  const tables::PoseSequence to_tp2{"wave_entry2", f.exit2_poses, 2, 0.5, true};
+  f.wave.entry = &to_tp2;
+  expect_refused(f.set, "gait 'wave' entry: last pose (reversed: stored pose 0) does not match the pose it ends at");
+  f.wave.entry_transition = 2;
+  std::string why;
+  if (!tables::validate(f.set, &why)) fail_msg("%s", why.c_str());
+  f.wave.entry_transition = 4;
+  expect_refused(f.set, "gait 'wave': entry_transition (4) must be < 4");
+}
+
+static void switches_join_two_different_gaits_transition_poses(void**) {
+  test::WaveFixture f;  // wave and wave_slow share their keyframes
+  tables::Pose poses[3] = {f.keyframes[0], f.keyframes[6], f.keyframes[12]};
+  const tables::PoseSequence seq{"wave_tp0_to_wave_slow_tp2", poses, 3, 0.5};
+  tables::GaitSwitch sw[2] = {{0, 1, 1, 1, nullptr}, {0, 0, 1, 2, &seq}};
+  f.set.switches = sw;
+  f.set.switch_count = 2;
+  std::string why;
+  if (!tables::validate(f.set, &why)) fail_msg("%s", why.c_str());
+  assert_ptr_equal(tables::find_switch(f.set, 0, 0, 1), &sw[1]);
+  assert_null(tables::find_switch(f.set, 1, 0, 0));
+  sw[1].from_tp = 1;
+  expect_refused(f.set, "switch 1 (wave TP1 -> wave_slow TP2): duplicates switch 0");
+  sw[1].from_gait = 1;
+  expect_refused(f.set, "switch 1: gaits 1 -> 1 must be two different gaits of the 2");
+  sw[1].from_gait = 0;
+  sw[1].from_tp = 2;
+  expect_refused(f.set, "switch 1 (wave TP2 -> wave_slow TP2): first pose does not match the pose it starts from");
+  sw[1].from_tp = 0;
+  poses[2].angle_rad[1] += 1e-8;
+  expect_refused(f.set, "switch 1 (wave TP0 -> wave_slow TP2): last pose does not match the pose it ends at");
+  poses[2].angle_rad[1] -= 1e-8;
+  sw[1].to_tp = 4;
+  expect_refused(f.set, "switch 1 (wave TP0 -> wave_slow TP4): transition points must be < 4");
+  sw[1].to_tp = 2;
+  sw[0].to_tp = 2;
+  expect_refused(f.set, "switch 0 (wave TP1 -> wave_slow TP2): has no sequence but the two transition poses differ");
+  sw[0].to_tp = 1;
+  f.set.switches = nullptr;
+  expect_refused(f.set, "table set: switches is null");
+}
+
 static void non_finite_angles_and_duplicate_names_are_refused(void**) {
   test::WaveFixture f;
   f.keyframes[5].angle_rad[2] = NAN;
@@ -137,6 +182,8 @@ int main() {
       cmocka_unit_test(transition_points_must_ascend_within_the_keyframes),
       cmocka_unit_test(hashes_must_be_sixteen_hex_digits_and_agree),
       cmocka_unit_test(sequences_must_join_the_poses_they_connect),
+      cmocka_unit_test(the_entry_ends_on_the_transition_point_it_names),
+      cmocka_unit_test(switches_join_two_different_gaits_transition_poses),
       cmocka_unit_test(non_finite_angles_and_duplicate_names_are_refused),
       cmocka_unit_test(every_pose_must_lie_inside_the_robot_joint_limits),
   };

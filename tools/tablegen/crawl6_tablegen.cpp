@@ -74,6 +74,12 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(-50.0, 50.0))
       ->capture_default_str();
 
+  CLI::App* swc = app.add_subcommand("switches", "plan the direct gait-to-gait switches of a selection file's gaits "
+                                                 "and write them into it (select does this too)");
+  swc->add_option("--robot", robot, "robot description JSON")->check(CLI::ExistingFile)->capture_default_str();
+  swc->add_option("--selection", selection, "selection file, rewritten with its switches")
+      ->check(CLI::ExistingFile)->capture_default_str();
+
   CLI::App* gen = app.add_subcommand("generate", "write (or --check) the C++ gait tables from the selection");
   gen->add_option("--robot", robot, "robot description JSON")->check(CLI::ExistingFile)->capture_default_str();
   gen->add_option("--selection", selection, "selection file")->check(CLI::ExistingFile)->capture_default_str();
@@ -107,14 +113,30 @@ int main(int argc, char** argv) {
       std::cerr << "wrote " << selection << " (" << s.gaits.size() << " gaits)\n";
       return 0;
     }
+    if (swc->parsed()) {
+      tg::Selection s = tg::selection_from_json(read_file(selection), selection);
+      std::vector<std::string> notes;
+      s.switches = tg::plan_switches(kin, s, gopt, &notes);
+      for (const auto& n : notes) std::cerr << "crawl6-tablegen: " << n << "\n";
+      for (const auto& w : s.switches)
+        std::cerr << "  " << w.from << " TP" << w.from_tp << " -> " << w.to << " TP" << w.to_tp << ": " << w.route.size()
+                  << " moves\n";
+      write_file(selection, tg::selection_to_json(s));
+      std::cerr << "wrote " << selection << " (" << s.switches.size() << " switches)\n";
+      return 0;
+    }
     const std::string sel_text = read_file(selection);
     const tg::Selection s = tg::selection_from_json(sel_text, selection);
     const tg::GeneratedSet set = tg::generate(kin, s, gopt, robot, selection, sel_text);
     for (const auto& g : set.gaits) {
       std::cerr << "  " << g.spec.name << ": " << g.keys.keyframes << " keyframes (max error " << g.keys.max_error_deg
-                << " deg), entry feet";
+                << " deg), entry to TP" << g.entry_transition << " feet";
       for (int f : g.entry.foot_order) std::cerr << " " << f;
-      std::cerr << " (" << g.entry.poses.size() << " poses, min margin " << g.entry.min_margin_m * 1e3 << " mm)\n";
+      std::cerr << " (" << g.entry.poses.size() << " poses, " << g.entry.segment_s * (g.entry.poses.size() - 1)
+                << " s, min margin " << g.entry.min_margin_m * 1e3 << " mm); exits";
+      for (const auto& e : g.exit)
+        std::cerr << " " << (e.poses.empty() ? std::string("-") : std::to_string(e.segment_s * (e.poses.size() - 1)));
+      std::cerr << " s\n";
     }
     const std::string src = tg::emit_cpp(set);
     if (check) {

@@ -97,18 +97,30 @@ std::string emit_cpp(const GeneratedSet& set) {
       << num(g.cycle_step_m.y) << "},\n    " << num(rotation) << ",\n    &" << id << "Entry,\n    {";
     for (int k = 0; k < 4; ++k)
       o << (k ? ", " : "") << (g.exit[k].poses.empty() ? std::string("nullptr") : "&" + id + "Exit" + std::to_string(k));
-    o << "},\n    \"" << set.robot_hash << "\",\n    \"" << set.search_hash << "\"};\n\n";
+    o << "},\n    \"" << set.robot_hash << "\",\n    \"" << set.search_hash << "\",\n    " << g.entry_transition << "};\n\n";
   }
   o << "constexpr const GaitTable* kGaits[] = {";
   for (std::size_t i = 0; i < set.gaits.size(); ++i) o << (i ? ", " : "") << "&" << ident(set.gaits[i].spec.name);
-  o << "};\n\n}  // namespace\n\nconst TableSet& builtin_table_set() {\n  static const TableSet set{\"" << set.robot_hash
+  o << "};\n\n";
+  for (const GeneratedSwitch& w : set.switches)
+    if (!w.sequence.poses.empty()) emit_sequence(o, ident(w.sequence.name), w.sequence);
+  if (!set.switches.empty()) {
+    o << "constexpr GaitSwitch kSwitches[] = {\n";
+    for (const GeneratedSwitch& w : set.switches)
+      o << "    {" << w.from_gait << ", " << w.from_tp << ", " << w.to_gait << ", " << w.to_tp << ", "
+        << (w.sequence.poses.empty() ? std::string("nullptr") : "&" + ident(w.sequence.name)) << "},\n";
+    o << "};\n\n";
+  }
+  o << "}  // namespace\n\nconst TableSet& builtin_table_set() {\n  static const TableSet set{\"" << set.robot_hash
     << "\", Pose{{";
   for (int j = 0; j < 6; ++j) o << (j ? ", " : "") << num(set.stand[j]);
   o << "}},\n      JointLimits{{";
   for (int j = 0; j < 6; ++j) o << (j ? ", " : "") << num(set.min_angle_rad[j]);
   o << "}, {";
   for (int j = 0; j < 6; ++j) o << (j ? ", " : "") << num(set.max_angle_rad[j]);
-  o << "}},\n      kGaits, " << set.gaits.size() << "};\n  return set;\n}\n\n}  // namespace crawl6::tables\n";
+  o << "}},\n      kGaits, " << set.gaits.size();
+  if (!set.switches.empty()) o << ", kSwitches, " << set.switches.size();
+  o << "};\n  return set;\n}\n\n}  // namespace crawl6::tables\n";
   return o.str();
 }
 

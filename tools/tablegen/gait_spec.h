@@ -67,6 +67,14 @@ inline search::CycleMotion motion_of(const GaitSpec& g) {
   return m;
 }
 
+// A direct switch: gait `from` at transition point from_tp -> gait `to` at to_tp by `route`
+// (single foot moves from from's stance there; empty = the two stances coincide).
+struct SwitchSpec {
+  std::string from, to;
+  int from_tp = 0, to_tp = 0;
+  Route route;
+};
+
 struct Selection {
   int format_version = 1;
   std::string robot_hash;
@@ -75,6 +83,9 @@ struct Selection {
   // few micro-radians; routes start here so that they end exactly on the gaits' stances.
   std::array<search::Vec2, search::kFeet> home_feet_m{};
   std::vector<GaitSpec> gaits;
+  // At most one per (from, from_tp, to): the fewest moves over to's transition points, kept only
+  // where it has fewer moves than the way through the stand pose (from's exit there + to's entry).
+  std::vector<SwitchSpec> switches;
 };
 
 // What `select` searches for: a name and the gait/step (or spin direction) to look at. The shipped
@@ -95,7 +106,12 @@ struct GaitRequest {
 struct GenerateOptions {
   int dense_samples_per_part = 120;   // IK samples per third of a step: the "dense" trajectory
   double max_interp_error_deg = 0.01; // keyframe spacing must keep the daemon within this
-  double move_duration_s = 5.0;       // one foot move of an entry/exit sequence at time scale 1
+  // Entry/exit sequences have their own quasi-static pace, not the gait's step rate (the daemon
+  // never plays them faster than stored): a foot move lasts at least move_duration_s at time scale
+  // 1, longer where a joint would otherwise turn faster than max_sequence_rate_rad_s (the daemon's
+  // default slew limit is 2 rad/s; the interpolation's overshoot and the joins need the rest).
+  double move_duration_s = 0.6;
+  double max_sequence_rate_rad_s = 1.5;
   double min_sequence_margin_m = 0.0; // entry/exit: CoM never outside the support triangle
   double route_edge_margin_m = 0.0005; // entry/exit routes: margin at each lift-off and touch-down
   // Spins: a foot whose lift-off margin is below the target slides up to max_lift_slide_m first

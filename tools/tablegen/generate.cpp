@@ -27,21 +27,21 @@ constexpr double kStandJoinToleranceRad = 1e-5;
 
 // Hash of the selection file and every generation parameter that changes the output.
 std::string search_hash_of(const std::string& selection_text, const GenerateOptions& opt) {
-  char opts[160];
-  std::snprintf(opts, sizeof opts, "|%d|%.17g|%.17g|%.17g", opt.dense_samples_per_part, opt.max_interp_error_deg,
-                opt.move_duration_s, opt.min_sequence_margin_m);
+  char opts[200];
+  std::snprintf(opts, sizeof opts, "|%d|%.17g|%.17g|%.17g|%.17g", opt.dense_samples_per_part, opt.max_interp_error_deg,
+                opt.move_duration_s, opt.min_sequence_margin_m, opt.max_sequence_rate_rad_s);
   const std::string all = selection_text + opts;
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016" PRIx64, search::fnv1a64(all.data(), all.size()));
   return hex;
 }
 
-// dt_s: time between the planner's samples at time scale 1.
+// dt_s: time between the planner's samples at time scale 1. tol_first / tol_last: how far the
+// replay's ends may be from the poses they are snapped onto.
 GeneratedSequence finish_sequence(GeneratedSequence s, const std::string& name, const Pose6& first, const Pose6& last,
-                                  bool first_is_stand, const GenerateOptions& opt, double dt_s, const std::string& what) {
+                                  double tol_first, double tol_last, const GenerateOptions& opt, double dt_s,
+                                  const std::string& what) {
   if (s.poses.size() < 2) throw std::runtime_error(what + ": empty sequence");
-  const double tol_first = first_is_stand ? kStandJoinToleranceRad : kJoinToleranceRad;
-  const double tol_last = first_is_stand ? kJoinToleranceRad : kStandJoinToleranceRad;
   if (max_abs_diff(s.poses.front(), first) > tol_first || max_abs_diff(s.poses.back(), last) > tol_last)
     throw std::runtime_error(what + ": sequence does not join its end poses (mismatch " +
                              std::to_string(max_abs_diff(s.poses.front(), first)) + " / " +
@@ -55,6 +55,58 @@ GeneratedSequence finish_sequence(GeneratedSequence s, const std::string& name, 
   s.segment_s = segment_s;
   s.name = name;
   return s;
+}
+
+// A route replayed through the IK from `start`, each move as long as its fastest joint needs
+// (GenerateOptions::move_duration_s, max_sequence_rate_rad_s): the same IK path, resampled.
+GeneratedSequence paced_replay(const Kinematics& kin, const IkResult& start, const Route& route, double lift_m,
+                               const GenerateOptions& opt, const std::string& what) {
+  const int seq_m = opt.dense_samples_per_part / 2;
+  const double seq_dt_s = opt.move_duration_s / (3.0 * seq_m);
+  std::string why;
+  const GeneratedSequence uniform = play_route(kin, start, route, lift_m, seq_m, opt.min_sequence_margin_m, &why);
+  if (!why.empty()) throw std::runtime_error(what + ": " + why);
+  const std::vector<int> paced = paced_samples(uniform.poses, route.size(), seq_m, seq_dt_s, opt.max_sequence_rate_rad_s);
+  GeneratedSequence r = play_route(kin, start, route, lift_m, seq_m, opt.min_sequence_margin_m, &why, &paced);
+  if (!why.empty()) throw std::runtime_error(what + " (paced): " + why);
+  return r;
+}
+
+// Direct switches of the selection, replayed from the from gait's stance at its transition point.
+void plan_switch_sequences(const Kinematics& kin, const Selection& sel, const GenerateOptions& opt, GeneratedSet* set) {
+  const double seq_dt_s = opt.move_duration_s / (3.0 * (opt.dense_samples_per_part / 2));
+  const auto index_of = [&](const std::string& name) {
+    for (std::size_t i = 0; i < set->gaits.size(); ++i)
+      if (set->gaits[i].spec.name == name) return i;
+    throw std::runtime_error("switch: no gait '" + name + "'");
+  };
+  for (const SwitchSpec& w : sel.switches) {
+    GeneratedSwitch gs;
+    gs.from_gait = index_of(w.from);
+    gs.to_gait = index_of(w.to);
+    gs.from_tp = static_cast<std::size_t>(w.from_tp);
+    gs.to_tp = static_cast<std::size_t>(w.to_tp);
+    const GeneratedGait& a = set->gaits[gs.from_gait];
+    const GeneratedGait& b = set->gaits[gs.to_gait];
+    const Pose6& from = a.keyframes[a.transition_keyframe[gs.from_tp]];
+    const Pose6& to = b.keyframes[b.transition_keyframe[gs.to_tp]];
+    const std::string what = "switch " + w.from + " TP" + std::to_string(w.from_tp) + " -> " + w.to + " TP" + std::to_string(w.to_tp);
+    if (w.route.empty()) {
+      // tables::validate joins a switch without a sequence within 1e-9 rad.
+      if (max_abs_diff(from, to) > 1e-9)
+        throw std::runtime_error(what + ": no moves, but the poses differ by " + std::to_string(max_abs_diff(from, to)) + " rad");
+    } else {
+      const IkResult start = stance_of(kin, transition_layout(a.spec, w.from_tp), what + " start");
+      gs.sequence = finish_sequence(paced_replay(kin, start, w.route, a.spec.lift_height_m, opt, what),
+                                    w.from + "_tp" + std::to_string(w.from_tp) + "_to_" + w.to + "_tp" + std::to_string(w.to_tp),
+                                    from, to, kJoinToleranceRad, kJoinToleranceRad, opt, seq_dt_s, what);
+      // Fewer moves than the stand-pose way, but at the sequences' pace not sooner: the daemon
+      // would never take it (it compares times), so it is left out of the tables.
+      const auto dur = [](const GeneratedSequence& q) { return q.segment_s * static_cast<double>(q.poses.size() - 1); };
+      if (!a.exit[gs.from_tp].poses.empty() && dur(gs.sequence) >= dur(a.exit[gs.from_tp]) + dur(b.entry)) continue;
+    }
+    set->switches.push_back(std::move(gs));
+  }
 }
 
 // The dense IK cycle keyframed for the daemon's interpolation; the error is measured on a 3x
@@ -91,24 +143,28 @@ search::Vec2 cycle_step_of(const Kinematics& kin, const GaitSpec& g, const std::
   return {std::cos(yaw) * dx + std::sin(yaw) * dy, -std::sin(yaw) * dx + std::cos(yaw) * dy};
 }
 
-// Entry = route 0 from the home stance; exit k = route k played backwards (quasi-static motion is
-// reversible: the same poses, the same stability).
+// Entry = the shortest route from the home stance (fewest foot moves, the lowest transition point on
+// a tie): walking may start at any transition point. Exit k = route k played backwards (quasi-static
+// motion is reversible: the same poses, the same stability).
 void plan_sequences(const Kinematics& kin, const GaitSpec& g, const IkResult& grid_home, const Pose6& stand,
                     const GenerateOptions& opt, const std::string& what, GeneratedGait* out) {
-  const int seq_m = opt.dense_samples_per_part / 2;
-  const double seq_dt_s = opt.move_duration_s / (3.0 * seq_m);
-  if (g.routes[0].empty()) throw std::runtime_error(what + ": the selection has no entry route (routes[0])");
+  const double seq_dt_s = opt.move_duration_s / (3.0 * (opt.dense_samples_per_part / 2));
+  int entry_k = -1;
+  for (int k = 0; k < 4; ++k)
+    if (!g.routes[k].empty() && (entry_k < 0 || g.routes[k].size() < g.routes[entry_k].size())) entry_k = k;
+  if (entry_k < 0) throw std::runtime_error(what + ": the selection has no route to any transition point");
+  out->entry_transition = static_cast<std::size_t>(entry_k);
   for (int k = 0; k < 4; ++k) {
     if (g.routes[k].empty()) continue;
-    std::string why;
-    GeneratedSequence r = play_route(kin, grid_home, g.routes[k], g.lift_height_m, seq_m, opt.min_sequence_margin_m, &why);
-    if (!why.empty()) throw std::runtime_error(what + " route " + std::to_string(k) + ": " + why);
+    GeneratedSequence r = paced_replay(kin, grid_home, g.routes[k], g.lift_height_m, opt, what + " route " + std::to_string(k));
     const Pose6& tp = out->keyframes[out->transition_keyframe[k]];
-    if (k == 0) out->entry = finish_sequence(r, g.name + "_entry", stand, tp, true, opt, seq_dt_s, what + " entry");
+    if (k == entry_k)
+      out->entry = finish_sequence(r, g.name + "_entry", stand, tp, kStandJoinToleranceRad, kJoinToleranceRad, opt, seq_dt_s,
+                                   what + " entry");
     std::reverse(r.poses.begin(), r.poses.end());
     std::reverse(r.foot_order.begin(), r.foot_order.end());
-    out->exit[k] = finish_sequence(std::move(r), g.name + "_exit" + std::to_string(k), tp, stand, false, opt, seq_dt_s,
-                                   what + " exit " + std::to_string(k));
+    out->exit[k] = finish_sequence(std::move(r), g.name + "_exit" + std::to_string(k), tp, stand, kJoinToleranceRad,
+                                   kStandJoinToleranceRad, opt, seq_dt_s, what + " exit " + std::to_string(k));
     out->exit_reverses_entry[k] = is_reverse_of(out->entry, out->exit[k]);
   }
 }
@@ -150,6 +206,7 @@ GeneratedSet generate(const Kinematics& kin, const Selection& sel, const Generat
     plan_sequences(kin, g, grid_home, set.stand, opt, what, &out);
     set.gaits.push_back(std::move(out));
   }
+  plan_switch_sequences(kin, sel, opt, &set);
   return set;
 }
 

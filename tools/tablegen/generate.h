@@ -24,11 +24,17 @@ struct GeneratedGait {
   // far the base moves when the stance turns by beta (one cycle) about the spin centre, in the base
   // frame at TP0 (zero when the centre is under the base).
   search::Vec2 cycle_step_m{};
-  GeneratedSequence entry;
+  GeneratedSequence entry;  // home stance -> transition point entry_transition
+  std::size_t entry_transition = 0;
   std::array<GeneratedSequence, 4> exit;
   // exit[k] is the entry played backwards pose for pose (exactly, same segment_s): the tables store
   // the entry's poses once and mark the exit reversed.
   std::array<bool, 4> exit_reverses_entry{};
+};
+
+struct GeneratedSwitch {
+  std::size_t from_gait = 0, from_tp = 0, to_gait = 0, to_tp = 0;  // indices into GeneratedSet::gaits
+  GeneratedSequence sequence;  // no poses: the stances coincide
 };
 
 struct GeneratedSet {
@@ -36,6 +42,7 @@ struct GeneratedSet {
   Pose6 stand{};
   Pose6 min_angle_rad{}, max_angle_rad{};  // the description's joint limits
   std::vector<GeneratedGait> gaits;
+  std::vector<GeneratedSwitch> switches;
 };
 
 // Builds every gait of the selection. Throws std::runtime_error naming the gait and what failed

@@ -31,9 +31,11 @@ struct Attempt {
 
 // Plays the foot moves of `route` from `start`, every IK sample checked: feasible, clear of
 // self-collision, and the CoM inside the support triangle of the lifted foot by min_margin_m.
-// *failed_move = index of the move that failed.
+// *failed_move = index of the move that failed. samples_per_move: IK samples of each move (its
+// duration in sample steps); nullptr = 3 m each.
 Attempt simulate_route(const gait::Kinematics& kin, const gait::IkResult& start, const Route& route, double lift_m,
-                       int m, double min_margin_m, std::size_t* failed_move = nullptr);
+                       int m, double min_margin_m, std::size_t* failed_move = nullptr,
+                       const std::vector<int>* samples_per_move = nullptr);
 
 // The states of a breadth-first search from start to goal, in order, from its parent links.
 template <class State>

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "gait/kinematics.h"
 #include "gait/search/config_table.h"
@@ -29,9 +30,25 @@ Route grid_route(const gait::Kinematics& kin, const search::ConfigTable& t, uint
 // feasible, the CoM inside the support triangle of the moving foot by edge_margin_m at lift-off
 // and touch-down (at home >= 0), every swing verified by IK sampling with margin >= swing_margin_m.
 // Empty + *failure when there is none.
+// start_lift_margin_m: margin a foot needs to lift at the start stance (at home -kHomeSlackM, its
+// CoM lies on both diagonals; elsewhere edge_margin_m).
 Route direct_route(const gait::Kinematics& kin, const std::array<search::Vec2, search::kFeet>& home_feet_m,
                    const std::array<search::Vec2, search::kFeet>& target_feet_m, double lift_height_m,
-                   int samples_per_part, double edge_margin_m, double swing_margin_m, std::string* failure);
+                   int samples_per_part, double edge_margin_m, double swing_margin_m, std::string* failure,
+                   double start_lift_margin_m = -1e-6);
+
+// `moved` placed rigidly (rotation + translation in the floor plane) with the least squared
+// distance to `onto`, foot by foot.
+std::array<search::Vec2, 4> rigid_fit(const std::array<search::Vec2, 4>& onto, const std::array<search::Vec2, 4>& moved);
+
+// Feet (contact points, W) of gait g at its transition point k (k steps from initial_feet_m).
+std::array<search::Vec2, search::kFeet> transition_layout(const GaitSpec& g, int k);
+
+// Direct switches between every ordered pair of the selection's gaits (Selection::switches):
+// direct_route from each transition point of one to each of the other (lift-off at the start
+// stance needs edge_margin_m too). Gaits without a shorter direct way get none; *notes says so.
+std::vector<SwitchSpec> plan_switches(const gait::Kinematics& kin, const Selection& sel, const GenerateOptions& opt,
+                                      std::vector<std::string>* notes);
 
 // The stance of four contact points on the floor (IK), or throws naming `what`.
 gait::IkResult stance_of(const gait::Kinematics& kin, const std::array<search::Vec2, search::kFeet>& feet_m,
@@ -42,8 +59,16 @@ gait::IkResult stance_of(const gait::Kinematics& kin, const std::array<search::V
 uint32_t layout_index(const search::GridDefinition& g, const std::array<search::Vec2, search::kFeet>& feet_m);
 
 // Plays a route from `start` (uniform-time samples; every IK sample feasible, clear of self-collision,
-// and the CoM inside the support triangle of the lifted foot by min_margin_m).
+// and the CoM inside the support triangle of the lifted foot by min_margin_m). samples_per_move:
+// how many samples each move takes (its duration in sample steps); nullptr = 3 x samples_per_part.
 GeneratedSequence play_route(const gait::Kinematics& kin, const gait::IkResult& start, const Route& route,
-                             double lift_height_m, int samples_per_part, double min_margin_m, std::string* failure);
+                             double lift_height_m, int samples_per_part, double min_margin_m, std::string* failure,
+                             const std::vector<int>* samples_per_move = nullptr);
+
+// Samples per move (at least 3 x samples_per_part, the shortest move) so that no joint of the
+// uniform-pace replay `dense` (3 x samples_per_part samples a move, as play_route without
+// samples_per_move) moves faster than max_rate_rad_s when a sample lasts dt_s.
+std::vector<int> paced_samples(const std::vector<Pose6>& dense, std::size_t moves, int samples_per_part, double dt_s,
+                               double max_rate_rad_s);
 
 }  // namespace crawl6::tools::tablegen

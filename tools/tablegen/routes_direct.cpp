@@ -13,32 +13,38 @@ namespace crawl6::tools::tablegen {
 using gait::IkResult;
 using gait::Kinematics;
 
-Route direct_route(const Kinematics& kin, const std::array<search::Vec2, search::kFeet>& home,
-                   const std::array<search::Vec2, search::kFeet>& target_in, double lift_m, int m, double edge_margin_m,
-                   double swing_margin_m, std::string* failure) {
-  const auto fail = [&](const std::string& why) {
-    if (failure) *failure = why;
-    return Route{};
-  };
-  // Place the target where it needs the least foot travel (2-D Procrustes fit onto home): a rigid
-  // move on a flat floor keeps the motor angles, so the route still ends on the gait's pose.
+std::array<search::Vec2, 4> rigid_fit(const std::array<search::Vec2, 4>& onto, const std::array<search::Vec2, 4>& moved) {
+  // 2-D Procrustes: centroids, then the rotation of least squared distance.
   search::Vec2 ch{0, 0}, ct{0, 0};
   for (int f = 0; f < 4; ++f) {
-    ch = {ch.x + home[f].x / 4, ch.y + home[f].y / 4};
-    ct = {ct.x + target_in[f].x / 4, ct.y + target_in[f].y / 4};
+    ch = {ch.x + onto[f].x / 4, ch.y + onto[f].y / 4};
+    ct = {ct.x + moved[f].x / 4, ct.y + moved[f].y / 4};
   }
   double sxx = 0, sxy = 0;
   for (int f = 0; f < 4; ++f) {
-    const double ax = target_in[f].x - ct.x, ay = target_in[f].y - ct.y, bx = home[f].x - ch.x, by = home[f].y - ch.y;
+    const double ax = moved[f].x - ct.x, ay = moved[f].y - ct.y, bx = onto[f].x - ch.x, by = onto[f].y - ch.y;
     sxx += ax * bx + ay * by;
     sxy += ax * by - ay * bx;
   }
   const double th = std::atan2(sxy, sxx), c = std::cos(th), sn = std::sin(th);
-  std::array<search::Vec2, 4> target;
+  std::array<search::Vec2, 4> out;
   for (int f = 0; f < 4; ++f) {
-    const double ax = target_in[f].x - ct.x, ay = target_in[f].y - ct.y;
-    target[f] = {ch.x + c * ax - sn * ay, ch.y + sn * ax + c * ay};
+    const double ax = moved[f].x - ct.x, ay = moved[f].y - ct.y;
+    out[f] = {ch.x + c * ax - sn * ay, ch.y + sn * ax + c * ay};
   }
+  return out;
+}
+
+Route direct_route(const Kinematics& kin, const std::array<search::Vec2, search::kFeet>& home,
+                   const std::array<search::Vec2, search::kFeet>& target_in, double lift_m, int m, double edge_margin_m,
+                   double swing_margin_m, std::string* failure, double start_lift_margin_m) {
+  const auto fail = [&](const std::string& why) {
+    if (failure) *failure = why;
+    return Route{};
+  };
+  // Place the target where it needs the least foot travel: a rigid move on a flat floor keeps
+  // the motor angles, so the route still ends on the gait's pose.
+  const std::array<search::Vec2, 4> target = rigid_fit(home, target_in);
   // Each foot may stand at home, at its target, half way, or a step of kAside beside home or the
   // target: the helper places let the CoM be shifted before a foot that could not lift yet.
   constexpr double kAside = 0.015;
@@ -102,7 +108,7 @@ Route direct_route(const Kinematics& kin, const std::array<search::Vec2, search:
       const int s = queue[qi];
       const Info here = stance_info(s);
       for (int f = 0; f < 4; ++f) {
-        if (here.margin[f] < (s == start_state ? -kHomeSlackM : edge_margin_m)) continue;  // f cannot lift
+        if (here.margin[f] < (s == start_state ? start_lift_margin_m : edge_margin_m)) continue;  // f cannot lift
         for (int p = 0; p < kPlaces; ++p) {
           const int n = with(s, f, p);
           if (n == s || seen[n] || banned.count({s, n})) continue;

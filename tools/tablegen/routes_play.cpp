@@ -1,5 +1,6 @@
 // Route replay: plays a route's foot moves through the IK, every sample checked (feasible, clear of
 // self-collision, statically stable), for the planners' verification and for the sequences.
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -21,7 +22,7 @@ search::Vec2 xy_of(const Eigen::Vector3d& v) { return {v.x(), v.y()}; }
 }  // namespace
 
 Attempt simulate_route(const Kinematics& kin, const IkResult& start, const Route& route, double lift_m, int m,
-                       double min_margin_m, std::size_t* failed_move) {
+                       double min_margin_m, std::size_t* failed_move, const std::vector<int>* samples_per_move) {
   const gait::RobotDescription& d = kin.description();
   const double radius = d.rod.foot_radius_m;
   Attempt a;
@@ -33,7 +34,7 @@ Attempt simulate_route(const Kinematics& kin, const IkResult& start, const Route
     search::CycleMotion motion;
     motion.step_m = {route[mv].to_m.x - from.x, route[mv].to_m.y - from.y};
     motion.lift_height_m = lift_m;
-    const int per_move = 3 * m;
+    const int per_move = samples_per_move ? (*samples_per_move)[mv] : 3 * m;
     for (int i = 1; i <= per_move; ++i) {
       const double s = static_cast<double>(i) / per_move;
       const IkResult r = kin.solve_step(stance, leg, centre_of(motion.swing_point(from, s), radius), &prev);
@@ -62,10 +63,25 @@ Attempt simulate_route(const Kinematics& kin, const IkResult& start, const Route
   return a;
 }
 
+std::vector<int> paced_samples(const std::vector<Pose6>& dense, std::size_t moves, int m, double dt_s,
+                               double max_rate_rad_s) {
+  const std::size_t per = static_cast<std::size_t>(3 * m);
+  if (dense.size() != moves * per + 1) throw std::runtime_error("paced_samples: the replay is not 3 m samples a move");
+  std::vector<int> out;
+  for (std::size_t mv = 0; mv < moves; ++mv) {
+    double step = 0.0;  // largest joint change between two samples of this move, rad
+    for (std::size_t i = mv * per; i < (mv + 1) * per; ++i) step = std::max(step, max_abs_diff(dense[i], dense[i + 1]));
+    // At n samples the move's fastest joint runs step x per / n per sample: n >= that / (rate dt).
+    const double need = step * static_cast<double>(per) / (max_rate_rad_s * dt_s);
+    out.push_back(std::max(3 * m, static_cast<int>(std::ceil(need - 1e-9))));
+  }
+  return out;
+}
+
 GeneratedSequence play_route(const Kinematics& kin, const IkResult& start, const Route& route, double lift_m, int m,
-                             double min_margin_m, std::string* failure) {
+                             double min_margin_m, std::string* failure, const std::vector<int>* samples_per_move) {
   GeneratedSequence out;
-  Attempt a = simulate_route(kin, start, route, lift_m, m, min_margin_m);
+  Attempt a = simulate_route(kin, start, route, lift_m, m, min_margin_m, nullptr, samples_per_move);
   if (!a.ok) {
     if (failure) *failure = a.failure;
     return out;

@@ -22,12 +22,12 @@ void note(std::vector<std::string>* notes, const std::string& text) {
 
 // Feet (contact points, W) at transition point k of a cycle that starts at `initial`.
 std::array<search::Vec2, 4> layout_at(const GaitSpec& g, const search::CycleMotion& motion, int k) {
-  std::array<search::Vec2, 4> feet = g.initial_feet_m;
-  for (int s = 0; s < k; ++s) {
-    const int leg = g.sequence[s] - 1;
-    feet[leg] = motion.land(feet[leg]);
-  }
-  return feet;
+  GaitSpec with = g;
+  with.spin = motion.spin;
+  with.step_m = motion.step_m;
+  with.beta_rad = motion.beta_rad;
+  with.spin_centre_m = motion.centre_m;
+  return transition_layout(with, k);
 }
 
 // Feet that would lift with the CoM (nearly) outside their triangle slide first (see
@@ -189,6 +189,7 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
     }
     sel.gaits.push_back(g);
   }
+  sel.switches = plan_switches(kin, sel, opt, notes);
   return sel;
 }
 

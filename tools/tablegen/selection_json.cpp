@@ -46,6 +46,31 @@ void robustness_from_json(const json& j, GaitSpec* g) {
   r.evaluated = true;
 }
 
+json route_to_json(const Route& r) {
+  json moves = json::array();
+  for (const FootMove& mv : r) moves.push_back({{"foot", mv.foot}, {"to_m", {mv.to_m.x, mv.to_m.y}}});
+  return moves;
+}
+
+// A list of {foot, to_m}; rw names it in errors.
+Route route_from_json(const json& r, const std::string& rw) {
+  if (!r.is_array()) throw std::runtime_error(rw + ": a list of {foot, to_m}");
+  Route out;
+  for (std::size_t m = 0; m < r.size(); ++m) {
+    const std::string mw = rw + "[" + std::to_string(m) + "]";
+    FootMove mv;
+    if (!r[m].contains("foot") || !r[m]["foot"].is_number_integer() || r[m]["foot"].get<int>() < 1 || r[m]["foot"].get<int>() > 4)
+      throw std::runtime_error(mw + ".foot: 1..4");
+    mv.foot = r[m]["foot"].get<int>();
+    if (!r[m].contains("to_m") || !r[m]["to_m"].is_array() || r[m]["to_m"].size() != 2 || !r[m]["to_m"][0].is_number() ||
+        !r[m]["to_m"][1].is_number())
+      throw std::runtime_error(mw + ".to_m: [x, y] in m");
+    mv.to_m = {r[m]["to_m"][0].get<double>(), r[m]["to_m"][1].get<double>()};
+    out.push_back(mv);
+  }
+  return out;
+}
+
 json gait_to_json(const GaitSpec& g) {
   json feet = json::array();
   for (const auto& f : g.initial_feet_m) feet.push_back({f.x, f.y});
@@ -65,11 +90,7 @@ json gait_to_json(const GaitSpec& g) {
     j["lift_slide_m"] = sl;
   }
   j["routes"] = json::array();
-  for (const Route& r : g.routes) {
-    json moves = json::array();
-    for (const FootMove& mv : r) moves.push_back({{"foot", mv.foot}, {"to_m", {mv.to_m.x, mv.to_m.y}}});
-    j["routes"].push_back(moves);
-  }
+  for (const Route& r : g.routes) j["routes"].push_back(route_to_json(r));
   if (g.spin) {
     j["beta_rad"] = g.beta_rad;
     j["centre_m"] = {g.spin_centre_m.x, g.spin_centre_m.y};
@@ -191,6 +212,12 @@ std::string selection_to_json(const Selection& s) {
   for (const auto& f : s.home_feet_m) j["home_feet_m"].push_back({f.x, f.y});
   j["gaits"] = json::array();
   for (const auto& g : s.gaits) j["gaits"].push_back(gait_to_json(g));
+  if (!s.switches.empty()) {  // written only when there are any, so older selections read the same
+    j["switches"] = json::array();
+    for (const SwitchSpec& w : s.switches)
+      j["switches"].push_back(
+          {{"from", w.from}, {"from_tp", w.from_tp}, {"to", w.to}, {"to_tp", w.to_tp}, {"route", route_to_json(w.route)}});
+  }
   return j.dump(1) + "\n";
 }
 
@@ -245,26 +272,41 @@ Selection selection_from_json(const std::string& text_in, const std::string& sou
     }
     if (!e.contains("routes") || !e["routes"].is_array() || e["routes"].size() != 4)
       throw std::runtime_error(w + ".routes: four lists of foot moves (home -> transition point k)");
-    for (int k = 0; k < 4; ++k) {
-      const json& r = e["routes"][k];
-      const std::string rw = w + ".routes[" + std::to_string(k) + "]";
-      if (!r.is_array()) throw std::runtime_error(rw + ": a list of {foot, to_m}");
-      for (std::size_t m = 0; m < r.size(); ++m) {
-        const std::string mw = rw + "[" + std::to_string(m) + "]";
-        FootMove mv;
-        if (!r[m].contains("foot") || !r[m]["foot"].is_number_integer() || r[m]["foot"].get<int>() < 1 || r[m]["foot"].get<int>() > 4)
-          throw std::runtime_error(mw + ".foot: 1..4");
-        mv.foot = r[m]["foot"].get<int>();
-        if (!r[m].contains("to_m") || !r[m]["to_m"].is_array() || r[m]["to_m"].size() != 2)
-          throw std::runtime_error(mw + ".to_m: [x, y] in m");
-        mv.to_m = {r[m]["to_m"][0].get<double>(), r[m]["to_m"][1].get<double>()};
-        g.routes[k].push_back(mv);
-      }
-    }
+    for (int k = 0; k < 4; ++k) g.routes[k] = route_from_json(e["routes"][k], w + ".routes[" + std::to_string(k) + "]");
     if (g.routes[0].empty()) throw std::runtime_error(w + ".routes[0]: the entry route must not be empty");
     for (const auto& other : s.gaits)
       if (other.name == g.name) throw std::runtime_error(w + ".name: \"" + g.name + "\" appears twice");
     s.gaits.push_back(g);
+  }
+  if (j.contains("switches")) {
+    if (!j["switches"].is_array()) throw std::runtime_error(source + ": switches: a list of {from, from_tp, to, to_tp, route}");
+    for (std::size_t i = 0; i < j["switches"].size(); ++i) {
+      const json& e = j["switches"][i];
+      const std::string w = source + ": switches[" + std::to_string(i) + "]";
+      SwitchSpec sw;
+      sw.from = text(e, "from", w);
+      sw.to = text(e, "to", w);
+      const auto known = [&](const std::string& name, const char* key) {
+        for (const auto& g : s.gaits)
+          if (g.name == name) return;
+        throw std::runtime_error(w + "." + key + ": \"" + name + "\" is not a gait of this selection");
+      };
+      known(sw.from, "from");
+      known(sw.to, "to");
+      if (sw.from == sw.to) throw std::runtime_error(w + ".to: a switch needs two different gaits, got \"" + sw.to + "\" twice");
+      for (const char* key : {"from_tp", "to_tp"}) {
+        if (!e.contains(key) || !e[key].is_number_integer() || e[key].get<int>() < 0 || e[key].get<int>() > 3)
+          throw std::runtime_error(w + "." + key + ": a transition point 0..3");
+      }
+      sw.from_tp = e["from_tp"].get<int>();
+      sw.to_tp = e["to_tp"].get<int>();
+      if (!e.contains("route")) throw std::runtime_error(w + ".route: missing");
+      sw.route = route_from_json(e["route"], w + ".route");
+      for (const SwitchSpec& o : s.switches)
+        if (o.from == sw.from && o.from_tp == sw.from_tp && o.to == sw.to)
+          throw std::runtime_error(w + ": a second switch " + sw.from + " TP" + std::to_string(sw.from_tp) + " -> " + sw.to);
+      s.switches.push_back(sw);
+    }
   }
   return s;
 }
