@@ -24,10 +24,33 @@ void every_gait_starts_from_the_stand_pose_and_can_stop(void**) {
     const crawl6::tables::GaitTable& t = *set.gaits[g];
     assert_non_null(t.entry);
     for (int j = 0; j < 6; ++j) assert_true(sequence_pose(*t.entry, 0).angle_rad[j] == set.stand.angle_rad[j]);
-    assert_non_null(t.exit[0]);  // the exit from the entry's transition point always exists
-    const crawl6::tables::PoseSequence& ex = *t.exit[0];
+    assert_non_null(t.exit[t.entry_transition]);  // the exit from the entry's transition point always exists
+    const crawl6::tables::PoseSequence& ex = *t.exit[t.entry_transition];
     for (int j = 0; j < 6; ++j) assert_true(sequence_pose(ex, ex.pose_count - 1).angle_rad[j] == set.stand.angle_rad[j]);
   }
+}
+
+// Direct switches were planned between the gaits; each starts and ends exactly (bit for bit) on
+// the two transition keyframes it joins, or has no sequence where those are the same pose.
+void every_switch_joins_its_two_transition_keyframes_exactly(void**) {
+  const crawl6::tables::TableSet& set = crawl6::tables::builtin_table_set();
+  assert_true(set.switch_count > 0);
+  for (std::size_t i = 0; i < set.switch_count; ++i) {
+    const crawl6::tables::GaitSwitch& w = set.switches[i];
+    const crawl6::tables::GaitTable& a = *set.gaits[w.from_gait];
+    const crawl6::tables::GaitTable& b = *set.gaits[w.to_gait];
+    const crawl6::tables::Pose& from = a.keyframes[a.transition_keyframe[w.from_tp]];
+    const crawl6::tables::Pose& to = b.keyframes[b.transition_keyframe[w.to_tp]];
+    for (int j = 0; j < 6; ++j) {
+      if (w.sequence == nullptr) {
+        assert_true(from.angle_rad[j] == to.angle_rad[j]);
+        continue;
+      }
+      assert_true(sequence_pose(*w.sequence, 0).angle_rad[j] == from.angle_rad[j]);
+      assert_true(sequence_pose(*w.sequence, w.sequence->pose_count - 1).angle_rad[j] == to.angle_rad[j]);
+    }
+  }
+  print_message("%zu direct switches between %zu gaits\n", set.switch_count, set.gait_count);
 }
 
 // Exit routes were planned to every transition point (on the grid or off it), so a stop never has
@@ -50,6 +73,7 @@ int main() {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(builtin_tables_pass_the_daemon_validation),
       cmocka_unit_test(every_gait_starts_from_the_stand_pose_and_can_stop),
+      cmocka_unit_test(every_switch_joins_its_two_transition_keyframes_exactly),
       cmocka_unit_test(every_gait_has_an_exit_at_every_transition_point_and_both_spins_exist),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
