@@ -299,7 +299,15 @@ ScriptResult run_drive_script(Simulation& sim, const DriveScript& script, double
   for (std::size_t k = 0; k < posted_at.size(); ++k) {
     const std::size_t to = k + 1 < posted_at.size() ? posted_at[k + 1] : last;
     bound[k] = posted_at[k];
+    const auto walks = [&](std::size_t i) {
+      return s[i].state == firmware::State::walking || s[i].state == firmware::State::stopping;
+    };
     for (std::size_t i = posted_at[k]; i <= to; ++i) {
+      // A direct switch: the new gait's cycle count starts again once the switch sequence ends.
+      if (i > posted_at[k] && walks(i) && walks(i - 1) && s[i].cycle < s[i - 1].cycle) {
+        bound[k] = i;
+        break;
+      }
       if (s[i].stage == firmware::Stage::entry) {
         bound[k] = i > 0 ? i - 1 : i;
         break;

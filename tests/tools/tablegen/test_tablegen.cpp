@@ -249,6 +249,40 @@ void selection_errors_name_the_field(void**) {
         fail_msg("got: %s", e.what());
     }
   }
+  {
+    // Switches: gaits of the selection, two different ones, points 0..3, one per (from, point, to).
+    const nlohmann::json base = nlohmann::json::parse(good);
+    assert_true(base.contains("switches") && base["switches"].size() > 1);
+    struct Bad {
+      const char* key;
+      nlohmann::json value;
+      const char* want;
+    } bad[] = {
+        {"from", "hop", "sel.json: switches[0].from: \"hop\" is not a gait of this selection"},
+        {"to", base["switches"][0]["from"], "sel.json: switches[0].to: a switch needs two different gaits"},
+        {"from_tp", 4, "sel.json: switches[0].from_tp: a transition point 0..3"},
+        {"to_tp", -1, "sel.json: switches[0].to_tp: a transition point 0..3"},
+        {"route", 3, "sel.json: switches[0].route: a list of {foot, to_m}"},
+    };
+    for (const Bad& b : bad) {
+      nlohmann::json j = base;
+      j["switches"][0][b.key] = b.value;
+      try {
+        tg::selection_from_json(j.dump(1), "sel.json");
+        fail_msg("accepted switches[0].%s = %s", b.key, b.value.dump().c_str());
+      } catch (const std::runtime_error& e) {
+        if (std::string(e.what()).find(b.want) != 0) fail_msg("got: %s, want %s", e.what(), b.want);
+      }
+    }
+    nlohmann::json j = base;
+    j["switches"][1] = j["switches"][0];
+    try {
+      tg::selection_from_json(j.dump(1), "sel.json");
+      fail_msg("accepted a second switch for the same from gait, point and to gait");
+    } catch (const std::runtime_error& e) {
+      if (std::string(e.what()).find("sel.json: switches[1]: a second switch") != 0) fail_msg("got: %s", e.what());
+    }
+  }
   try {
     tg::selection_from_json("{\"format\": 3", "x.json");
     fail_msg("accepted broken JSON");
