@@ -110,8 +110,8 @@ struct GenerateOptions {
   // never plays them faster than stored): a foot move lasts at least move_duration_s at time scale
   // 1, longer where a joint would otherwise turn faster than max_sequence_rate_rad_s (the daemon's
   // default slew limit is 2 rad/s; the interpolation's overshoot and the joins need the rest).
-  double move_duration_s = 0.6;
-  double max_sequence_rate_rad_s = 1.5;
+  double move_duration_s = 0.8;
+  double max_sequence_rate_rad_s = 1.2;
   double min_sequence_margin_m = 0.0; // entry/exit: CoM never outside the support triangle
   double route_edge_margin_m = 0.0005; // entry/exit routes: margin at each lift-off and touch-down
   // Spins: a foot whose lift-off margin is below the target slides up to max_lift_slide_m first
