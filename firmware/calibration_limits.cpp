@@ -101,6 +101,12 @@ bool check_calibration_limits(const tables::TableSet& tables, const ServoCalibra
   return true;
 }
 
+double driver_period_us(double oscillator_hz, double freq_hz, std::string* why) {
+  std::uint8_t prescale = 0;
+  if (!hal::pca9685::prescale_for(oscillator_hz, freq_hz, &prescale, why)) return 0.0;
+  return 1e6 / hal::pca9685::actual_freq_hz(oscillator_hz, prescale);
+}
+
 void effective_calibrations(const ServoCalibration* cal, double period_us, ServoCalibration* out) {
   for (std::size_t i = 0; i < kServos; ++i) out[i] = effective_calibration(cal[i], period_us);
 }

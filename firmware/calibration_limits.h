@@ -21,6 +21,11 @@ namespace crawl6::firmware {
 bool check_calibration_limits(const tables::TableSet& tables, const ServoCalibration* cal, double period_us,
                               std::string* why);
 
+// The PWM period (us) a PCA9685 runs at for this oscillator and requested frequency (the
+// prescale rounds the frequency; count windows and reachable angles depend on the period). 0,
+// with *why, when no prescale gives that frequency.
+double driver_period_us(double oscillator_hz, double freq_hz, std::string* why);
+
 // effective_calibration of each of the six (cal passes check_calibration_limits): what the
 // core is given, so its joint limits (the commanded angle in status, the refusal of set/jog)
 // are the angles the chip really drives.

@@ -183,9 +183,7 @@ Inputs load_inputs(const std::string& config_path, const std::string& calibratio
   hal::pca9685::Config pc{c.i2c.address, c.pwm.oscillator_hz, c.pwm.freq_hz};
   if (!hal::pca9685::Driver::validate(pc, &why)) throw StartupConfigError(config_path + ": pwm: " + why);
   // The period the driver will run at: count windows and reachable angles depend on it.
-  std::uint8_t prescale = 0;
-  hal::pca9685::prescale_for(c.pwm.oscillator_hz, c.pwm.freq_hz, &prescale, &why);
-  const double period_us = 1e6 / hal::pca9685::actual_freq_hz(c.pwm.oscillator_hz, prescale);
+  const double period_us = fw::driver_period_us(c.pwm.oscillator_hz, c.pwm.freq_hz, &why);
   if (!fw::check_calibration_limits(tables, in.calibration.servos.data(), period_us, &why)) {
     throw StartupConfigError(calibration_path + ": " + why);
   }

@@ -489,34 +489,49 @@ SpinRefinement refine_spin(const Kinematics& kin, const std::array<Vec2, kFeet>&
     }
   });
   SpinRefinement out;
+  for (const Slot& s : slots) out.evaluations += s.evals;
+  // Every feasible optimum simulated in full (robustness when ranked by it), then ordered: by the
+  // objective (nominal) or by ranks_before (robust); ties go to the lower start.
+  std::vector<SpinCandidate> cand(slots.size());
+  parallel_for(slots.size(), threads, [&](size_t i) {
+    if (!slots[i].f.feasible) return;
+    std::array<Vec2, kFeet> f;
+    CycleMotion mo;
+    unpack(slots[i].x, &f, &mo);
+    SpinCandidate& c = cand[i];
+    c.path = evaluate_cycle(kin, f, gait, mo, opt);
+    c.path.initial = static_cast<uint32_t>(i);
+    if (ro.pick == PathRanking::robust && c.path.feasible)
+      c.path.robustness = evaluate_robustness(kin, c.path, opt.robustness);
+    const TransitionMargins tm = transition_margins(kin, f, gait, mo);
+    c.path.transition_margin_m = static_cast<float>(tm.lift_m);
+    c.worst_margin_m = slots[i].f.score;
+    c.touchdown_margin_m = tm.touchdown_m;
+  });
+  std::vector<size_t> order;
+  for (size_t i = 0; i < slots.size(); ++i)
+    if (slots[i].f.feasible && (ro.pick == PathRanking::nominal || cand[i].path.feasible)) order.push_back(i);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    if (ro.pick == PathRanking::robust) return ranks_before(cand[a].path, cand[b].path, PathRanking::robust);
+    return slots[a].f.score > slots[b].f.score;
+  });
+  for (size_t i : order) out.candidates.push_back(std::move(cand[i]));
+  out.found = !out.candidates.empty();
+  if (out.found) {
+    out.best = out.candidates.front().path;
+    out.worst_margin_m = out.candidates.front().worst_margin_m;
+    out.touchdown_margin_m = out.candidates.front().touchdown_margin_m;
+    return out;
+  }
+  // No feasible optimum: the best-scoring start, for its failure.
   size_t best = 0;
-  for (size_t i = 0; i < slots.size(); ++i) {
-    out.evaluations += slots[i].evals;
+  for (size_t i = 0; i < slots.size(); ++i)
     if (slots[i].f.score > slots[best].f.score) best = i;
-  }
-  if (ro.pick == PathRanking::robust) {
-    // Every feasible optimum simulated in full and ranked robustly; ties go to the lower start.
-    std::vector<PathResult> cand(slots.size());
-    parallel_for(slots.size(), threads, [&](size_t i) {
-      if (!slots[i].f.feasible) return;
-      std::array<Vec2, kFeet> f;
-      CycleMotion mo;
-      unpack(slots[i].x, &f, &mo);
-      cand[i] = evaluate_cycle(kin, f, gait, mo, opt);
-      cand[i].initial = static_cast<uint32_t>(i);
-      if (cand[i].feasible) cand[i].robustness = evaluate_robustness(kin, cand[i], opt.robustness);
-    });
-    for (size_t i = 0; i < slots.size(); ++i)
-      if (slots[i].f.feasible && cand[i].feasible && (!cand[best].feasible || ranks_before(cand[i], cand[best], PathRanking::robust)))
-        best = i;
-  }
   std::array<Vec2, kFeet> feet;
   CycleMotion m;
   unpack(slots[best].x, &feet, &m);
-  out.found = slots[best].f.feasible;
   out.worst_margin_m = slots[best].f.score;
   out.best = evaluate_cycle(kin, feet, gait, m, opt);
-  if (ro.pick == PathRanking::robust && out.best.feasible) out.best.robustness = evaluate_robustness(kin, out.best, opt.robustness);
   const TransitionMargins tm = transition_margins(kin, feet, gait, m);
   out.best.transition_margin_m = static_cast<float>(tm.lift_m);
   out.touchdown_margin_m = tm.touchdown_m;

@@ -160,13 +160,23 @@ struct SpinRefineOptions {
   // optimum simulated with the caller's PathOptions and ranked by ranks_before (robustly).
   PathRanking pick = PathRanking::nominal;
 };
+// One start's optimum, simulated with the caller's PathOptions; path.transition_margin_m =
+// smallest thesis-criterion margin at the four transitions.
+struct SpinCandidate {
+  PathResult path;
+  double worst_margin_m = 0.0;     // the objective at this optimum
+  double touchdown_margin_m = 0.0; // smallest margin at touch-down (SP of the landed foot)
+};
 struct SpinRefinement {
-  PathResult best;                 // simulated with the caller's PathOptions; transition_margin_m =
-                                   // smallest thesis-criterion margin at the four transitions
+  PathResult best;                 // = candidates[0].path (when found)
   double worst_margin_m = 0.0;     // the objective at the optimum
   double touchdown_margin_m = 0.0; // smallest margin at touch-down (SP of the landed foot)
   bool found = false;              // some start reached a feasible cycle
   uint64_t evaluations = 0;
+  // Every start whose optimum is feasible, best first in the order `pick` ranks them (ties: the
+  // lower start): a caller that must refuse the best (tablegen select: a calibration that
+  // cannot drive it) takes the next.
+  std::vector<SpinCandidate> candidates;
 };
 SpinRefinement refine_spin(const Kinematics& kin, const std::array<Vec2, kFeet>& home_feet_m, const GaitSequence& gait,
                            double beta_rad, const SpinRefineOptions& ropt, const PathOptions& opt, int threads,

@@ -11,6 +11,7 @@
 #include "gait/kinematics.h"
 #include "gait/robot_description.h"
 #include "gait/search/config_table.h"
+#include "tools/tablegen/calibration_check.h"
 #include "tools/tablegen/tablegen.h"
 
 namespace tg = crawl6::tools::tablegen;
@@ -43,7 +44,8 @@ int main(int argc, char** argv) {
   CLI::App app{"crawl6-tablegen: turn gait-search results into the daemon's compiled-in gait tables.\n"
                "  select:   run the path/spin search for the gaits of a requests file (tables/gaits.json) on a\n"
                "            configuration table (crawl6-gait configs) and record the chosen gaits in a\n"
-               "            selection file (tables/selection.json)\n"
+               "            selection file (tables/selection.json); a candidate crawl6d would refuse under the\n"
+               "            calibration (--calibration, default the shipped one) is skipped for the next\n"
                "  generate: rebuild every trajectory from the selection and the robot description and write\n"
                "            the C++ table source (tables/generated/builtin_tables.cpp); --check compares instead"};
   app.require_subcommand(1);
@@ -74,6 +76,17 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(-50.0, 50.0))
       ->capture_default_str();
 
+  std::string calibration;
+  bool no_calibration_check = false;
+  sel->add_option("--calibration", calibration,
+                  "check every candidate against this calibration file (crawl6d's start-up check, at the default "
+                  "PWM period) and skip the ones crawl6d would refuse; default: the shipped default calibration")
+      ->check(CLI::ExistingFile);
+  sel->add_flag("--no-calibration-check", no_calibration_check, "skip that check (the tables may then not start)")
+      ->excludes("--calibration");
+  sel->add_option("--spin-starts", gopt.spin_starts, "starts of each spin's off-grid refinement")
+      ->check(CLI::Range(1, 1000))->capture_default_str();
+
   CLI::App* gen = app.add_subcommand("generate", "write (or --check) the C++ gait tables from the selection");
   gen->add_option("--robot", robot, "robot description JSON")->check(CLI::ExistingFile)->capture_default_str();
   gen->add_option("--selection", selection, "selection file")->check(CLI::ExistingFile)->capture_default_str();
@@ -96,7 +109,15 @@ int main(int argc, char** argv) {
       std::vector<std::string> notes;
       crawl6::gait::search::parse_ranking(ranking.c_str(), &gopt.ranking);
       gopt.robustness.edge_lift_threshold_m = edge_mm * 1e-3;
-      const tg::Selection s = tg::select_gaits(kin, table, wanted, k, threads, gopt, &notes);
+      tg::CandidateCheck check;
+      tg::CalibrationCheck cal;
+      if (!no_calibration_check) {
+        cal = calibration.empty() ? tg::shipped_calibration_check() : tg::calibration_check_from_file(calibration);
+        std::cerr << "crawl6-tablegen: checking candidates against " << cal.source << " (PWM period "
+                  << cal.period_us << " us)\n";
+        check = [&cal](const tg::GeneratedSet& set, std::string* why) { return tg::fits_calibration(set, cal, why); };
+      }
+      const tg::Selection s = tg::select_gaits(kin, table, wanted, k, threads, gopt, &notes, check);
       for (const auto& n : notes) std::cerr << "crawl6-tablegen: " << n << "\n";
       for (const auto& g : s.gaits) {
         std::cerr << "  " << g.name << " (ranked " << crawl6::gait::search::ranking_name(g.ranking)

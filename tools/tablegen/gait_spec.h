@@ -86,6 +86,9 @@ struct GaitRequest {
   search::StepVector step{};   // crawling, grid steps
   double beta_deg = 0.0;       // spinning, per step (sign = direction)
   bool lift_slides = false;    // spinning: slide feet before lifting (search::choose_lift_slides)
+  double lift_height_m = 0.03; // spinning: swing height of the foot contact point
+  // Spinning: what the refinement maximises (search::SpinObjective): cycle or liftoff.
+  search::SpinObjective objective = search::SpinObjective::cycle;
   // Candidate order for this gait; unset = GenerateOptions::ranking (select --ranking).
   bool has_ranking = false;
   search::PathRanking ranking = search::PathRanking::robust;
@@ -107,6 +110,7 @@ struct GenerateOptions {
   // and of the report. Not part of the search hash: generate does not read them.
   search::PathRanking ranking = search::PathRanking::robust;
   search::RobustnessOptions robustness;
+  int spin_starts = 40;  // select: starts of the spin refinement (search::SpinRefineOptions::starts)
 };
 
 }  // namespace crawl6::tools::tablegen

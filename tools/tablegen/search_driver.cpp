@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "tools/tablegen/generate.h"
 #include "tools/tablegen/robustness_report.h"
 #include "tools/tablegen/routes.h"
 
@@ -33,10 +34,10 @@ std::array<search::Vec2, 4> layout_at(const GaitSpec& g, const search::CycleMoti
 // Feet that would lift with the CoM (nearly) outside their triangle slide first (see
 // CycleMotion::lift_slide_m); kept only when the cycle stays feasible. choose_lift_slides checks
 // the slide's end, not the path after it: shorten the longest allowed slide by 5 mm until the
-// whole cycle is feasible. *paths is left alone when no slide keeps it feasible.
-void add_lift_slides(const Kinematics& kin, const GaitRequest& r, const search::GaitSequence& seq,
-                     const search::PathResult& best, const search::PathOptions& popt, const GenerateOptions& opt,
-                     std::vector<search::PathResult>* paths, std::vector<std::string>* notes) {
+// whole cycle is feasible. Returns `best` unchanged when no slide keeps it feasible.
+search::PathResult with_lift_slides(const Kinematics& kin, const GaitRequest& r, const search::GaitSequence& seq,
+                                    const search::PathResult& best, const search::PathOptions& popt,
+                                    const GenerateOptions& opt, std::vector<std::string>* notes) {
   std::string why;
   for (double max_m = opt.max_lift_slide_m; max_m > 0.005 - 1e-12; max_m -= 0.005) {
     const search::CycleMotion slid =
@@ -44,42 +45,34 @@ void add_lift_slides(const Kinematics& kin, const GaitRequest& r, const search::
     search::PathResult p = search::evaluate_cycle(kin, best.initial_feet_m, seq, slid, popt);
     if (p.feasible) {
       p.transition_margin_m = static_cast<float>(search::transition_margins(kin, p.initial_feet_m, seq, slid).lift_m);
-      *paths = {p};
-      return;
+      p.initial = best.initial;
+      return p;
     }
     if (why.empty()) why = p.failure;
   }
   if (!why.empty()) note(notes, r.name + ": lift-off slides make the cycle infeasible (" + why + "); kept without");
+  return best;
 }
 
 // The grid's spin search (search_spin) finds clockwise spins that tip onto every landing foot
 // (the thesis criterion allows it) and no anticlockwise one: this robot is chiral (180-degree
 // symmetry only), and on the grid the anticlockwise transitions never pass that criterion
 // (tests/gait/search/test_search_spin). The continuous refinement frees the layout (the centre
-// under the base: turning on the spot) and minimises the worst tipping, at lift-off and
-// touch-down alike (objective `cycle`), so both directions get a cycle whose CoM leaves the
-// support triangle only by millimetres. In crawl6-sim that turned more than maximising the
-// thesis's lift-off margin did (docs/measurements.md).
-std::vector<search::PathResult> spin_paths(const Kinematics& kin, const Selection& sel, const GaitRequest& r,
-                                           const search::GaitSequence& seq, const search::PathOptions& popt,
-                                           int threads, const GenerateOptions& opt, std::vector<std::string>* notes) {
+// under the base: turning on the spot) and maximises a margin (the request's objective: by
+// default the worst tipping at lift-off and touch-down alike, `cycle`), so both directions get
+// a cycle whose CoM leaves the support triangle only by millimetres. Every start's feasible
+// optimum is a candidate, best first.
+search::SpinRefinement spin_candidates(const Kinematics& kin, const Selection& sel, const GaitRequest& r,
+                                       const search::GaitSequence& seq, const search::PathOptions& popt, int threads,
+                                       const GenerateOptions& opt) {
   if ((seq[1] == 2) != (r.beta_deg > 0))
     throw std::invalid_argument(r.name + ": [1,2,3,4] turns anticlockwise (beta > 0), [1,4,3,2] clockwise");
   search::SpinRefineOptions ro;
   ro.centre_on_body = true;  // turn on the spot: the base does not circle a distant centre
-  ro.pick = opt.ranking;     // robust: of the starts' optima, the one least hurt by servo errors
-  const search::SpinRefinement ref =
-      search::refine_spin(kin, sel.home_feet_m, seq, r.beta_deg * kPi / 180.0, ro, popt, threads);
-  std::vector<search::PathResult> paths{ref.best};
-  if (ref.found && r.lift_slides) add_lift_slides(kin, r, seq, ref.best, popt, opt, &paths, notes);
-  if (ref.found) {
-    char buf[200];
-    std::snprintf(buf, sizeof buf, "%s: refined spin, worst margin %.4f m (lift-off %.4f, touch-down %.4f), tipping %.1f%%",
-                  r.name.c_str(), ref.worst_margin_m, ref.best.transition_margin_m, ref.touchdown_margin_m,
-                  100 * ref.best.tipping_fraction);
-    note(notes, buf);
-  }
-  return paths;
+  ro.pick = opt.ranking;     // robust: of the starts' optima, the one least hurt by servo errors first
+  ro.objective = r.objective;
+  ro.starts = opt.spin_starts;
+  return search::refine_spin(kin, sel.home_feet_m, seq, r.beta_deg * kPi / 180.0, ro, popt, threads, r.lift_height_m);
 }
 
 // Says how far from statically stable the spin is (the thesis criterion: the CoM inside the
@@ -153,8 +146,30 @@ void plan_routes(const Kinematics& kin, const search::ConfigTable& table, const 
 
 }  // namespace
 
+namespace {
+
+// The chosen candidate alone, generated as `generate` will (keyframes, entry, exits), for the check.
+bool passes_check(const Kinematics& kin, const Selection& sel, const GaitSpec& g, const GenerateOptions& opt,
+                  const CandidateCheck& check, std::string* why) {
+  Selection one;
+  one.robot_hash = sel.robot_hash;
+  one.home_feet_m = sel.home_feet_m;
+  one.gaits = {g};
+  GeneratedSet set;
+  try {
+    set = generate(kin, one, opt, "robot", "candidate", "");
+  } catch (const std::exception& e) {
+    *why = std::string("it does not generate: ") + e.what();
+    return false;
+  }
+  return check(set, why);
+}
+
+}  // namespace
+
 Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, const std::vector<GaitRequest>& requests,
-                       int k, int threads, const GenerateOptions& opt, std::vector<std::string>* notes) {
+                       int k, int threads, const GenerateOptions& opt, std::vector<std::string>* notes,
+                       const CandidateCheck& check) {
   Selection sel;
   sel.robot_hash = kin.description().content_hash;
   {
@@ -169,25 +184,57 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
     popt.ranking = gopt.ranking;
     popt.robustness = gopt.robustness;
     const search::GaitSequence seq = search::parse_gait(r.sequence);
-    const std::vector<search::PathResult> paths =
-        r.spin ? spin_paths(kin, sel, r, seq, popt, threads, gopt, notes)
-               : search::evaluate_paths(kin, table, seq, r.step, k, popt, threads);
-    const auto best = std::find_if(paths.begin(), paths.end(), [](const search::PathResult& p) { return p.feasible; });
-    if (best == paths.end()) {
+    search::SpinRefinement ref;
+    std::vector<search::PathResult> paths;
+    if (r.spin) {
+      ref = spin_candidates(kin, sel, r, seq, popt, threads, gopt);
+      for (const search::SpinCandidate& c : ref.candidates) paths.push_back(c.path);
+      if (paths.empty()) paths.push_back(ref.best);
+    } else {
+      paths = search::evaluate_paths(kin, table, seq, r.step, k, popt, threads);
+    }
+    // The first candidate in rank order that is feasible, has an entry route and passes the check.
+    int feasible = 0, refused = 0;
+    bool chosen = false;
+    for (std::size_t c = 0; c < paths.size() && !chosen; ++c) {
+      if (!paths[c].feasible) continue;
+      ++feasible;
+      const search::PathResult best = r.spin && r.lift_slides ? with_lift_slides(kin, r, seq, paths[c], popt, gopt, notes)
+                                                              : paths[c];
+      GaitSpec g = spec_of(r, seq, best, table.id.grid);
+      g.ranking = gopt.ranking;
+      plan_routes(kin, table, sel, best.motion, gopt, &g, notes);
+      const std::string which = r.name + ": candidate " + std::to_string(c + 1) + " of " + std::to_string(paths.size());
+      if (g.routes[0].empty()) {
+        note(notes, which + " skipped, it has no entry route");
+        continue;
+      }
+      std::string why;
+      if (check && !passes_check(kin, sel, g, gopt, check, &why)) {
+        note(notes, which + " skipped, crawl6d would refuse it: " + why);
+        ++refused;
+        continue;
+      }
+      g.robustness = gait_robustness(kin, g, opt.robustness, &why);
+      if (!g.robustness.evaluated) note(notes, g.name + ": robustness not evaluated: " + why);
+      if (r.spin) {
+        char buf[240];
+        const search::SpinCandidate* sc = c < ref.candidates.size() ? &ref.candidates[c] : nullptr;
+        std::snprintf(buf, sizeof buf,
+                      "%s: refined spin (candidate %zu), worst margin %.4f m (lift-off %.4f, touch-down %.4f), tipping %.1f%%",
+                      r.name.c_str(), c + 1, sc ? sc->worst_margin_m : 0.0, best.transition_margin_m,
+                      sc ? sc->touchdown_margin_m : 0.0, 100 * best.tipping_fraction);
+        note(notes, buf);
+      }
+      sel.gaits.push_back(g);
+      chosen = true;
+    }
+    if (chosen) continue;
+    if (feasible == 0)
       note(notes, r.name + ": no feasible path among the " + std::to_string(paths.size()) + " best candidates");
-      continue;
-    }
-    GaitSpec g = spec_of(r, seq, *best, table.id.grid);
-    g.ranking = gopt.ranking;
-    std::string why;
-    g.robustness = gait_robustness(kin, g, opt.robustness, &why);
-    if (!g.robustness.evaluated) note(notes, g.name + ": robustness not evaluated: " + why);
-    plan_routes(kin, table, sel, best->motion, gopt, &g, notes);
-    if (g.routes[0].empty()) {
-      note(notes, r.name + ": left out, it has no entry route");
-      continue;
-    }
-    sel.gaits.push_back(g);
+    else
+      note(notes, r.name + ": left out, none of its " + std::to_string(feasible) + " feasible candidates is usable (" +
+                      std::to_string(refused) + " refused by the calibration check)");
   }
   return sel;
 }

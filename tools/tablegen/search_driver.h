@@ -2,19 +2,28 @@
 // per request and records the best feasible gait with its entry/exit routes.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "gait/kinematics.h"
 #include "gait/search/config_table.h"
 #include "tools/tablegen/gait_spec.h"
+#include "tools/tablegen/generate.h"
 
 namespace crawl6::tools::tablegen {
 
-// Runs path evaluation / spin search per request and keeps the best feasible path (by average
-// margin). A request without a feasible path is left out and reported in *notes.
+// Refuses a candidate (false, *why saying why) from the candidate generated alone as `generate`
+// would: e.g. calibration_check.h's fits_calibration, crawl6d's start-up check.
+using CandidateCheck = std::function<bool(const GeneratedSet& candidate, std::string* why)>;
+
+// Runs path evaluation / spin refinement per request and keeps, in rank order (opt.ranking or
+// the request's), the first feasible candidate that has an entry route and passes `check` (when
+// set); each skipped one is reported in *notes with the reason. A request without such a
+// candidate is left out and reported too.
 Selection select_gaits(const gait::Kinematics& kin, const search::ConfigTable& table,
                        const std::vector<GaitRequest>& requests, int k, int threads,
-                       const GenerateOptions& opt, std::vector<std::string>* notes);
+                       const GenerateOptions& opt, std::vector<std::string>* notes,
+                       const CandidateCheck& check = {});
 
 }  // namespace crawl6::tools::tablegen

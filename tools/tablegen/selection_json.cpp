@@ -170,7 +170,8 @@ GaitRequest request_from_json(const json& e, const std::string& w) {
     if (r.step.mx == 0 && r.step.my == 0) throw std::runtime_error(sw);
     return r;
   }
-  only_known_keys(e, {"name", "description", "kind", "sequence", "beta_deg", "lift_slides", "ranking", "note"}, w);
+  only_known_keys(e, {"name", "description", "kind", "sequence", "beta_deg", "lift_slides", "lift_height_m", "objective",
+                      "ranking", "note"}, w);
   r.beta_deg = number(e, "beta_deg", w);
   if (r.beta_deg == 0.0 || std::fabs(r.beta_deg) > 45.0) throw std::runtime_error(w + ".beta_deg: must be in (0, 45] in magnitude");
   // The grid's turning sense of a spin sequence (search::refine_spin): the sign must agree.
@@ -179,6 +180,17 @@ GaitRequest request_from_json(const json& e, const std::string& w) {
   if (e.contains("lift_slides")) {
     if (!e["lift_slides"].is_boolean()) throw std::runtime_error(w + ".lift_slides: true or false");
     r.lift_slides = e["lift_slides"].get<bool>();
+  }
+  if (e.contains("lift_height_m")) {
+    r.lift_height_m = number(e, "lift_height_m", w);
+    if (!(r.lift_height_m >= 0.01 && r.lift_height_m <= 0.06))
+      throw std::runtime_error(w + ".lift_height_m: must be in [0.01, 0.06] m");
+  }
+  if (e.contains("objective")) {
+    const std::string o = e["objective"].is_string() ? e["objective"].get<std::string>() : "";
+    if (o == "cycle") r.objective = search::SpinObjective::cycle;
+    else if (o == "liftoff") r.objective = search::SpinObjective::liftoff;
+    else throw std::runtime_error(w + ".objective: \"cycle\" or \"liftoff\"");
   }
   return r;
 }

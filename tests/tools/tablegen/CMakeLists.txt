@@ -8,3 +8,7 @@ if(TARGET crawl6_tablegen AND TARGET crawl6_tables_builtin)
   set_tests_properties(test_tablegen_regenerate PROPERTIES LABELS no-asan TIMEOUT 300
                        ENVIRONMENT "CRAWL6_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endif()
+if(TARGET crawl6_tablegen_calibration AND TARGET crawl6_tables_builtin)
+  crawl6_add_test(test_tablegen_calibration SOURCES test_tablegen_calibration.cpp
+    LIBS crawl6_tablegen_calibration crawl6_tables_builtin HOST_ONLY LABELS no-asan)
+endif()
