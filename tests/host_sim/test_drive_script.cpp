@@ -101,7 +101,7 @@ void the_shipped_square_parses(void**) {
       host_sim::load_drive_script(test::source_dir() + "/host_sim/scripts/square.txt", limits());
   assert_int_equal(d.steps.size(), 9);
   assert_int_equal(d.steps[0].for_cycles, 2);
-  assert_int_equal(d.steps[1].for_cycles, 9);
+  assert_int_equal(d.steps[1].for_cycles, 11);
   assert_near(d.steps[1].parsed.drive_w, 1, 0);
   assert_true(d.steps[8].parsed.drive_v == 0 && d.steps[8].parsed.drive_w == 0);
 }

@@ -161,15 +161,16 @@ void requests_errors_name_the_file_and_field(void**) {
       {"\"step\": [4, 0]", "\"step\": [0, 0]", "gaits[0].step"},
       {"\"step\": [4, 0]", "\"stride\": [4, 0]", "gaits[0].stride: unknown key"},
       {"\"step\": [-4, 0]", "\"step\": [-4, 0], \"beta_deg\": 3", "gaits[1].beta_deg: unknown key"},
-      {"\"beta_deg\": 10.0", "\"beta_deg\": -10.0", "gaits[4].beta_deg"},
-      {"\"beta_deg\": 10.0", "\"beta_deg\": 60.0", "gaits[4].beta_deg"},
+      {"\"beta_deg\": 8.0", "\"beta_deg\": -8.0", "gaits[4].beta_deg"},
+      {"\"beta_deg\": 8.0", "\"beta_deg\": 60.0", "gaits[4].beta_deg"},
       {"\"lift_slides\": true", "\"lift_slides\": 1", "gaits[4].lift_slides"},
       {"\"lift_slides\": true", "\"lift_slide\": true", "gaits[4].lift_slide: unknown key"},
       {"\"sequence\": \"1234\"", "\"sequence\": \"1234\", \"objective\": \"best\"", "gaits[4].objective"},
       {"\"sequence\": \"1234\"", "\"sequence\": \"1234\", \"lift_height_m\": 0.2", "gaits[4].lift_height_m"},
       {"\"sequence\": \"1342\"", "\"sequence\": \"1342\", \"objective\": \"cycle\"", "gaits[0].objective: unknown key"},
       {"\"step\": [4, 0]", "\"step\": [4, 0], \"ranking\": \"best\"", "gaits[0].ranking"},
-      {"\"lift_slides\": true, \"ranking\": \"nominal\"", "\"lift_slides\": true, \"ranking\": 1", "gaits[4].ranking"},
+      {"\"lift_slides\": true", "\"lift_slides\": true, \"ranking\": 1", "gaits[4].ranking"},
+      {"\"objective\": \"liftoff\"", "\"objective\": \"lift\"", "gaits[5].objective"},
   }, "gaits.json", tg::requests_from_json);
   try {
     tg::requests_from_json("[1, 2", "x.json");
