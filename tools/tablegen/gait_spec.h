@@ -86,6 +86,7 @@ struct GaitRequest {
   search::StepVector step{};   // crawling, grid steps
   double beta_deg = 0.0;       // spinning, per step (sign = direction)
   bool lift_slides = false;    // spinning: slide feet before lifting (search::choose_lift_slides)
+  double lift_slide_target_m = 0.0;  // > 0: this lift-off margin target instead of GenerateOptions'
   double lift_height_m = 0.03; // spinning: swing height of the foot contact point
   // Spinning: what the refinement maximises (search::SpinObjective): cycle or liftoff.
   search::SpinObjective objective = search::SpinObjective::cycle;

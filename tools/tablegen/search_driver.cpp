@@ -41,7 +41,8 @@ search::PathResult with_lift_slides(const Kinematics& kin, const GaitRequest& r,
   std::string why;
   for (double max_m = opt.max_lift_slide_m; max_m > 0.005 - 1e-12; max_m -= 0.005) {
     const search::CycleMotion slid =
-        search::choose_lift_slides(kin, best.initial_feet_m, seq, best.motion, opt.lift_slide_target_m, max_m);
+        search::choose_lift_slides(kin, best.initial_feet_m, seq, best.motion,
+                                   r.lift_slide_target_m > 0 ? r.lift_slide_target_m : opt.lift_slide_target_m, max_m);
     search::PathResult p = search::evaluate_cycle(kin, best.initial_feet_m, seq, slid, popt);
     if (p.feasible) {
       p.transition_margin_m = static_cast<float>(search::transition_margins(kin, p.initial_feet_m, seq, slid).lift_m);

@@ -170,7 +170,7 @@ GaitRequest request_from_json(const json& e, const std::string& w) {
     if (r.step.mx == 0 && r.step.my == 0) throw std::runtime_error(sw);
     return r;
   }
-  only_known_keys(e, {"name", "description", "kind", "sequence", "beta_deg", "lift_slides", "lift_height_m", "objective",
+  only_known_keys(e, {"name", "description", "kind", "sequence", "beta_deg", "lift_slides", "lift_slide_target_mm", "lift_height_m", "objective",
                       "ranking", "note"}, w);
   r.beta_deg = number(e, "beta_deg", w);
   if (r.beta_deg == 0.0 || std::fabs(r.beta_deg) > 45.0) throw std::runtime_error(w + ".beta_deg: must be in (0, 45] in magnitude");
@@ -180,6 +180,11 @@ GaitRequest request_from_json(const json& e, const std::string& w) {
   if (e.contains("lift_slides")) {
     if (!e["lift_slides"].is_boolean()) throw std::runtime_error(w + ".lift_slides: true or false");
     r.lift_slides = e["lift_slides"].get<bool>();
+  }
+  if (e.contains("lift_slide_target_mm")) {
+    const double mm = number(e, "lift_slide_target_mm", w);
+    if (!(mm >= 1.0 && mm <= 15.0)) throw std::runtime_error(w + ".lift_slide_target_mm: must be in [1, 15] mm");
+    r.lift_slide_target_m = mm * 1e-3;
   }
   if (e.contains("lift_height_m")) {
     r.lift_height_m = number(e, "lift_height_m", w);
