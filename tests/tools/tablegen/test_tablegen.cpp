@@ -167,7 +167,7 @@ void requests_errors_name_the_file_and_field(void**) {
       {"\"lift_slides\": true", "\"lift_slide\": true", "gaits[4].lift_slide: unknown key"},
       {"\"sequence\": \"1234\"", "\"sequence\": \"1234\", \"objective\": \"best\"", "gaits[4].objective"},
       {"\"sequence\": \"1234\"", "\"sequence\": \"1234\", \"lift_height_m\": 0.2", "gaits[4].lift_height_m"},
-      {"\"sequence\": \"1234\"", "\"sequence\": \"1234\", \"lift_slide_target_mm\": 40", "gaits[4].lift_slide_target_mm"},
+      {"\"lift_slide_target_mm\": 8", "\"lift_slide_target_mm\": 40", "gaits[4].lift_slide_target_mm"},
       {"\"sequence\": \"1342\"", "\"sequence\": \"1342\", \"objective\": \"cycle\"", "gaits[0].objective: unknown key"},
       {"\"step\": [4, 0]", "\"step\": [4, 0], \"ranking\": \"best\"", "gaits[0].ranking"},
       {"\"lift_slides\": true", "\"lift_slides\": true, \"ranking\": 1", "gaits[4].ranking"},
