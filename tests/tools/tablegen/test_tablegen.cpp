@@ -171,7 +171,7 @@ void requests_errors_name_the_file_and_field(void**) {
       {"\"sequence\": \"1342\"", "\"sequence\": \"1342\", \"objective\": \"cycle\"", "gaits[0].objective: unknown key"},
       {"\"step\": [4, 0]", "\"step\": [4, 0], \"ranking\": \"best\"", "gaits[0].ranking"},
       {"\"lift_slides\": true", "\"lift_slides\": true, \"ranking\": 1", "gaits[4].ranking"},
-      {"\"objective\": \"liftoff\"", "\"objective\": \"lift\"", "gaits[5].objective"},
+      {"\"lift_slide_target_mm\": 8", "\"lift_slide_target_mm\": 8, \"objective\": \"lift\"", "gaits[4].objective"},
   }, "gaits.json", tg::requests_from_json);
   try {
     tg::requests_from_json("[1, 2", "x.json");
