@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "tools/tablegen/generate.h"
 #include "tools/tablegen/robustness_report.h"
 #include "tools/tablegen/routes.h"
 
@@ -33,53 +34,46 @@ std::array<search::Vec2, 4> layout_at(const GaitSpec& g, const search::CycleMoti
 // Feet that would lift with the CoM (nearly) outside their triangle slide first (see
 // CycleMotion::lift_slide_m); kept only when the cycle stays feasible. choose_lift_slides checks
 // the slide's end, not the path after it: shorten the longest allowed slide by 5 mm until the
-// whole cycle is feasible. *paths is left alone when no slide keeps it feasible.
-void add_lift_slides(const Kinematics& kin, const GaitRequest& r, const search::GaitSequence& seq,
-                     const search::PathResult& best, const search::PathOptions& popt, const GenerateOptions& opt,
-                     std::vector<search::PathResult>* paths, std::vector<std::string>* notes) {
+// whole cycle is feasible. Returns `best` unchanged when no slide keeps it feasible.
+search::PathResult with_lift_slides(const Kinematics& kin, const GaitRequest& r, const search::GaitSequence& seq,
+                                    const search::PathResult& best, const search::PathOptions& popt,
+                                    const GenerateOptions& opt, std::vector<std::string>* notes) {
   std::string why;
   for (double max_m = opt.max_lift_slide_m; max_m > 0.005 - 1e-12; max_m -= 0.005) {
     const search::CycleMotion slid =
-        search::choose_lift_slides(kin, best.initial_feet_m, seq, best.motion, opt.lift_slide_target_m, max_m);
+        search::choose_lift_slides(kin, best.initial_feet_m, seq, best.motion,
+                                   r.lift_slide_target_m > 0 ? r.lift_slide_target_m : opt.lift_slide_target_m, max_m);
     search::PathResult p = search::evaluate_cycle(kin, best.initial_feet_m, seq, slid, popt);
     if (p.feasible) {
       p.transition_margin_m = static_cast<float>(search::transition_margins(kin, p.initial_feet_m, seq, slid).lift_m);
-      *paths = {p};
-      return;
+      p.initial = best.initial;
+      return p;
     }
     if (why.empty()) why = p.failure;
   }
   if (!why.empty()) note(notes, r.name + ": lift-off slides make the cycle infeasible (" + why + "); kept without");
+  return best;
 }
 
 // The grid's spin search (search_spin) finds clockwise spins that tip onto every landing foot
 // (the thesis criterion allows it) and no anticlockwise one: this robot is chiral (180-degree
 // symmetry only), and on the grid the anticlockwise transitions never pass that criterion
 // (tests/gait/search/test_search_spin). The continuous refinement frees the layout (the centre
-// under the base: turning on the spot) and minimises the worst tipping, at lift-off and
-// touch-down alike (objective `cycle`), so both directions get a cycle whose CoM leaves the
-// support triangle only by millimetres. In crawl6-sim that turned more than maximising the
-// thesis's lift-off margin did (docs/measurements.md).
-std::vector<search::PathResult> spin_paths(const Kinematics& kin, const Selection& sel, const GaitRequest& r,
-                                           const search::GaitSequence& seq, const search::PathOptions& popt,
-                                           int threads, const GenerateOptions& opt, std::vector<std::string>* notes) {
+// under the base: turning on the spot) and maximises a margin (the request's objective: by
+// default the worst tipping at lift-off and touch-down alike, `cycle`), so both directions get
+// a cycle whose CoM leaves the support triangle only by millimetres. Every start's feasible
+// optimum is a candidate, best first.
+search::SpinRefinement spin_candidates(const Kinematics& kin, const Selection& sel, const GaitRequest& r,
+                                       const search::GaitSequence& seq, const search::PathOptions& popt, int threads,
+                                       const GenerateOptions& opt) {
   if ((seq[1] == 2) != (r.beta_deg > 0))
     throw std::invalid_argument(r.name + ": [1,2,3,4] turns anticlockwise (beta > 0), [1,4,3,2] clockwise");
   search::SpinRefineOptions ro;
   ro.centre_on_body = true;  // turn on the spot: the base does not circle a distant centre
-  ro.pick = opt.ranking;     // robust: of the starts' optima, the one least hurt by servo errors
-  const search::SpinRefinement ref =
-      search::refine_spin(kin, sel.home_feet_m, seq, r.beta_deg * kPi / 180.0, ro, popt, threads);
-  std::vector<search::PathResult> paths{ref.best};
-  if (ref.found && r.lift_slides) add_lift_slides(kin, r, seq, ref.best, popt, opt, &paths, notes);
-  if (ref.found) {
-    char buf[200];
-    std::snprintf(buf, sizeof buf, "%s: refined spin, worst margin %.4f m (lift-off %.4f, touch-down %.4f), tipping %.1f%%",
-                  r.name.c_str(), ref.worst_margin_m, ref.best.transition_margin_m, ref.touchdown_margin_m,
-                  100 * ref.best.tipping_fraction);
-    note(notes, buf);
-  }
-  return paths;
+  ro.pick = opt.ranking;     // robust: of the starts' optima, the one least hurt by servo errors first
+  ro.objective = r.objective;
+  ro.starts = opt.spin_starts;
+  return search::refine_spin(kin, sel.home_feet_m, seq, r.beta_deg * kPi / 180.0, ro, popt, threads, r.lift_height_m);
 }
 
 // Arcs: the grid's layouts with the arc's centre fixed to each layout's body, and the refinement
@@ -113,12 +107,7 @@ std::vector<search::PathResult> arc_paths(const Kinematics& kin, const search::C
                 opt.route_edge_margin_m * 1e3,
                 best == paths.end() ? "none" : best->initial == search::kNoConfig ? "the refined layout" : "a grid layout");
   note(notes, buf);
-  if (best != paths.end() && r.lift_slides) {
-    std::vector<search::PathResult> slid{*best};
-    add_lift_slides(kin, r, seq, *best, popt, opt, &slid, notes);
-    slid.front().initial = best->initial;
-    return slid;
-  }
+  if (best != paths.end() && r.lift_slides) return {with_lift_slides(kin, r, seq, *best, popt, opt, notes)};
   return paths;
 }
 
@@ -194,8 +183,30 @@ void plan_routes(const Kinematics& kin, const search::ConfigTable& table, const 
 
 }  // namespace
 
+namespace {
+
+// The chosen candidate alone, generated as `generate` will (keyframes, entry, exits), for the check.
+bool passes_check(const Kinematics& kin, const Selection& sel, const GaitSpec& g, const GenerateOptions& opt,
+                  const CandidateCheck& check, std::string* why) {
+  Selection one;
+  one.robot_hash = sel.robot_hash;
+  one.home_feet_m = sel.home_feet_m;
+  one.gaits = {g};
+  GeneratedSet set;
+  try {
+    set = generate(kin, one, opt, "robot", "candidate", "");
+  } catch (const std::exception& e) {
+    *why = std::string("it does not generate: ") + e.what();
+    return false;
+  }
+  return check(set, why);
+}
+
+}  // namespace
+
 Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, const std::vector<GaitRequest>& requests,
-                       int k, int threads, const GenerateOptions& opt, std::vector<std::string>* notes) {
+                       int k, int threads, const GenerateOptions& opt, std::vector<std::string>* notes,
+                       const CandidateCheck& check) {
   Selection sel;
   sel.robot_hash = kin.description().content_hash;
   {
@@ -210,47 +221,81 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
     popt.ranking = gopt.ranking;
     popt.robustness = gopt.robustness;
     const search::GaitSequence seq = search::parse_gait(r.sequence);
-    const std::vector<search::PathResult> paths =
-        r.arc    ? arc_paths(kin, table, sel, r, seq, popt, k, threads, gopt, notes)
-        : r.spin ? spin_paths(kin, sel, r, seq, popt, threads, gopt, notes)
-                 : search::evaluate_paths(kin, table, seq, r.step, k, popt, threads);
-    // The best feasible candidate with routes to all four transition points (a stop then never
-    // walks on), else the best with an entry route (a gait the daemon cannot enter is no use);
-    // later candidates are planned only while the earlier ones lack routes.
+    search::SpinRefinement ref;
+    std::vector<search::PathResult> paths;
+    if (r.arc) {
+      paths = arc_paths(kin, table, sel, r, seq, popt, k, threads, gopt, notes);
+    } else if (r.spin) {
+      ref = spin_candidates(kin, sel, r, seq, popt, threads, gopt);
+      for (const search::SpinCandidate& c : ref.candidates) paths.push_back(c.path);
+      if (paths.empty()) paths.push_back(ref.best);
+    } else {
+      paths = search::evaluate_paths(kin, table, seq, r.step, k, popt, threads);
+    }
+    // In rank order, the first feasible candidate with routes to all four transition points (a
+    // stop then never walks on) that passes the check, else the first with an entry route that
+    // passes it (a gait the daemon cannot enter or would refuse is no use); later candidates are
+    // planned only while the earlier ones lack routes, up to kRouteTries usable ones.
     constexpr int kRouteTries = 5;
-    int tried = 0, chosen_rank = 0;
+    int feasible = 0, usable = 0, refused = 0;
+    std::size_t chosen_index = 0;
+    bool chosen_any = false;
     std::vector<std::string> route_notes;
     GaitSpec chosen;
-    for (const search::PathResult& p : paths) {
-      if (!p.feasible) continue;
-      if (tried++ == kRouteTries) break;
-      GaitSpec g = spec_of(r, seq, p, table.id.grid);
+    search::PathResult chosen_path;
+    for (std::size_t c = 0; c < paths.size() && usable < kRouteTries; ++c) {
+      if (!paths[c].feasible) continue;
+      ++feasible;
+      const search::PathResult best =
+          r.spin && !r.arc && r.lift_slides ? with_lift_slides(kin, r, seq, paths[c], popt, gopt, notes) : paths[c];
+      GaitSpec g = spec_of(r, seq, best, table.id.grid);
       g.ranking = gopt.ranking;
       std::vector<std::string> why;
-      plan_routes(kin, table, sel, p.motion, gopt, &g, &why);
-      if (g.routes[0].empty()) continue;
-      if (chosen_rank == 0) {
+      plan_routes(kin, table, sel, best.motion, gopt, &g, &why);
+      const std::string which = r.name + ": candidate " + std::to_string(c + 1) + " of " + std::to_string(paths.size());
+      if (g.routes[0].empty()) {
+        note(notes, which + " skipped, it has no entry route");
+        continue;
+      }
+      std::string check_why;
+      if (check && !passes_check(kin, sel, g, gopt, check, &check_why)) {
+        note(notes, which + " skipped, crawl6d would refuse it: " + check_why);
+        ++refused;
+        continue;
+      }
+      ++usable;
+      if (!chosen_any || why.empty()) {
         chosen = g;
-        chosen_rank = tried;
+        chosen_path = best;
+        chosen_index = c;
+        chosen_any = true;
         route_notes = why;
       }
-      if (why.empty()) {  // every transition point has a route
-        chosen = g;
-        chosen_rank = tried;
-        route_notes.clear();
-        break;
-      }
+      if (why.empty()) break;  // every transition point has a route
     }
-    if (chosen_rank == 0) {
-      note(notes, r.name + (tried == 0 ? ": no feasible path among the " + std::to_string(paths.size()) + " best candidates"
-                                       : ": left out, none of its " + std::to_string(tried) + " best feasible candidates has an entry route"));
+    if (!chosen_any) {
+      if (feasible == 0)
+        note(notes, r.name + ": no feasible path among the " + std::to_string(paths.size()) + " best candidates");
+      else
+        note(notes, r.name + ": left out, none of its " + std::to_string(feasible) + " feasible candidates is usable (" +
+                        std::to_string(refused) + " refused by the calibration check)");
       continue;
     }
     for (const std::string& n : route_notes) note(notes, n);
-    if (chosen_rank > 1) note(notes, r.name + ": took candidate " + std::to_string(chosen_rank) + " of the ranking for its routes");
+    if (chosen_index > 0)
+      note(notes, r.name + ": took candidate " + std::to_string(chosen_index + 1) + " of the ranking");
     std::string why;
     chosen.robustness = gait_robustness(kin, chosen, opt.robustness, &why);
     if (!chosen.robustness.evaluated) note(notes, chosen.name + ": robustness not evaluated: " + why);
+    if (r.spin && !r.arc) {
+      char buf[240];
+      const search::SpinCandidate* sc = chosen_index < ref.candidates.size() ? &ref.candidates[chosen_index] : nullptr;
+      std::snprintf(buf, sizeof buf,
+                    "%s: refined spin (candidate %zu), worst margin %.4f m (lift-off %.4f, touch-down %.4f), tipping %.1f%%",
+                    r.name.c_str(), chosen_index + 1, sc ? sc->worst_margin_m : 0.0, chosen_path.transition_margin_m,
+                    sc ? sc->touchdown_margin_m : 0.0, 100 * chosen_path.tipping_fraction);
+      note(notes, buf);
+    }
     sel.gaits.push_back(chosen);
   }
   sel.switches = plan_switches(kin, sel, opt, notes);
