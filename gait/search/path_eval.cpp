@@ -361,6 +361,7 @@ ArcSearch search_arc(const Kinematics& kin, const ConfigTable& t, const std::arr
     ro.centre_offset_m = offset;
     out.refined = refine_spin(kin, home_feet_m, gait, turn_rad, ro, opt, threads, lift_height_m);
     PathResult best = out.refined.best;
+    best.initial = kNoConfig;  // off the grid (refine_spin numbers its starts here, for its own ties)
     if (opt.ranking == PathRanking::robust && best.feasible && !best.robustness.evaluated)
       best.robustness = evaluate_robustness(kin, best, opt.robustness);
     out.paths.push_back(best);
