@@ -143,8 +143,10 @@ void arc_search_centres_every_candidate_on_its_body_and_ranks_them(void**) {
   PathOptions o;
   o.samples_per_part = 4;
   o.ranking = PathRanking::nominal;
-  // Short and gentle: the 3^6 grid is coarse (6 cm spacing) and few of its layouts pass.
-  const double step = 0.01, turn = 2 * kPi / 180;
+  // Short and gentle: the 3^6 grid is coarse (6 cm spacing) and few of its layouts pass. 2 cm and
+  // 3 deg pass several both on the host (4) and on armhf (3): at 1 cm and 2 deg only one layout
+  // passed on the host and none under qemu-arm (the table's round-off differs between the two).
+  const double step = 0.02, turn = 3 * kPi / 180;
   const Vec2 off = arc_centre_offset_m(step, turn);
   GridCoords c;
   c.fill(g.n / 2);
