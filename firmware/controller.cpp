@@ -376,20 +376,18 @@ void Controller::switch_gait(int gait, double period_s, std::int64_t cycles) {
     std::size_t ks[kTransitionPoints];
     next_transition_points(ps, ks);
     for (std::size_t n = 0; n < kTransitionPoints; ++n) {
-      {
-        const double p = ps[n];
-        const std::size_t k = ks[n];
-        const tables::GaitSwitch* sw = tables::find_switch(tables_, static_cast<std::size_t>(gait_), k,
-                                                           static_cast<std::size_t>(gait));
-        const double direct = sw ? switch_cost_s(p, k, sw, gait, period_s) : 1e300;
-        const double stand = gait_table().exit[k] ? switch_cost_s(p, k, nullptr, gait, period_s) : 1e300;
-        const double cost = std::min(direct, stand);
-        if (cost < best_s - 1e-9) {
-          best_s = cost;
-          best_p = p;
-          best_k = k;
-          best_sw = direct <= stand ? sw : nullptr;
-        }
+      const double p = ps[n];
+      const std::size_t k = ks[n];
+      const tables::GaitSwitch* sw = tables::find_switch(tables_, static_cast<std::size_t>(gait_), k,
+                                                         static_cast<std::size_t>(gait));
+      const double direct = sw ? switch_cost_s(p, k, sw, gait, period_s) : 1e300;
+      const double stand = gait_table().exit[k] ? switch_cost_s(p, k, nullptr, gait, period_s) : 1e300;
+      const double cost = std::min(direct, stand);
+      if (cost < best_s - 1e-9) {
+        best_s = cost;
+        best_p = p;
+        best_k = k;
+        best_sw = direct <= stand ? sw : nullptr;
       }
     }
     if (best_sw != nullptr) {
@@ -694,24 +692,22 @@ double Controller::next_stop_progress(std::size_t* which, bool need_exit, bool s
   std::size_t ks[kTransitionPoints];
   next_transition_points(ps, ks);
   for (std::size_t n = 0; n < kTransitionPoints; ++n) {
-    {
-      const double p = ps[n];
-      const std::size_t k = ks[n];
-      if (!need_exit) {
-        *which = k;
-        return p;
-      }
-      if (gt.exit[k] == nullptr) continue;
-      if (!soonest_standing) {
-        *which = k;
-        return p;
-      }
-      const double done_s = (p - progress_) * period_s_ + sequence_duration_s(*gt.exit[k]) * seq_scale();
-      if (best_p < 0 || done_s < best_s - 1e-9) {
-        best_p = p;
-        best_s = done_s;
-        *which = k;
-      }
+    const double p = ps[n];
+    const std::size_t k = ks[n];
+    if (!need_exit) {
+      *which = k;
+      return p;
+    }
+    if (gt.exit[k] == nullptr) continue;
+    if (!soonest_standing) {
+      *which = k;
+      return p;
+    }
+    const double done_s = (p - progress_) * period_s_ + sequence_duration_s(*gt.exit[k]) * seq_scale();
+    if (best_p < 0 || done_s < best_s - 1e-9) {
+      best_p = p;
+      best_s = done_s;
+      *which = k;
     }
   }
   if (best_p >= 0) return best_p;
