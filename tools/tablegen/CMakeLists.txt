@@ -13,4 +13,4 @@ target_link_libraries(crawl6_tablegen PUBLIC crawl6_gait_search crawl6_tables PR
 add_library(crawl6_tablegen_calibration STATIC calibration_check.cpp)
 target_link_libraries(crawl6_tablegen_calibration PUBLIC crawl6_tablegen crawl6_firmware_core crawl6_firmware_config)
 add_executable(crawl6-tablegen crawl6_tablegen.cpp)
-target_link_libraries(crawl6-tablegen PRIVATE crawl6_tablegen crawl6_tablegen_calibration crawl6_cli11)
+target_link_libraries(crawl6-tablegen PRIVATE crawl6_tablegen crawl6_tablegen_calibration crawl6_gait_progress crawl6_cli11)

@@ -2,9 +2,13 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <map>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
+
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 
@@ -13,6 +17,8 @@
 #include "gait/search/config_table.h"
 #include "tools/tablegen/calibration_check.h"
 #include "tools/tablegen/tablegen.h"
+// After the tablegen headers: its namespace crawl6::tools::gait would hide crawl6::gait in them.
+#include "tools/gait/progress.h"
 
 namespace tg = crawl6::tools::tablegen;
 
@@ -38,6 +44,19 @@ void write_file(const std::string& path, const std::string& text) {
   if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot rename " + tmp + " to " + path);
 }
 
+// select's and switches' progress on stderr: one line per stage (the gaits, then the switches).
+struct StageProgress {
+  std::map<std::string, std::unique_ptr<crawl6::tools::gait::ProgressLine>> lines;
+  void operator()(const char* what, std::size_t done, std::size_t total) {
+    auto& line = lines[what];
+    if (!line)
+      line = std::make_unique<crawl6::tools::gait::ProgressLine>(stderr, what, total,
+                                                                 isatty(fileno(stderr)) != 0);
+    if (done == total) line->finish(done);
+    else line->update(done);
+  }
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -46,6 +65,8 @@ int main(int argc, char** argv) {
                "            configuration table (crawl6-gait configs) and record the chosen gaits in a\n"
                "            selection file (tables/selection.json); a candidate crawl6d would refuse under the\n"
                "            calibration (--calibration, default the shipped one) is skipped for the next\n"
+               "  switches: replan only the selection's direct gait-to-gait switches, each the quickest\n"
+               "            at the sequences' pace (select's last step)\n"
                "  generate: rebuild every trajectory from the selection and the robot description and write\n"
                "            the C++ table source (tables/generated/builtin_tables.cpp); --check compares instead"};
   app.require_subcommand(1);
@@ -81,6 +102,7 @@ int main(int argc, char** argv) {
   swc->add_option("--robot", robot, "robot description JSON")->check(CLI::ExistingFile)->capture_default_str();
   swc->add_option("--selection", selection, "selection file, rewritten with its switches")
       ->check(CLI::ExistingFile)->capture_default_str();
+  swc->add_option("--threads", threads, "threads")->check(CLI::Range(1, 64));
   std::string calibration;
   bool no_calibration_check = false;
   sel->add_option("--calibration", calibration,
@@ -122,7 +144,8 @@ int main(int argc, char** argv) {
                   << cal.period_us << " us)\n";
         check = [&cal](const tg::GeneratedSet& set, std::string* why) { return tg::fits_calibration(set, cal, why); };
       }
-      const tg::Selection s = tg::select_gaits(kin, table, wanted, k, threads, gopt, &notes, check);
+      StageProgress progress;
+      const tg::Selection s = tg::select_gaits(kin, table, wanted, k, threads, gopt, &notes, check, std::ref(progress));
       for (const auto& n : notes) std::cerr << "crawl6-tablegen: " << n << "\n";
       for (const auto& g : s.gaits) {
         std::cerr << "  " << g.name << " (ranked " << crawl6::gait::search::ranking_name(g.ranking)
@@ -136,7 +159,8 @@ int main(int argc, char** argv) {
     if (swc->parsed()) {
       tg::Selection s = tg::selection_from_json(read_file(selection), selection);
       std::vector<std::string> notes;
-      s.switches = tg::plan_switches(kin, s, gopt, &notes);
+      StageProgress progress;
+      s.switches = tg::plan_switches(kin, s, gopt, &notes, threads, std::ref(progress));
       for (const auto& n : notes) std::cerr << "crawl6-tablegen: " << n << "\n";
       for (const auto& w : s.switches)
         std::cerr << "  " << w.from << " TP" << w.from_tp << " -> " << w.to << " TP" << w.to_tp << ": " << w.route.size()

@@ -86,8 +86,9 @@ struct Selection {
   // few micro-radians; routes start here so that they end exactly on the gaits' stances.
   std::array<search::Vec2, search::kFeet> home_feet_m{};
   std::vector<GaitSpec> gaits;
-  // At most one per (from, from_tp, to): the fewest moves over to's transition points, kept only
-  // where it has fewer moves than the way through the stand pose (from's exit there + to's entry).
+  // At most one per (from, from_tp, to): the quickest at the sequences' pace over to's transition
+  // points, kept only where it is quicker than the way through the stand pose (from's exit there +
+  // to's quickest entry).
   std::vector<SwitchSpec> switches;
 };
 

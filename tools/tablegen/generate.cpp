@@ -66,7 +66,8 @@ GeneratedSequence paced_replay(const Kinematics& kin, const IkResult& start, con
   std::string why;
   const GeneratedSequence uniform = play_route(kin, start, route, lift_m, seq_m, opt.min_sequence_margin_m, &why);
   if (!why.empty()) throw std::runtime_error(what + ": " + why);
-  const std::vector<int> paced = paced_samples(uniform.poses, route.size(), seq_m, seq_dt_s, opt.max_sequence_rate_rad_s);
+  const std::vector<std::vector<double>> paced =
+      paced_schedule(uniform.poses, route.size(), seq_m, seq_dt_s, opt.max_sequence_rate_rad_s);
   GeneratedSequence r = play_route(kin, start, route, lift_m, seq_m, opt.min_sequence_margin_m, &why, &paced);
   if (!why.empty()) throw std::runtime_error(what + " (paced): " + why);
   return r;

@@ -31,11 +31,11 @@ struct Attempt {
 
 // Plays the foot moves of `route` from `start`, every IK sample checked: feasible, clear of
 // self-collision, and the CoM inside the support triangle of the lifted foot by min_margin_m.
-// *failed_move = index of the move that failed. samples_per_move: IK samples of each move (its
-// duration in sample steps); nullptr = 3 m each.
+// *failed_move = index of the move that failed. schedule: per move, the swing parameter (0, 1] of
+// each IK sample, one sample a sample step (paced_schedule); nullptr = 3 m evenly spaced each.
 Attempt simulate_route(const gait::Kinematics& kin, const gait::IkResult& start, const Route& route, double lift_m,
                        int m, double min_margin_m, std::size_t* failed_move = nullptr,
-                       const std::vector<int>* samples_per_move = nullptr);
+                       const std::vector<std::vector<double>>* schedule = nullptr);
 
 // The states of a breadth-first search from start to goal, in order, from its parent links.
 template <class State>

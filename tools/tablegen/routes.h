@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -37,7 +38,7 @@ Route direct_route(const gait::Kinematics& kin, const std::array<search::Vec2, s
                    int samples_per_part, double edge_margin_m, double swing_margin_m, std::string* failure,
                    double start_lift_margin_m = -1e-6);
 
-// The route of least paced duration (as paced_samples times it: each move >= move_duration_s, no
+// The route of least paced duration (as paced_schedule times it: each move >= move_duration_s, no
 // joint above max_sequence_rate_rad_s) from `home_feet_m` to `target_feet_m` placed as in
 // direct_route, among more places per foot: home, target, a quarter, half and three quarters of
 // the way, and 15 and 30 mm (wide: also 45 mm) beside home, the half-way point or the target
@@ -48,6 +49,13 @@ Route direct_route(const gait::Kinematics& kin, const std::array<search::Vec2, s
 Route timed_route(const gait::Kinematics& kin, const std::array<search::Vec2, search::kFeet>& home_feet_m,
                   const std::array<search::Vec2, search::kFeet>& target_feet_m, double lift_height_m,
                   int samples_per_part, const GenerateOptions& opt, std::string* failure, bool wide = false);
+
+// timed_route's A* for a direct switch from a gait's transition point `from_feet_m` (where every
+// lift-off needs opt.route_edge_margin_m) to `target_feet_m`, among direct_route's places per foot
+// and a quarter and three quarters of the way.
+Route timed_switch_route(const gait::Kinematics& kin, const std::array<search::Vec2, search::kFeet>& from_feet_m,
+                         const std::array<search::Vec2, search::kFeet>& target_feet_m, double lift_height_m,
+                         int samples_per_part, const GenerateOptions& opt, std::string* failure);
 
 // Seconds a route lasts at the sequences' pace (time scale 1) when replayed from `start` as
 // generate does; < 0 + *failure when the replay fails.
@@ -74,9 +82,10 @@ bool edges_hold(const gait::Kinematics& kin, const std::array<search::Vec2, 4>& 
 
 // g->routes[k] for each transition point k: of the grid route (when `table` is given and the
 // layout is one of its configurations), timed_route's (its wide search too where the best so far
-// is longer than opt.route_goal_s), and the route to the transition point before followed by the
-// gait's step from there (its exit undoes that step first), the one whose paced duration is
-// least; direct_route's where none of these exists. Every route's lift-offs and
+// is longer than opt.route_goal_s), the route to the transition point before followed by the
+// gait's step from there (its exit undoes that step first) and the route to the transition point
+// after followed by that step undone (its exit takes the step first), the one whose paced
+// duration is least; direct_route's where none of these exists. Every route's lift-offs and
 // touch-downs keep opt.route_edge_margin_m, its swings opt.min_sequence_margin_m. Transition
 // points left without a route get a line in *notes saying why.
 void plan_routes(const gait::Kinematics& kin, const search::ConfigTable* table,
@@ -86,11 +95,16 @@ void plan_routes(const gait::Kinematics& kin, const search::ConfigTable* table,
 // Feet (contact points, W) of gait g at its transition point k (k steps from initial_feet_m).
 std::array<search::Vec2, search::kFeet> transition_layout(const GaitSpec& g, int k);
 
-// Direct switches between every ordered pair of the selection's gaits (Selection::switches):
-// direct_route from each transition point of one to each of the other (lift-off at the start
-// stance needs edge_margin_m too). Gaits without a shorter direct way get none; *notes says so.
+// Direct switches between every ordered pair of the selection's gaits (Selection::switches): from
+// each transition point of one, of direct_route's and timed_switch_route's routes to each transition
+// point of the other (lift-off at the start stance needs opt.route_edge_margin_m too), the one of
+// least paced duration, kept where it is quicker than the first gait's exit there and the second's
+// quickest entry. Gaits without a quicker direct way get none; *notes says so.
+// threads: planners run at once (the result does not depend on it). progress (when set) is
+// called with the (from gait, transition point, to gait) tasks done so far, one call at a time.
+using Progress = std::function<void(const char* what, std::size_t done, std::size_t total)>;
 std::vector<SwitchSpec> plan_switches(const gait::Kinematics& kin, const Selection& sel, const GenerateOptions& opt,
-                                      std::vector<std::string>* notes);
+                                      std::vector<std::string>* notes, int threads = 1, const Progress& progress = {});
 
 // The stance of four contact points on the floor (IK), or throws naming `what`.
 gait::IkResult stance_of(const gait::Kinematics& kin, const std::array<search::Vec2, search::kFeet>& feet_m,
@@ -101,16 +115,17 @@ gait::IkResult stance_of(const gait::Kinematics& kin, const std::array<search::V
 uint32_t layout_index(const search::GridDefinition& g, const std::array<search::Vec2, search::kFeet>& feet_m);
 
 // Plays a route from `start` (uniform-time samples; every IK sample feasible, clear of self-collision,
-// and the CoM inside the support triangle of the lifted foot by min_margin_m). samples_per_move:
-// how many samples each move takes (its duration in sample steps); nullptr = 3 x samples_per_part.
+// and the CoM inside the support triangle of the lifted foot by min_margin_m). schedule: each
+// move's samples as paced_schedule gives them; nullptr = 3 x samples_per_part evenly spaced a move.
 GeneratedSequence play_route(const gait::Kinematics& kin, const gait::IkResult& start, const Route& route,
                              double lift_height_m, int samples_per_part, double min_margin_m, std::string* failure,
-                             const std::vector<int>* samples_per_move = nullptr);
+                             const std::vector<std::vector<double>>* schedule = nullptr);
 
-// Samples per move (at least 3 x samples_per_part, the shortest move) so that no joint of the
-// uniform-pace replay `dense` (3 x samples_per_part samples a move, as play_route without
-// samples_per_move) moves faster than max_rate_rad_s when a sample lasts dt_s.
-std::vector<int> paced_samples(const std::vector<Pose6>& dense, std::size_t moves, int samples_per_part, double dt_s,
-                               double max_rate_rad_s);
+// Per move of the even replay `dense` (3 x samples_per_part samples a move, as play_route without
+// a schedule), the swing parameter of each sample when a sample lasts dt_s: every stretch of the
+// move at its even pace (a move lasts at least 3 x samples_per_part x dt_s) or slower where a
+// joint would turn faster than max_rate_rad_s, so only the fast stretches slow down.
+std::vector<std::vector<double>> paced_schedule(const std::vector<Pose6>& dense, std::size_t moves,
+                                                int samples_per_part, double dt_s, double max_rate_rad_s);
 
 }  // namespace crawl6::tools::tablegen

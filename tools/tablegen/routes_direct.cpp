@@ -108,9 +108,6 @@ struct PlaceSearch {
   double min_move_s = 0.0, max_rate_rad_s = 1.0;
 };
 
-// The moved foot's traverse is a cosine blend over the middle third of the move: its joints peak
-// at pi/2 x 3 times their mean speed, so a move of largest joint change dq needs this x dq / rate.
-constexpr double kTraversePeak = 1.5 * kPi;
 
 // Single foot moves among `ps.place` from home to target (both already placed), the cheapest by
 // ps's cost, each stance feasible, every lift-off and touch-down stable, every swing IK-verified.
@@ -166,7 +163,10 @@ Route search_places(const Kinematics& kin, const std::array<search::Vec2, 4>& ho
     if (!ps.timed) return 1.0;
     float dq = 0;
     for (int j = 0; j < 6; ++j) dq = std::max(dq, std::fabs(a.q[j] - b.q[j]));
-    return std::max(ps.min_move_s, kTraversePeak * dq / ps.max_rate_rad_s);
+    // The moved foot's traverse fills the middle third of the move; paced_schedule slows only the
+    // stretches faster than the rate, so lift and touch-down keep their share and the traverse
+    // lasts about as long as its largest joint change dq takes at the rate.
+    return (2.0 / 3.0) * ps.min_move_s + std::max(ps.min_move_s / 3.0, static_cast<double>(dq) / ps.max_rate_rad_s);
   };
   // A* for the timed search: every foot not yet at its target needs a move of >= min_move_s (a
   // consistent bound, so the first route popped is the cheapest); none for the breadth-first one.
@@ -273,6 +273,19 @@ Route timed_route(const Kinematics& kin, const std::array<search::Vec2, search::
   ps.min_move_s = opt.move_duration_s;
   ps.max_rate_rad_s = opt.max_sequence_rate_rad_s;
   return search_places(kin, home, ps, lift_m, m, opt.route_edge_margin_m, opt.min_sequence_margin_m, failure, -kHomeSlackM);
+}
+
+Route timed_switch_route(const Kinematics& kin, const std::array<search::Vec2, search::kFeet>& from,
+                         const std::array<search::Vec2, search::kFeet>& target_in, double lift_m, int m,
+                         const GenerateOptions& opt, std::string* failure) {
+  // direct_route's places and a quarter and three quarters of the way: 13 places a foot against
+  // timed_route's 29, since a selection has hundreds of switches to plan and only dozens of exits.
+  PlaceSearch ps = places_between(from, rigid_fit(from, target_in), {0.25, 0.5, 0.75}, {0.0, 1.0}, {0.015});
+  ps.timed = true;
+  ps.min_move_s = opt.move_duration_s;
+  ps.max_rate_rad_s = opt.max_sequence_rate_rad_s;
+  return search_places(kin, from, ps, lift_m, m, opt.route_edge_margin_m, opt.min_sequence_margin_m, failure,
+                       opt.route_edge_margin_m);
 }
 
 }  // namespace crawl6::tools::tablegen

@@ -1,5 +1,4 @@
-// Entry/exit route choice per transition point: the grid, timed and fewest-moves planners' routes
-// and those that undo the gait's step from the transition point before, the shortest in time kept.
+// Entry/exit route choice per transition point: the quickest in time of the planners' routes.
 #include <string>
 
 #include "tools/tablegen/route_check.h"
@@ -47,22 +46,28 @@ void plan_routes(const Kinematics& kin, const search::ConfigTable* table,
     if (!g->routes[k].empty()) best_s[k] = paced_duration_s(kin, home, g->routes[k], g->lift_height_m, opt, &direct_why[k]);
     direct_why[k] = "grid: " + why + "; timed: " + timed_why + "; direct: " + direct_why[k];
   }
-  // The route to the transition point before and the gait's step from there: its exit undoes that
-  // step and stops from the point before. Twice round, so that such steps chain.
+  // The route to a neighbouring transition point and one step more. From the point before, the
+  // gait's step: its exit undoes that step and stops from there. From the point after, that
+  // point's step undone: its exit takes the gait's next step at the sequences' pace (not the
+  // cycle's) and stops from there, which serves a point whose own stances have no route.
+  // Twice round, so that such steps chain.
   for (int pass = 0; pass < 2; ++pass)
-    for (int k = 0; k < 4; ++k) {
-      const int j = (k + 3) % 4;
-      if (g->routes[j].empty()) continue;
-      const Route r = with_step(g->routes[j], home_feet_m, transition_layout(*g, j), transition_layout(*g, j + 1),
-                                g->sequence[j]);
-      std::string why;
-      if (!edges_hold(kin, home_feet_m, r, opt.route_edge_margin_m, -kHomeSlackM, &why)) continue;
-      const double s = paced_duration_s(kin, home, r, g->lift_height_m, opt, &why);
-      if (s >= 0 && (g->routes[k].empty() || s < best_s[k] - 1e-9)) {
-        g->routes[k] = r;
-        best_s[k] = s;
+    for (int k = 0; k < 4; ++k)
+      for (const bool from_before : {true, false}) {
+        const int j = from_before ? (k + 3) % 4 : (k + 1) % 4;
+        if (g->routes[j].empty()) continue;
+        const Route r = from_before ? with_step(g->routes[j], home_feet_m, transition_layout(*g, j),
+                                                transition_layout(*g, j + 1), g->sequence[j])
+                                    : with_step(g->routes[j], home_feet_m, transition_layout(*g, k + 1),
+                                                transition_layout(*g, k), g->sequence[k]);
+        std::string why;
+        if (!edges_hold(kin, home_feet_m, r, opt.route_edge_margin_m, -kHomeSlackM, &why)) continue;
+        const double s = paced_duration_s(kin, home, r, g->lift_height_m, opt, &why);
+        if (s >= 0 && (g->routes[k].empty() || s < best_s[k] - 1e-9)) {
+          g->routes[k] = r;
+          best_s[k] = s;
+        }
       }
-    }
   for (int k = 0; k < 4; ++k)
     if (g->routes[k].empty())
       if (notes) notes->push_back(g->name + ": no route home -> transition point " + std::to_string(k) + ": " + direct_why[k]);

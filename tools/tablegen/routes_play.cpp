@@ -22,7 +22,7 @@ search::Vec2 xy_of(const Eigen::Vector3d& v) { return {v.x(), v.y()}; }
 }  // namespace
 
 Attempt simulate_route(const Kinematics& kin, const IkResult& start, const Route& route, double lift_m, int m,
-                       double min_margin_m, std::size_t* failed_move, const std::vector<int>* samples_per_move) {
+                       double min_margin_m, std::size_t* failed_move, const std::vector<std::vector<double>>* schedule) {
   const gait::RobotDescription& d = kin.description();
   const double radius = d.rod.foot_radius_m;
   Attempt a;
@@ -34,9 +34,9 @@ Attempt simulate_route(const Kinematics& kin, const IkResult& start, const Route
     search::CycleMotion motion;
     motion.step_m = {route[mv].to_m.x - from.x, route[mv].to_m.y - from.y};
     motion.lift_height_m = lift_m;
-    const int per_move = samples_per_move ? (*samples_per_move)[mv] : 3 * m;
+    const int per_move = schedule ? static_cast<int>((*schedule)[mv].size()) : 3 * m;
     for (int i = 1; i <= per_move; ++i) {
-      const double s = static_cast<double>(i) / per_move;
+      const double s = schedule ? (*schedule)[mv][i - 1] : static_cast<double>(i) / per_move;
       const IkResult r = kin.solve_step(stance, leg, centre_of(motion.swing_point(from, s), radius), &prev);
       const std::string where = "move " + std::to_string(mv + 1) + " (foot " + std::to_string(leg + 1) + ") at " +
                                 std::to_string(s) + ": ";
@@ -63,25 +63,41 @@ Attempt simulate_route(const Kinematics& kin, const IkResult& start, const Route
   return a;
 }
 
-std::vector<int> paced_samples(const std::vector<Pose6>& dense, std::size_t moves, int m, double dt_s,
-                               double max_rate_rad_s) {
+std::vector<std::vector<double>> paced_schedule(const std::vector<Pose6>& dense, std::size_t moves, int m,
+                                                double dt_s, double max_rate_rad_s) {
   const std::size_t per = static_cast<std::size_t>(3 * m);
-  if (dense.size() != moves * per + 1) throw std::runtime_error("paced_samples: the replay is not 3 m samples a move");
-  std::vector<int> out;
+  if (dense.size() != moves * per + 1) throw std::runtime_error("paced_schedule: the replay is not 3 m samples a move");
+  std::vector<std::vector<double>> out;
+  std::vector<double> t_s(per + 1);  // time at each dense sample of the move
   for (std::size_t mv = 0; mv < moves; ++mv) {
-    double step = 0.0;  // largest joint change between two samples of this move, rad
-    for (std::size_t i = mv * per; i < (mv + 1) * per; ++i) step = std::max(step, max_abs_diff(dense[i], dense[i + 1]));
-    // At n samples the move's fastest joint runs step x per / n per sample: n >= that / (rate dt).
-    const double need = step * static_cast<double>(per) / (max_rate_rad_s * dt_s);
-    out.push_back(std::max(3 * m, static_cast<int>(std::ceil(need - 1e-9))));
+    // Each dense step lasts its base share of the move or as long as its fastest joint needs at
+    // the rate, whichever is longer: only the fast part of a move (mostly the traverse) slows.
+    t_s[0] = 0.0;
+    for (std::size_t i = 0; i < per; ++i) {
+      const double step = max_abs_diff(dense[mv * per + i], dense[mv * per + i + 1]);
+      t_s[i + 1] = t_s[i] + std::max(dt_s, step / max_rate_rad_s);
+    }
+    // Whole sample steps: n >= the move's time, spread evenly, so no sample step is longer than
+    // dt_s in the move's own time and the replay at dt_s a sample is at most that fast.
+    const int n = std::max(3 * m, static_cast<int>(std::ceil(t_s[per] / dt_s - 1e-9)));
+    std::vector<double> s_of(static_cast<std::size_t>(n));
+    std::size_t i = 0;
+    for (int k = 1; k <= n; ++k) {
+      const double t = t_s[per] * k / n;
+      while (i + 1 < per && t_s[i + 1] < t) ++i;
+      const double u = std::clamp((t - t_s[i]) / (t_s[i + 1] - t_s[i]), 0.0, 1.0);
+      s_of[static_cast<std::size_t>(k - 1)] = (static_cast<double>(i) + u) / static_cast<double>(per);
+    }
+    s_of.back() = 1.0;
+    out.push_back(std::move(s_of));
   }
   return out;
 }
 
 GeneratedSequence play_route(const Kinematics& kin, const IkResult& start, const Route& route, double lift_m, int m,
-                             double min_margin_m, std::string* failure, const std::vector<int>* samples_per_move) {
+                             double min_margin_m, std::string* failure, const std::vector<std::vector<double>>* schedule) {
   GeneratedSequence out;
-  Attempt a = simulate_route(kin, start, route, lift_m, m, min_margin_m, nullptr, samples_per_move);
+  Attempt a = simulate_route(kin, start, route, lift_m, m, min_margin_m, nullptr, schedule);
   if (!a.ok) {
     if (failure) *failure = a.failure;
     return out;
@@ -100,7 +116,8 @@ double paced_duration_s(const Kinematics& kin, const IkResult& start, const Rout
   const GeneratedSequence uniform = play_route(kin, start, route, lift_m, m, opt.min_sequence_margin_m, failure);
   if (uniform.poses.empty()) return -1.0;
   double samples = 0;
-  for (int n : paced_samples(uniform.poses, route.size(), m, dt_s, opt.max_sequence_rate_rad_s)) samples += n;
+  for (const std::vector<double>& move : paced_schedule(uniform.poses, route.size(), m, dt_s, opt.max_sequence_rate_rad_s))
+    samples += static_cast<double>(move.size());
   return samples * dt_s;
 }
 

@@ -1,6 +1,9 @@
-// Direct gait-to-gait switches: from each transition point of one gait to the nearest (fewest
-// foot moves) transition point of another, planned off the grid like the spins' entries.
+// Direct gait-to-gait switches: from each transition point of one gait to the transition point of
+// another that it reaches quickest, planned off the grid like the spins' entries.
+#include <atomic>
 #include <cmath>
+#include <mutex>
+#include <thread>
 
 #include "tools/tablegen/routes.h"
 
@@ -17,15 +20,19 @@ double rigid_mismatch_m(const std::array<search::Vec2, 4>& a, const std::array<s
   return worst;
 }
 
-// Moves of the way through the stand pose from g's transition point k (its exit), or a large
-// number where it has none.
-std::size_t stand_moves(const GaitSpec& g, int k) { return g.routes[k].empty() ? 1000 : g.routes[k].size(); }
+constexpr double kNone = 1e300;
 
-std::size_t entry_moves(const GaitSpec& g) {
-  std::size_t best = 1000;
-  for (const Route& r : g.routes)
-    if (!r.empty()) best = std::min(best, r.size());
-  return best;
+// Paced seconds of each transition point's route of g (entry; its exit, the same poses reversed,
+// lasts as long), kNone where it has none.
+std::array<double, 4> route_seconds(const gait::Kinematics& kin, const gait::IkResult& home, const GaitSpec& g,
+                                    const GenerateOptions& opt) {
+  std::array<double, 4> out;
+  for (int k = 0; k < 4; ++k) {
+    std::string why;
+    const double s = g.routes[k].empty() ? -1 : paced_duration_s(kin, home, g.routes[k], g.lift_height_m, opt, &why);
+    out[k] = s < 0 ? kNone : s;
+  }
+  return out;
 }
 
 }  // namespace
@@ -41,40 +48,77 @@ std::array<search::Vec2, search::kFeet> transition_layout(const GaitSpec& g, int
 }
 
 std::vector<SwitchSpec> plan_switches(const gait::Kinematics& kin, const Selection& sel, const GenerateOptions& opt,
-                                      std::vector<std::string>* notes) {
+                                      std::vector<std::string>* notes, int threads, const Progress& progress) {
   const int m = opt.dense_samples_per_part / 2;
-  std::vector<SwitchSpec> out;
-  for (const GaitSpec& a : sel.gaits) {
-    for (const GaitSpec& b : sel.gaits) {
-      if (&a == &b) continue;
-      for (int i = 0; i < 4; ++i) {
-        const auto from = transition_layout(a, i);
-        SwitchSpec best;
-        std::size_t best_moves = stand_moves(a, i) + entry_moves(b);  // beat the way through stand
-        bool found = false;
-        for (int j = 0; j < 4; ++j) {
-          const auto to = transition_layout(b, j);
-          if (rigid_mismatch_m(from, to) < 1e-9) {  // the same stance: no move at all
-            best = {a.name, b.name, i, j, {}};
-            found = true;
-            break;
-          }
-          std::string why;
-          const Route r = direct_route(kin, from, to, a.lift_height_m, m, opt.route_edge_margin_m,
-                                       opt.min_sequence_margin_m, &why, opt.route_edge_margin_m);
-          if (r.empty() || r.size() >= best_moves) continue;
-          best_moves = r.size();
-          best = {a.name, b.name, i, j, r};
-          found = true;
-        }
-        if (found) {
-          out.push_back(best);
-        } else if (notes) {
-          notes->push_back(a.name + " TP" + std::to_string(i) + " -> " + b.name +
-                           ": no direct switch shorter than through the stand pose");
-        }
+  const std::size_t n = sel.gaits.size();
+  const gait::IkResult home = stance_of(kin, sel.home_feet_m, "home_feet_m");
+  std::vector<std::array<double, 4>> stand_s(n);
+  std::vector<double> entry_s(n, kNone);
+  for (std::size_t g = 0; g < n; ++g) {
+    stand_s[g] = route_seconds(kin, home, sel.gaits[g], opt);
+    for (double s : stand_s[g]) entry_s[g] = std::fmin(entry_s[g], s);
+  }
+  // One task per (from gait, its transition point, to gait), each written to its own slot, so
+  // the result is the same for any thread count.
+  struct Task {
+    bool found = false;
+    SwitchSpec best;
+    std::string note;
+  };
+  std::vector<Task> tasks(n * 4 * n);
+  const auto plan = [&](std::size_t t) {
+    const std::size_t ai = t / (4 * n), bi = t % n;
+    const int i = static_cast<int>(t / n % 4);
+    if (ai == bi) return;
+    const GaitSpec& a = sel.gaits[ai];
+    const GaitSpec& b = sel.gaits[bi];
+    const auto from = transition_layout(a, i);
+    Task& out = tasks[t];
+    // Beat the way through the stand pose: a's exit here, then b's quickest entry.
+    double best_s = stand_s[ai][i] + entry_s[bi];
+    for (int j = 0; j < 4 && best_s > 0; ++j) {
+      const auto to = transition_layout(b, j);
+      if (rigid_mismatch_m(from, to) < 1e-9) {  // the same stance: no move at all
+        out.best = {a.name, b.name, i, j, {}};
+        out.found = true;
+        break;
+      }
+      std::string why;
+      const gait::IkResult start = stance_of(kin, from, a.name + " transition point " + std::to_string(i));
+      for (const bool timed : {false, true}) {
+        const Route r = timed ? timed_switch_route(kin, from, to, a.lift_height_m, m, opt, &why)
+                              : direct_route(kin, from, to, a.lift_height_m, m, opt.route_edge_margin_m,
+                                             opt.min_sequence_margin_m, &why, opt.route_edge_margin_m);
+        if (r.empty()) continue;
+        const double s = paced_duration_s(kin, start, r, a.lift_height_m, opt, &why);
+        if (s < 0 || s >= best_s - 1e-9) continue;
+        best_s = s;
+        out.best = {a.name, b.name, i, j, r};
+        out.found = true;
       }
     }
+    if (!out.found)
+      out.note = a.name + " TP" + std::to_string(i) + " -> " + b.name + ": no direct switch quicker than through the stand pose";
+  };
+  std::atomic<std::size_t> next{0};
+  std::size_t done = 0;
+  std::mutex progress_mutex;
+  const auto work = [&] {
+    for (std::size_t t; (t = next.fetch_add(1)) < tasks.size();) {
+      plan(t);
+      if (!progress) continue;
+      const std::lock_guard<std::mutex> lock(progress_mutex);
+      progress("switches", ++done, tasks.size());
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 1; k < threads; ++k) pool.emplace_back(work);
+  work();
+  for (std::thread& th : pool) th.join();
+  std::vector<SwitchSpec> out;
+  for (std::size_t t = 0; t < tasks.size(); ++t) {
+    if (tasks[t].found) out.push_back(tasks[t].best);
+    else if (notes && !tasks[t].note.empty()) notes->push_back(tasks[t].note);
   }
   return out;
 }

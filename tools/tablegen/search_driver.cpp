@@ -175,7 +175,7 @@ bool passes_check(const Kinematics& kin, const Selection& sel, const GaitSpec& g
 
 Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, const std::vector<GaitRequest>& requests,
                        int k, int threads, const GenerateOptions& opt, std::vector<std::string>* notes,
-                       const CandidateCheck& check) {
+                       const CandidateCheck& check, const Progress& progress) {
   Selection sel;
   sel.robot_hash = kin.description().content_hash;
   {
@@ -184,6 +184,7 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
     sel.home_feet_m = table.id.grid.feet_xy_m(centre);
   }
   for (const GaitRequest& r : requests) {
+    if (progress) progress("gaits", static_cast<std::size_t>(&r - requests.data()), requests.size());
     GenerateOptions gopt = opt;
     if (r.has_ranking) gopt.ranking = r.ranking;
     search::PathOptions popt;
@@ -267,7 +268,8 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
     }
     sel.gaits.push_back(chosen);
   }
-  sel.switches = plan_switches(kin, sel, opt, notes);
+  if (progress) progress("gaits", requests.size(), requests.size());
+  sel.switches = plan_switches(kin, sel, opt, notes, threads, progress);
   return sel;
 }
 

@@ -10,6 +10,7 @@
 #include "gait/search/config_table.h"
 #include "tools/tablegen/gait_spec.h"
 #include "tools/tablegen/generate.h"
+#include "tools/tablegen/routes.h"
 
 namespace crawl6::tools::tablegen {
 
@@ -20,10 +21,11 @@ using CandidateCheck = std::function<bool(const GeneratedSet& candidate, std::st
 // Runs path evaluation / spin refinement per request and keeps, in rank order (opt.ranking or
 // the request's), the first feasible candidate that has an entry route and passes `check` (when
 // set); each skipped one is reported in *notes with the reason. A request without such a
-// candidate is left out and reported too.
+// candidate is left out and reported too. progress (when set) is called with ("gaits", requests
+// done, requests) before each request and after the last, then as plan_switches calls it.
 Selection select_gaits(const gait::Kinematics& kin, const search::ConfigTable& table,
                        const std::vector<GaitRequest>& requests, int k, int threads,
                        const GenerateOptions& opt, std::vector<std::string>* notes,
-                       const CandidateCheck& check = {});
+                       const CandidateCheck& check = {}, const Progress& progress = {});
 
 }  // namespace crawl6::tools::tablegen

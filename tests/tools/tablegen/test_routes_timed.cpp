@@ -1,6 +1,9 @@
-// Timed entry/exit routes: the route choice beats the fewest-moves planner where that one is slow,
-// and every route of the committed selection is stable move by move and lets a stop stand within
-// 8 s of its transition point (two named misses excepted, held to what they have).
+// Routes and switches chosen by time: the route choice beats the fewest-moves planner where that
+// one is slow; every committed route is stable move by move and lets a stop stand within 8 s of its
+// transition point; every committed switch is stable and quicker than the way through the stand
+// pose, and replanning two gaits' switches on one thread gives the committed ones.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -114,53 +117,99 @@ void the_route_choice_beats_the_fewest_moves_planner_in_time(void**) {
   }
 }
 
-// Transition points that miss the goal today, each with what it has: the longest exit allowed
-// (s), or < 0 for none at all (a stop there walks on to the next transition point). Any other
-// miss, or one of these getting worse, fails.
-struct KnownMiss {
-  const char* what;
-  double allowed_s;
-};
-constexpr KnownMiss kKnownMisses[] = {
-    {"crab_right TP2", 8.1},        // 7 moves, 8.07 s: the wide timed search's best
-    {"arc_backward_right TP2", -1},  // every planner's lifts pass servo 2's limit
-};
-
 // The committed routes: one to every transition point of every gait, each stable move by move, and
-// each exit (the route played back) within the goal at the sequences' pace, but for kKnownMisses.
+// each exit (the route played back) within the goal at the sequences' pace.
 void every_committed_route_is_stable_and_exits_within_the_goal(void**) {
   Fixture& f = fixture();
   double worst_s = 0;
   std::string worst;
-  int misses = 0;
   for (const tg::GaitSpec& g : f.sel.gaits)
     for (int k = 0; k < 4; ++k) {
       const std::string what = g.name + " TP" + std::to_string(k);
-      double allowed_s = kExitGoalS;
-      bool known = false;
-      for (const KnownMiss& m : kKnownMisses)
-        if (what == m.what) {
-          allowed_s = m.allowed_s;
-          known = true;
-        }
-      if (g.routes[k].empty()) {
-        if (!known || allowed_s >= 0) fail_msg("%s has no route (no exit)", what.c_str());
-        print_message("known miss: %s has no exit\n", what.c_str());
-        ++misses;
-        continue;
-      }
+      if (g.routes[k].empty()) fail_msg("%s has no route (no exit)", what.c_str());
       assert_route_stable(g.routes[k], tg::transition_layout(g, k), g.lift_height_m, what);
       const double s = seconds(g.routes[k], g.lift_height_m, what);
-      if (s > allowed_s) fail_msg("%s: exit %.2f s (%zu moves) > %.2f s", what.c_str(), s, g.routes[k].size(), allowed_s);
-      if (s > kExitGoalS) {
-        print_message("known miss: %s exit %.2f s (%zu moves)\n", what.c_str(), s, g.routes[k].size());
-        ++misses;
-      } else if (s > worst_s) {
+      if (s > kExitGoalS) fail_msg("%s: exit %.2f s (%zu moves) > %.2f s", what.c_str(), s, g.routes[k].size(), kExitGoalS);
+      if (s > worst_s) {
         worst_s = s;
         worst = what;
       }
     }
-  print_message("longest exit within the goal: %s, %.2f s; %d known misses\n", worst.c_str(), worst_s, misses);
+  print_message("longest exit: %s, %.2f s\n", worst.c_str(), worst_s);
+}
+
+double paced_s(const crawl6::gait::IkResult& start, const tg::Route& r, double lift_m, const std::string& what) {
+  Fixture& f = fixture();
+  std::string why;
+  const double s = tg::paced_duration_s(f.kin, start, r, lift_m, f.opt, &why);
+  if (s < 0) fail_msg("%s: %s", what.c_str(), why.c_str());
+  return s;
+}
+
+// The way through the stand pose: the exit at the switch's transition point and the quickest entry.
+double stand_way_s(const tg::GaitSpec& a, int tp, const tg::GaitSpec& b) {
+  Fixture& f = fixture();
+  double entry_s = 1e300;
+  for (int k = 0; k < 4; ++k)
+    if (!b.routes[k].empty()) entry_s = std::min(entry_s, paced_s(f.home, b.routes[k], b.lift_height_m, b.name + " entry"));
+  if (a.routes[tp].empty()) return 1e300;
+  return paced_s(f.home, a.routes[tp], a.lift_height_m, a.name + " exit") + entry_s;
+}
+
+void every_committed_switch_is_stable_and_quicker_than_the_stand_way(void**) {
+  Fixture& f = fixture();
+  assert_true(f.sel.switches.size() > 100);
+  double worst_s = 0, sum_gain_s = 0;
+  std::string worst;
+  for (const tg::SwitchSpec& w : f.sel.switches) {
+    const tg::GaitSpec& a = gait_named(w.from);
+    const tg::GaitSpec& b = gait_named(w.to);
+    const std::string what = w.from + " TP" + std::to_string(w.from_tp) + " -> " + w.to + " TP" + std::to_string(w.to_tp);
+    const auto from = tg::transition_layout(a, w.from_tp);
+    std::string why;
+    if (!tg::edges_hold(f.kin, from, w.route, f.opt.route_edge_margin_m, f.opt.route_edge_margin_m, &why))
+      fail_msg("%s: %s", what.c_str(), why.c_str());
+    const crawl6::gait::IkResult start = tg::stance_of(f.kin, from, what);
+    const double s = w.route.empty() ? 0.0 : paced_s(start, w.route, a.lift_height_m, what);
+    const double stand_s = stand_way_s(a, w.from_tp, b);
+    if (!(s < stand_s)) fail_msg("%s: %.2f s, not quicker than the stand way's %.2f s", what.c_str(), s, stand_s);
+    sum_gain_s += stand_s - s;
+    if (s > worst_s) {
+      worst_s = s;
+      worst = what;
+    }
+  }
+  print_message("%zu switches; longest %s %.2f s; mean gain over the stand way %.2f s\n", f.sel.switches.size(),
+                worst.c_str(), worst_s, sum_gain_s / static_cast<double>(f.sel.switches.size()));
+}
+
+// The two crabs: all eight of their switches are direct, though each needs several moves.
+void one_thread_replans_the_committed_switches(void**) {
+  Fixture& f = fixture();
+  tg::Selection two = f.sel;
+  two.gaits = {gait_named("crab_left"), gait_named("crab_right")};
+  two.switches.clear();
+  std::vector<std::string> notes;
+  const std::vector<tg::SwitchSpec> got = tg::plan_switches(f.kin, two, f.opt, &notes, 1);
+  std::vector<const tg::SwitchSpec*> want;
+  for (const tg::SwitchSpec& w : f.sel.switches)
+    if ((w.from == "crab_left" && w.to == "crab_right") || (w.from == "crab_right" && w.to == "crab_left"))
+      want.push_back(&w);
+  print_message("%zu switches between the crabs (%zu notes)\n", got.size(), notes.size());
+  assert_int_equal(got.size(), want.size());
+  assert_int_equal(got.size(), 8);
+  for (std::size_t k = 0; k < got.size(); ++k) {
+    assert_string_equal(got[k].from.c_str(), want[k]->from.c_str());
+    assert_string_equal(got[k].to.c_str(), want[k]->to.c_str());
+    assert_int_equal(got[k].from_tp, want[k]->from_tp);
+    assert_int_equal(got[k].to_tp, want[k]->to_tp);
+    assert_int_equal(got[k].route.size(), want[k]->route.size());
+    for (std::size_t i = 0; i < got[k].route.size(); ++i) {
+      assert_int_equal(got[k].route[i].foot, want[k]->route[i].foot);
+      assert_true(std::fabs(got[k].route[i].to_m.x - want[k]->route[i].to_m.x) < 1e-9);
+      assert_true(std::fabs(got[k].route[i].to_m.y - want[k]->route[i].to_m.y) < 1e-9);
+    }
+  }
 }
 
 }  // namespace
@@ -169,6 +218,8 @@ int main() {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(the_route_choice_beats_the_fewest_moves_planner_in_time),
       cmocka_unit_test(every_committed_route_is_stable_and_exits_within_the_goal),
+      cmocka_unit_test(every_committed_switch_is_stable_and_quicker_than_the_stand_way),
+      cmocka_unit_test(one_thread_replans_the_committed_switches),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -1,6 +1,7 @@
 // Table generator: committed tables regenerate bit for bit (exit 0 stored as the entry reversed),
 // the interpolation budget holds at phases the keyframes never saw, bad selection and requests
 // files are refused by field, routes are checked.
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -383,6 +384,47 @@ void direct_route_reaches_an_off_grid_layout_or_says_why_not(void**) {
   if (why.find("the target stance is not feasible") != 0) fail_msg("failure '%s'", why.c_str());
 }
 
+
+// A move whose joint 2 creeps in the first and last thirds and rushes in the middle one: the
+// schedule keeps every sample step at or under the rate, lasts no shorter than the even pace, and
+// is shorter than stretching the whole move evenly (the pace before), by slowing the middle only.
+void paced_schedule_slows_only_the_fast_stretch(void**) {
+  const int m = 10, per = 3 * m;
+  const double dt_s = 0.8 / per, rate = 1.2;
+  std::vector<tg::Pose6> dense(per + 1, tg::Pose6{});
+  const double slow_step = 0.5 * rate * dt_s, fast_step = 4.0 * rate * dt_s;
+  for (int i = 1; i <= per; ++i) {
+    dense[i] = dense[i - 1];
+    dense[i][2] += (i > m && i <= 2 * m) ? fast_step : slow_step;
+  }
+  const std::vector<std::vector<double>> sch = tg::paced_schedule(dense, 1, m, dt_s, rate);
+  assert_int_equal(sch.size(), 1);
+  const std::vector<double>& s = sch[0];
+  // The fast third takes 4x its even time, the others their even time: 6 m samples.
+  assert_int_equal(s.size(), 6 * m);
+  assert_true(s.size() < static_cast<std::size_t>(4 * per));  // the whole move stretched 4x
+  assert_true(s.back() == 1.0);
+  const auto joint_at = [&](double u) {
+    const double x = u * per;
+    const int i = std::min(per - 1, static_cast<int>(x));
+    return dense[i][2] + (x - i) * (dense[i + 1][2] - dense[i][2]);
+  };
+  double prev_s = 0.0, prev_q = 0.0;
+  for (double u : s) {
+    assert_true(u > prev_s);
+    const double q = joint_at(u);
+    assert_true(std::fabs(q - prev_q) <= rate * dt_s * (1 + 1e-9));
+    prev_s = u;
+    prev_q = q;
+  }
+  // A move that is slow throughout keeps its even pace exactly.
+  std::vector<tg::Pose6> calm(per + 1, tg::Pose6{});
+  for (int i = 1; i <= per; ++i) calm[i][0] = i * slow_step;
+  const std::vector<std::vector<double>> even = tg::paced_schedule(calm, 1, m, dt_s, rate);
+  assert_int_equal(even[0].size(), per);
+  for (int k = 1; k <= per; ++k) assert_true(std::fabs(even[0][k - 1] - static_cast<double>(k) / per) < 1e-12);
+}
+
 }  // namespace
 
 // `test_tablegen regenerate` runs only the full regeneration (~2 s optimised, minutes under ASan
@@ -401,6 +443,7 @@ int main(int argc, char** argv) {
       cmocka_unit_test(a_selection_for_another_robot_is_refused),
       cmocka_unit_test(layout_index_round_trips_grid_layouts_and_rejects_others),
       cmocka_unit_test(direct_route_reaches_an_off_grid_layout_or_says_why_not),
+      cmocka_unit_test(paced_schedule_slows_only_the_fast_stretch),
       cmocka_unit_test(a_route_that_tips_the_robot_is_refused),
   };
   if (argc > 1 && std::string(argv[1]) == "regenerate") return cmocka_run_group_tests(regenerate, nullptr, nullptr);
