@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <memory>
 #include <string>
@@ -75,7 +76,18 @@ void each_signal_while_walking_parks_then_turns_the_outputs_off_or_is_ignored(vo
     c.pid = start_sim_daemon(c.d, c.sock);
     c.walked = stand_and_walk(c.sock);
   }
-  for (auto& c : cases) assert_int_equal(kill(c->pid, c->sig), 0);
+  for (auto& c : cases) {
+    // SIGTERM's daemon gets SIGINT 200 ms later, which must land during its park: signal it early
+    // in a step of the cycle, so the next transition point (4 a cycle) is seconds away. Signalled
+    // anywhere, a daemon near a transition point parked and exited before the SIGINT.
+    if (c->sig == SIGTERM && c->walked) {
+      wait_status(c->sock, [](const nlohmann::json& j) {
+        const double in_step = std::fmod(j["phase"].get<double>() * 4.0, 1.0);
+        return j["stage"] == "cycle" && in_step > 0.02 && in_step < 0.3;
+      }, "early in a step of the cycle", 30);
+    }
+    assert_int_equal(kill(c->pid, c->sig), 0);
+  }
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   for (auto& c : cases) {
     const std::string log = io_test::slurp(c->d.path() + "/log");
