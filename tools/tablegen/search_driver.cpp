@@ -81,7 +81,8 @@ std::vector<search::PathResult> arc_paths(const Kinematics& kin, const search::C
   ao.refine.pick = opt.ranking;
   const double step_m = r.step.mx * table.id.grid.spacing_m;
   const search::ArcSearch a =
-      search::search_arc(kin, table, sel.home_feet_m, seq, step_m, r.beta_deg * kPi / 180.0, ao, popt, threads);
+      search::search_arc(kin, table, sel.home_feet_m, seq, step_m, r.beta_deg * kPi / 180.0, ao, popt, threads,
+                         r.lift_height_m);
   std::vector<search::PathResult> paths = a.paths;
   // Feet that lift with the CoM at least 0.5 mm inside their triangle first (the routes' margin;
   // in crawl6-sim a foot lifting on the edge stays loaded), robust order kept within each part.

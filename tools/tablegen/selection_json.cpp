@@ -199,7 +199,8 @@ GaitRequest request_from_json(const json& e, const std::string& w) {
     r.has_ranking = true;
   }
   if (r.arc) {
-    only_known_keys(e, {"name", "description", "kind", "sequence", "step", "turn_deg", "lift_slides", "ranking", "note"}, w);
+    only_known_keys(e, {"name", "description", "kind", "sequence", "step", "turn_deg", "lift_slides", "lift_height_m", "ranking",
+                        "note"}, w);
     const std::string sw = w + ".step: [mx, 0] in grid steps along the body's x axis, mx a non-zero integer";
     if (!e.contains("step") || !e["step"].is_array() || e["step"].size() != 2 || !e["step"][0].is_number_integer() ||
         !e["step"][1].is_number_integer() || e["step"][0].get<int>() == 0 || e["step"][1].get<int>() != 0)
@@ -211,6 +212,7 @@ GaitRequest request_from_json(const json& e, const std::string& w) {
                                "magnitude in (0, 45], got " + std::to_string(r.beta_deg));
     if (seq[0] != 1) throw std::runtime_error(w + ".sequence: an arc's sequence starts with foot 1, got \"" + r.sequence + "\"");
     r.lift_slides = optional_flag(e, "lift_slides", w);
+    read_lift_height(e, w, &r);
     return r;
   }
   if (!r.spin) {

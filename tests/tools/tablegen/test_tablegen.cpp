@@ -167,8 +167,8 @@ void the_shipped_requests_are_the_selected_gaits(void**) {
     assert_true((r[i].spin || r[i].arc) == sel.gaits[i].spin);  // an arc's swings turn about a centre
     assert_true(r[i].arc == sel.gaits[i].arc);
     assert_true(r[i].sequence == search::gait_name(sel.gaits[i].sequence));
-    // The request's swing height is the one the selection searched with (crawls and spins).
-    if (!r[i].arc) assert_true(r[i].lift_height_m == sel.gaits[i].lift_height_m);
+    // The request's swing height is the one the selection searched with.
+    assert_true(r[i].lift_height_m == sel.gaits[i].lift_height_m);
   }
 }
 
@@ -193,6 +193,7 @@ void requests_errors_name_the_file_and_field(void**) {
       {"\"lift_slides\": true", "\"lift_slide\": true", "gaits[4].lift_slide: unknown key"},
       {"\"sequence\": \"1234\"", "\"sequence\": \"1234\", \"objective\": \"best\"", "gaits[4].objective"},
       {"\"sequence\": \"1234\"", "\"sequence\": \"1234\", \"lift_height_m\": 0.2", "gaits[4].lift_height_m"},
+      {"\"turn_deg\": 10.0", "\"turn_deg\": 10.0, \"lift_height_m\": 0.2", "gaits[6].lift_height_m: must be in"},
       {"\"lift_slide_target_mm\": 8", "\"lift_slide_target_mm\": 40", "gaits[4].lift_slide_target_mm"},
       {"\"sequence\": \"1342\"", "\"sequence\": \"1342\", \"objective\": \"cycle\"", "gaits[0].objective: unknown key"},
       {"\"step\": [4, 0]", "\"step\": [4, 0], \"ranking\": \"best\"", "gaits[0].ranking"},
