@@ -51,11 +51,13 @@ Route timed_route(const gait::Kinematics& kin, const std::array<search::Vec2, se
                   int samples_per_part, const GenerateOptions& opt, std::string* failure, bool wide = false);
 
 // timed_route's A* for a direct switch from a gait's transition point `from_feet_m` (where every
-// lift-off needs opt.route_edge_margin_m) to `target_feet_m`, among direct_route's places per foot
-// and a quarter and three quarters of the way.
+// lift-off needs opt.route_edge_margin_m) to `target_feet_m`, among direct_route's places per foot,
+// a quarter and three quarters of the way, and (when given) `via_feet_m` placed rigidly on the
+// start, e.g. the home stance.
 Route timed_switch_route(const gait::Kinematics& kin, const std::array<search::Vec2, search::kFeet>& from_feet_m,
                          const std::array<search::Vec2, search::kFeet>& target_feet_m, double lift_height_m,
-                         int samples_per_part, const GenerateOptions& opt, std::string* failure);
+                         int samples_per_part, const GenerateOptions& opt, std::string* failure,
+                         const std::array<search::Vec2, search::kFeet>* via_feet_m = nullptr);
 
 // Seconds a route lasts at the sequences' pace (time scale 1) when replayed from `start` as
 // generate does; < 0 + *failure when the replay fails.

@@ -277,10 +277,14 @@ Route timed_route(const Kinematics& kin, const std::array<search::Vec2, search::
 
 Route timed_switch_route(const Kinematics& kin, const std::array<search::Vec2, search::kFeet>& from,
                          const std::array<search::Vec2, search::kFeet>& target_in, double lift_m, int m,
-                         const GenerateOptions& opt, std::string* failure) {
+                         const GenerateOptions& opt, std::string* failure,
+                         const std::array<search::Vec2, search::kFeet>* via_feet_m) {
   // direct_route's places and a quarter and three quarters of the way: 13 places a foot against
   // timed_route's 29, since a selection has hundreds of switches to plan and only dozens of exits.
   PlaceSearch ps = places_between(from, rigid_fit(from, target_in), {0.25, 0.5, 0.75}, {0.0, 1.0}, {0.015});
+  // The home stance's places: a foot may pass where the way through the stand pose puts it
+  // without the other three going there too.
+  if (via_feet_m) ps.place.push_back(rigid_fit(from, *via_feet_m));
   ps.timed = true;
   ps.min_move_s = opt.move_duration_s;
   ps.max_rate_rad_s = opt.max_sequence_rate_rad_s;

@@ -86,7 +86,7 @@ std::vector<SwitchSpec> plan_switches(const gait::Kinematics& kin, const Selecti
       std::string why;
       const gait::IkResult start = stance_of(kin, from, a.name + " transition point " + std::to_string(i));
       for (const bool timed : {false, true}) {
-        const Route r = timed ? timed_switch_route(kin, from, to, a.lift_height_m, m, opt, &why)
+        const Route r = timed ? timed_switch_route(kin, from, to, a.lift_height_m, m, opt, &why, &sel.home_feet_m)
                               : direct_route(kin, from, to, a.lift_height_m, m, opt.route_edge_margin_m,
                                              opt.min_sequence_margin_m, &why, opt.route_edge_margin_m);
         if (r.empty()) continue;
