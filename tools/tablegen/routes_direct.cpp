@@ -108,7 +108,6 @@ struct PlaceSearch {
   double min_move_s = 0.0, max_rate_rad_s = 1.0;
 };
 
-
 // Single foot moves among `ps.place` from home to target (both already placed), the cheapest by
 // ps's cost, each stance feasible, every lift-off and touch-down stable, every swing IK-verified.
 // Dijkstra keyed by (cost, discovery order): with unit costs exactly the breadth-first search.
@@ -250,6 +249,14 @@ PlaceSearch places_between(const std::array<search::Vec2, 4>& home, const std::a
   return ps;
 }
 
+// `ps` with timed costs at the sequences' pace (opt.move_duration_s, max_sequence_rate_rad_s).
+PlaceSearch timed(PlaceSearch ps, const GenerateOptions& opt) {
+  ps.timed = true;
+  ps.min_move_s = opt.move_duration_s;
+  ps.max_rate_rad_s = opt.max_sequence_rate_rad_s;
+  return ps;
+}
+
 }  // namespace
 
 Route direct_route(const Kinematics& kin, const std::array<search::Vec2, search::kFeet>& home,
@@ -268,10 +275,8 @@ Route timed_route(const Kinematics& kin, const std::array<search::Vec2, search::
                   const GenerateOptions& opt, std::string* failure, bool wide) {
   std::vector<double> aside_m{0.015, 0.03};
   if (wide) aside_m.push_back(0.045);
-  PlaceSearch ps = places_between(home, rigid_fit(home, target_in), {0.25, 0.5, 0.75}, {0.0, 0.5, 1.0}, aside_m);
-  ps.timed = true;
-  ps.min_move_s = opt.move_duration_s;
-  ps.max_rate_rad_s = opt.max_sequence_rate_rad_s;
+  const PlaceSearch ps =
+      timed(places_between(home, rigid_fit(home, target_in), {0.25, 0.5, 0.75}, {0.0, 0.5, 1.0}, aside_m), opt);
   return search_places(kin, home, ps, lift_m, m, opt.route_edge_margin_m, opt.min_sequence_margin_m, failure, -kHomeSlackM);
 }
 
@@ -285,11 +290,8 @@ Route timed_switch_route(const Kinematics& kin, const std::array<search::Vec2, s
   // The home stance's places: a foot may pass where the way through the stand pose puts it
   // without the other three going there too.
   if (via_feet_m) ps.place.push_back(rigid_fit(from, *via_feet_m));
-  ps.timed = true;
-  ps.min_move_s = opt.move_duration_s;
-  ps.max_rate_rad_s = opt.max_sequence_rate_rad_s;
-  return search_places(kin, from, ps, lift_m, m, opt.route_edge_margin_m, opt.min_sequence_margin_m, failure,
-                       opt.route_edge_margin_m);
+  return search_places(kin, from, timed(std::move(ps), opt), lift_m, m, opt.route_edge_margin_m,
+                       opt.min_sequence_margin_m, failure, opt.route_edge_margin_m);
 }
 
 }  // namespace crawl6::tools::tablegen

@@ -1,10 +1,9 @@
 // Direct gait-to-gait switches: from each transition point of one gait to the transition point of
 // another that it reaches quickest, planned off the grid like the spins' entries.
-#include <atomic>
 #include <cmath>
 #include <mutex>
-#include <thread>
 
+#include "gait/search/path_eval.h"
 #include "tools/tablegen/routes.h"
 
 namespace crawl6::tools::tablegen {
@@ -74,9 +73,10 @@ std::vector<SwitchSpec> plan_switches(const gait::Kinematics& kin, const Selecti
     const GaitSpec& b = sel.gaits[bi];
     const auto from = transition_layout(a, i);
     Task& out = tasks[t];
+    const gait::IkResult start = stance_of(kin, from, a.name + " transition point " + std::to_string(i));
     // Beat the way through the stand pose: a's exit here, then b's quickest entry.
     double best_s = stand_s[ai][i] + entry_s[bi];
-    for (int j = 0; j < 4 && best_s > 0; ++j) {
+    for (int j = 0; j < 4; ++j) {
       const auto to = transition_layout(b, j);
       if (rigid_mismatch_m(from, to) < 1e-9) {  // the same stance: no move at all
         out.best = {a.name, b.name, i, j, {}};
@@ -84,7 +84,6 @@ std::vector<SwitchSpec> plan_switches(const gait::Kinematics& kin, const Selecti
         break;
       }
       std::string why;
-      const gait::IkResult start = stance_of(kin, from, a.name + " transition point " + std::to_string(i));
       for (const bool timed : {false, true}) {
         const Route r = timed ? timed_switch_route(kin, from, to, a.lift_height_m, m, opt, &why, &sel.home_feet_m)
                               : direct_route(kin, from, to, a.lift_height_m, m, opt.route_edge_margin_m,
@@ -100,21 +99,14 @@ std::vector<SwitchSpec> plan_switches(const gait::Kinematics& kin, const Selecti
     if (!out.found)
       out.note = a.name + " TP" + std::to_string(i) + " -> " + b.name + ": no direct switch quicker than through the stand pose";
   };
-  std::atomic<std::size_t> next{0};
   std::size_t done = 0;
   std::mutex progress_mutex;
-  const auto work = [&] {
-    for (std::size_t t; (t = next.fetch_add(1)) < tasks.size();) {
-      plan(t);
-      if (!progress) continue;
-      const std::lock_guard<std::mutex> lock(progress_mutex);
-      progress("switches", ++done, tasks.size());
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int k = 1; k < threads; ++k) pool.emplace_back(work);
-  work();
-  for (std::thread& th : pool) th.join();
+  search::parallel_for(tasks.size(), threads, [&](std::size_t t) {
+    plan(t);
+    if (!progress) return;
+    const std::lock_guard<std::mutex> lock(progress_mutex);
+    progress("switches", ++done, tasks.size());
+  });
   std::vector<SwitchSpec> out;
   for (std::size_t t = 0; t < tasks.size(); ++t) {
     if (tasks[t].found) out.push_back(tasks[t].best);

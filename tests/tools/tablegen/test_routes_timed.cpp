@@ -76,13 +76,17 @@ void assert_route_stable(const tg::Route& r, const std::array<search::Vec2, 4>& 
   for (int j = 0; j < 6; ++j) assert_near(s.poses.back()[j], want.q_rad[j], 1e-7);
 }
 
-double seconds(const tg::Route& r, double lift_m, const std::string& what) {
+// Paced seconds of `r` played from `start`; fails naming `what` when the replay does.
+double paced_s(const crawl6::gait::IkResult& start, const tg::Route& r, double lift_m, const std::string& what) {
   Fixture& f = fixture();
   std::string why;
-  const double s = tg::paced_duration_s(f.kin, f.home, r, lift_m, f.opt, &why);
+  const double s = tg::paced_duration_s(f.kin, start, r, lift_m, f.opt, &why);
   if (s < 0) fail_msg("%s: %s", what.c_str(), why.c_str());
   return s;
 }
+
+// An entry route's (from home).
+double seconds(const tg::Route& r, double lift_m, const std::string& what) { return paced_s(fixture().home, r, lift_m, what); }
 
 // spin_clockwise is off the grid; the fewest-moves planner (its routes before) reaches its
 // transition point 1 only by a 9 s exit. The route choice, off the grid, finds one to every
@@ -138,22 +142,13 @@ void every_committed_route_is_stable_and_exits_within_the_goal(void**) {
   print_message("longest exit: %s, %.2f s\n", worst.c_str(), worst_s);
 }
 
-double paced_s(const crawl6::gait::IkResult& start, const tg::Route& r, double lift_m, const std::string& what) {
-  Fixture& f = fixture();
-  std::string why;
-  const double s = tg::paced_duration_s(f.kin, start, r, lift_m, f.opt, &why);
-  if (s < 0) fail_msg("%s: %s", what.c_str(), why.c_str());
-  return s;
-}
-
 // The way through the stand pose: the exit at the switch's transition point and the quickest entry.
 double stand_way_s(const tg::GaitSpec& a, int tp, const tg::GaitSpec& b) {
-  Fixture& f = fixture();
   double entry_s = 1e300;
   for (int k = 0; k < 4; ++k)
-    if (!b.routes[k].empty()) entry_s = std::min(entry_s, paced_s(f.home, b.routes[k], b.lift_height_m, b.name + " entry"));
+    if (!b.routes[k].empty()) entry_s = std::min(entry_s, seconds(b.routes[k], b.lift_height_m, b.name + " entry"));
   if (a.routes[tp].empty()) return 1e300;
-  return paced_s(f.home, a.routes[tp], a.lift_height_m, a.name + " exit") + entry_s;
+  return seconds(a.routes[tp], a.lift_height_m, a.name + " exit") + entry_s;
 }
 
 void every_committed_switch_is_stable_and_quicker_than_the_stand_way(void**) {

@@ -385,7 +385,6 @@ void direct_route_reaches_an_off_grid_layout_or_says_why_not(void**) {
   if (why.find("the target stance is not feasible") != 0) fail_msg("failure '%s'", why.c_str());
 }
 
-
 // A move whose joint 2 creeps in the first and last thirds and rushes in the middle one: the
 // schedule keeps every sample step at or under the rate, lasts no shorter than the even pace, and
 // is shorter than stretching the whole move evenly (the pace before), by slowing the middle only.
