@@ -82,6 +82,7 @@ const char* to_string(Stage s) {
     case Stage::hold: return "hold";
     case Stage::transfer: return "switch";
     case Stage::rewind: return "rewind";
+    case Stage::hurry: return "hurry";
   }
   return "?";
 }
@@ -405,7 +406,30 @@ double Controller::rewind_duration_s(double cycles) const {
 void Controller::start_rewind(double p, std::size_t which) {
   stage_ = Stage::rewind;
   stop_progress_ = -1.0;
-  rewind_ = {progress_, p, which, 0.0, rewind_duration_s(progress_ - p)};
+  rewind_ = {progress_, p, which, 0.0, rewind_duration_s(progress_ - p), 0.0};
+}
+
+// Forwards every pose is one the cycle passes anyway, at the pace the rewind has (its peak rate
+// at most the gait's at its shortest period). The hurry starts at the cycle's rate, so unlike the
+// rewind no joint's velocity steps at its start: a cubic Hermite from (from_p, 1 / period_s_) to
+// (to_p, 0). It is only taken when quicker than walking on, i.e. duration < distance x period,
+// and then the progress rises monotonically (that needs duration <= 3 x distance x period).
+double Controller::ahead_s(double p, bool* hurry) const {
+  const double walk_s = (p - progress_) * period_s_;
+  *hurry = false;
+  if (!config_.hurry || p <= progress_ + kProgressEps) return walk_s;
+  const double hurry_s = rewind_duration_s(p - progress_);
+  if (hurry_s < walk_s - kMinRewindGainS) {
+    *hurry = true;
+    return hurry_s;
+  }
+  return walk_s;
+}
+
+void Controller::start_hurry(double p, std::size_t which) {
+  stage_ = Stage::hurry;
+  stop_progress_ = -1.0;
+  rewind_ = {progress_, p, which, 0.0, rewind_duration_s(p - progress_), 1.0 / period_s_};
 }
 
 void Controller::finish_rewind(double over_s) {
@@ -436,7 +460,7 @@ void Controller::switch_gait(int gait, double period_s, std::int64_t cycles) {
   }
   switch_.valid = false;
   pending_.valid = false;
-  if (stage_ == Stage::rewind) {  // the rewind's transition point, now towards this gait
+  if (seeking()) {  // the rewind's (hurry's) transition point, now towards this gait
     const tables::GaitSwitch* sw =
         tables::find_switch(tables_, static_cast<std::size_t>(gait_), rewind_.tp, static_cast<std::size_t>(gait));
     if (sw != nullptr) {
@@ -452,6 +476,7 @@ void Controller::switch_gait(int gait, double period_s, std::int64_t cycles) {
     // Of the next four transition points and both ways from each, the soonest first step.
     double best_s = 1e300, best_p = -1.0;
     std::size_t best_k = 0;
+    bool best_hurry = false;
     const tables::GaitSwitch* best_sw = nullptr;
     double ps[kTransitionPoints];
     std::size_t ks[kTransitionPoints];
@@ -460,12 +485,14 @@ void Controller::switch_gait(int gait, double period_s, std::int64_t cycles) {
       const double p = ps[n];
       const std::size_t k = ks[n];
       const tables::GaitSwitch* sw = nullptr;
-      const double cost = soonest_route_s((p - progress_) * period_s_, k, gait, period_s, &sw);
+      bool hurry = false;
+      const double cost = soonest_route_s(ahead_s(p, &hurry), k, gait, period_s, &sw);
       if (cost < best_s - 1e-9) {
         best_s = cost;
         best_p = p;
         best_k = k;
         best_sw = sw;
+        best_hurry = hurry;
       }
     }
     // ... or back to the transition point just passed, when the route from there starts sooner.
@@ -479,6 +506,7 @@ void Controller::switch_gait(int gait, double period_s, std::int64_t cycles) {
         best_k = rk;
         best_sw = sw;
         rewind = true;
+        best_hurry = false;
       }
     }
     if (best_sw != nullptr) {
@@ -487,6 +515,7 @@ void Controller::switch_gait(int gait, double period_s, std::int64_t cycles) {
       stop_transition_ = best_k;
       switch_ = {true, best_sw, gait, period_s, cycles};
       if (rewind) start_rewind(best_p, best_k);
+      if (best_hurry) start_hurry(best_p, best_k);
       return;
     }
     if (best_p >= 0) {
@@ -496,6 +525,7 @@ void Controller::switch_gait(int gait, double period_s, std::int64_t cycles) {
       stop_transition_ = best_k;
       pending_ = {true, gait, period_s, cycles};
       if (rewind) start_rewind(best_p, best_k);
+      if (best_hurry) start_hurry(best_p, best_k);
       return;
     }
   }
@@ -674,7 +704,7 @@ void Controller::begin_stop() {
   } else if (stage_ == Stage::entry || stage_ == Stage::transfer) {
     state_ = State::stopping;
     stop_after_entry_ = true;
-  } else if (stage_ == Stage::rewind) {  // its transition point's exit, else on to one with an exit
+  } else if (seeking()) {  // its transition point's exit, else on to one with an exit
     state_ = State::stopping;
     switch_.valid = false;
   } else {
@@ -683,11 +713,18 @@ void Controller::begin_stop() {
     double rp = 0.0;
     std::size_t rk = 0;
     const tables::GaitTable& gt = gait_table();
-    if (stage_ == Stage::cycle && previous_transition_point(&rp, &rk) && gt.exit[rk] != nullptr) {
-      const double ahead_s =
-          (stop_progress_ - progress_) * period_s_ + sequence_duration_s(*gt.exit[stop_transition_]) * seq_scale();
-      const double back_s = rewind_duration_s(progress_ - rp) + sequence_duration_s(*gt.exit[rk]) * seq_scale();
-      if (back_s < ahead_s - kMinRewindGainS) start_rewind(rp, rk);
+    bool hurry = false;
+    const double ahead_total_s =
+        stage_ == Stage::cycle && stop_progress_ >= 0
+            ? ahead_s(stop_progress_, &hurry) +
+                  (gt.exit[stop_transition_] ? sequence_duration_s(*gt.exit[stop_transition_]) * seq_scale() : 0.0)
+            : 1e300;
+    if (stage_ == Stage::cycle && previous_transition_point(&rp, &rk) && gt.exit[rk] != nullptr &&
+        rewind_duration_s(progress_ - rp) + sequence_duration_s(*gt.exit[rk]) * seq_scale() <
+            ahead_total_s - kMinRewindGainS) {
+      start_rewind(rp, rk);
+    } else if (hurry) {
+      start_hurry(stop_progress_, stop_transition_);
     }
   }
 }
@@ -729,7 +766,7 @@ void Controller::begin_park(double budget_s) {
     } else if (stage_ == Stage::entry || stage_ == Stage::transfer) {
       state_ = State::stopping;
       stop_after_entry_ = true;
-    } else if (stage_ == Stage::rewind) {  // hold its transition point: all four feet down
+    } else if (seeking()) {  // hold its transition point: all four feet down
       state_ = State::stopping;
     } else if (stage_ == Stage::cycle) {
       // Like stop: a transition point with an exit, so the pose it is powered off in is one
@@ -759,7 +796,7 @@ double Controller::phase() const {
   if (stage_ == Stage::exit || stage_ == Stage::transfer) {
     return static_cast<double>(gt.transition_keyframe[stop_transition_]) / n;
   }
-  if (stage_ == Stage::cycle || stage_ == Stage::hold || stage_ == Stage::rewind) return wrap_phase(start + progress_);
+  if (stage_ == Stage::cycle || stage_ == Stage::hold || seeking()) return wrap_phase(start + progress_);
   return start;
 }
 
@@ -978,14 +1015,17 @@ void Controller::compute_target(double dt_s) {
     case Stage::cycle:
       advance_cycle(dt_s);
       return;
-    case Stage::rewind: {
+    case Stage::rewind:
+    case Stage::hurry: {
       rewind_.t_s += dt_s;
       if (rewind_.t_s >= rewind_.duration_s) {
         finish_rewind(rewind_.t_s - rewind_.duration_s);
         return;
       }
+      // Cubic Hermite: from_p at start_rate to to_p at rest (a rewind: smoothstep, from rest).
       const double u = rewind_.t_s / rewind_.duration_s;
-      progress_ = rewind_.from_p + (rewind_.to_p - rewind_.from_p) * u * u * (3.0 - 2.0 * u);
+      const double h = u * u * (3.0 - 2.0 * u), g = u * (1.0 - u) * (1.0 - u);
+      progress_ = rewind_.from_p + (rewind_.to_p - rewind_.from_p) * h + rewind_.start_rate * rewind_.duration_s * g;
       sample_cycle_target();
       return;
     }

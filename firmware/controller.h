@@ -4,7 +4,7 @@
 // socket thread from a speed and turn request, see firmware/drive.h) walks like walk but must be
 // re-sent within the deadman time, else the robot stops at its next transition point. A switch or stop
 // commanded mid-step may instead rewind the cycle to the transition point just passed when its route
-// starts sooner from there (stage rewind). Every stop -- stop, the end of
+// starts sooner from there (stage rewind), or hurry on to one ahead at the same pace (stage hurry). Every stop -- stop, the end of
 // `cycles`, a switch, SIGTERM's park -- ends on a transition point that has an exit, so the
 // robot never comes to rest in a pose it has no table route out of.
 //
@@ -29,7 +29,9 @@ enum class State : std::uint8_t { off, standing, walking, stopping, jog, fault }
 // transfer = playing a direct switch sequence from one gait's transition point to another's.
 // rewind = playing the cycle backwards to the transition point just passed, for a switch or stop
 // that starts sooner from there (every pose between two transition points is statically stable).
-enum class Stage : std::uint8_t { none, ramp, entry, cycle, exit, hold, transfer, rewind };
+// hurry = playing the cycle forwards at the rewind's pace to a transition point ahead, for a
+// switch or stop that starts sooner that way than walking on at the gait's period.
+enum class Stage : std::uint8_t { none, ramp, entry, cycle, exit, hold, transfer, rewind, hurry };
 const char* to_string(State s);
 const char* to_string(Stage s);
 
@@ -83,6 +85,9 @@ struct ControllerConfig {
   // A switch or stop commanded mid-step may rewind to the transition point just passed when its
   // route starts sooner from there; false = always the transition points ahead (tests, matrix).
   bool rewind = true;
+  // ... and may hurry to a transition point ahead at the rewind's pace when that is sooner than
+  // walking on at the gait's period; false = walk on (tests, matrix).
+  bool hurry = true;
 };
 
 class Controller {
@@ -180,9 +185,17 @@ class Controller {
   double rewind_duration_s(double cycles) const;
   // Play the cycle backwards from progress_ to transition point `which` at progress p.
   void start_rewind(double p, std::size_t which);
-  // At the rewind's transition point with over_s of this tick left over: the switch or stop it
-  // was for, from rest; or walking on forward when that was called off.
+  // Seconds to transition point progress p >= progress_ ahead: walking on at the gait's period,
+  // or hurrying there (*hurry true) when config_.hurry and that is sooner by kMinRewindGainS.
+  double ahead_s(double p, bool* hurry) const;
+  // Play the cycle forwards from progress_ to transition point `which` at progress p, from the
+  // cycle's present rate to rest, in rewind_duration_s of the distance.
+  void start_hurry(double p, std::size_t which);
+  // At the rewind's (or hurry's) transition point with over_s of this tick left over: the switch
+  // or stop it was for, from rest; or walking on forward when that was called off.
   void finish_rewind(double over_s);
+  // Stage rewind or hurry: on the way to rewind_.tp.
+  bool seeking() const { return stage_ == Stage::rewind || stage_ == Stage::hurry; }
   // At the direct switch's transition point with over_s of this tick left over.
   void start_transfer(double over_s);
   // The transfer sequence ended over_s ago: walk the new gait from its transition point.
@@ -272,7 +285,8 @@ class Controller {
     double from_p = 0.0, to_p = 0.0;  // progress at the start and at the transition point
     std::size_t tp = 0;               // that transition point
     double t_s = 0.0, duration_s = 0.0;
-  } rewind_;  // Stage::rewind
+    double start_rate = 0.0;          // cycles per second at the start (hurry; a rewind starts at rest)
+  } rewind_;  // Stage::rewind and Stage::hurry
 
   double target_[tables::kJoints] = {};
   double cmd_[tables::kJoints] = {};

@@ -87,6 +87,7 @@ struct SimArgs {
   std::string csv_path;
   std::string switch_command = "walk";
   bool no_rewind = false;
+  bool no_hurry = false;
 };
 
 void add_options(CLI::App& app, SimArgs& a) {
@@ -165,6 +166,9 @@ void add_options(CLI::App& app, SimArgs& a) {
   app.add_flag("--no-rewind", a.no_rewind,
                "--switch-matrix: the controller never rewinds to the transition point just passed (only the ones "
                "ahead), for comparison");
+  app.add_flag("--no-hurry", a.no_hurry,
+               "--switch-matrix: the controller walks on to the transition point ahead at the gait's period instead "
+               "of hurrying there at the rewind's pace when that is sooner, for comparison");
   app.add_option("--frames", a.frames_dir, "render top and side views to DIR/top_NNNNN.png, DIR/side_NNNNN.png");
   app.add_option("--frame-every", a.frame_every_ticks, "--frames: one frame every N ticks (5 = 10 frames/s)")
       ->capture_default_str()
@@ -355,12 +359,14 @@ int run_switch_matrix(const SimArgs& a, const tables::TableSet& set) {
   opt.drive = a.switch_command == "drive";
   opt.controller = firmware::core_config(firmware::DaemonConfig{}).controller;
   opt.controller.rewind = !a.no_rewind;
+  opt.controller.hurry = !a.no_hurry;
   std::copy(set.limits.min_angle_rad, set.limits.min_angle_rad + tables::kJoints, opt.controller.min_angle_rad);
   std::copy(set.limits.max_angle_rad, set.limits.max_angle_rad + tables::kJoints, opt.controller.max_angle_rad);
   std::printf("crawl6-sim --switch-matrix: %zu gaits, %zu direct switches in the tables, %d command phases, %g ms "
-              "ticks, default periods, command %s, max slew %.3f rad/s, rewind %s\n\n",
+              "ticks, default periods, command %s, max slew %.3f rad/s, rewind %s, hurry %s\n\n",
               set.gait_count, set.switch_count, opt.phases, opt.tick_s * 1e3, a.switch_command.c_str(),
-              opt.controller.max_slew_rad_per_s, opt.controller.rewind ? "on" : "off");
+              opt.controller.max_slew_rad_per_s, opt.controller.rewind ? "on" : "off",
+              opt.controller.hurry ? "on" : "off");
   const host_sim::SwitchMatrix m = host_sim::compute_switch_matrix(set, opt);
   std::printf("%s", host_sim::format_switch_matrix(m, opt.phases).c_str());
   if (!a.csv_path.empty()) {

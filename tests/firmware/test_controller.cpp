@@ -452,8 +452,10 @@ struct Switches {
   std::unique_ptr<Controller> c;
   char err[firmware::kErrorChars] = {};
   int ticks = 0;
-  explicit Switches(bool rewind = true) {
+  // The switch tests time walking on exactly; hurry only where a case asks for it.
+  explicit Switches(bool rewind = true, bool hurry = false) {
     cfg.rewind = rewind;
+    cfg.hurry = hurry;
     poses[0] = f.keyframes[6];
     poses[2] = f.keyframes[18];
     for (int j = 0; j < 6; ++j) poses[1].angle_rad[j] = 0.5 * (poses[0].angle_rad[j] + poses[2].angle_rad[j]);
@@ -531,6 +533,74 @@ static void a_switch_between_coinciding_stances_needs_no_move(void**) {
   assert_true(s.c->stage() == Stage::cycle);
 }
 
+static void a_switch_hurries_to_the_transition_point_ahead_when_walking_on_is_slower(void**) {
+  // As above, wave_slow at 8 s from 0.3 to the switch at TP2: walking on takes 0.2 cycle = 1.6 s
+  // (80 ticks); hurrying plays the same stretch of the table at the rewind's pace (its peak rate
+  // the gait's at a 4 s period at most: 1.5 x 0.2 x 4 s = 1.2 s at the least).
+  Switches s(true, true);
+  s.walk("wave_slow", 8.0, 0.3);
+  double rate_before[6];
+  std::memcpy(rate_before, s.c->rate_rad_s(), sizeof rate_before);
+  double walk_rate = 0.0;
+  for (double r : rate_before) walk_rate = std::max(walk_rate, std::fabs(r));
+  assert_true(walk_rate > 0.0);
+  assert_true(s.ok(CoreCommand::walk("wave", 2.0)));
+  assert_true(s.c->state() == State::walking && s.c->stage() == Stage::hurry);
+  assert_string_equal(firmware::to_string(s.c->stage()), "hurry");
+  assert_string_equal(s.c->pending_gait_name(), "wave");
+  s.ticks = 0;
+  double prev = s.c->phase();
+  bool first = true;
+  s.run_until(
+      [&] {
+        if (s.c->stage() != Stage::hurry) return true;
+        if (first && s.ticks == 1) {
+          // Starts at the cycle's own rate: no joint's velocity steps (within a tick's acceleration).
+          for (int j = 0; j < 6; ++j)
+            if (std::fabs(s.c->rate_rad_s()[j] - rate_before[j]) > 0.25 * walk_rate)
+              fail_msg("servo %d: rate %g after %g at the hurry's start", j + 1, s.c->rate_rad_s()[j], rate_before[j]);
+          first = false;
+        }
+        // Forwards along the table itself, never past the transition point.
+        if (!(s.c->phase() >= prev - 1e-12 && s.c->phase() <= 0.5 + 1e-12)) fail_msg("phase %g after %g", s.c->phase(), prev);
+        for (int j = 0; j < 6; ++j) assert_near(s.c->angle_rad()[j], test::wave_angle_rad(j, s.c->phase()), 2e-3);
+        prev = s.c->phase();
+        return false;
+      },
+      200);
+  assert_false(first);
+  // At TP2 the switch needs no move: wave walks on from its TP2 at once.
+  assert_true(s.c->gait_index() == 0 && s.c->stage() == Stage::cycle);
+  assert_near(s.c->phase(), 0.5, 0.011);
+  if (!(s.ticks >= 60 && s.ticks <= 76)) fail_msg("hurry took %d ticks, want 60..76 (walking on: 80)", s.ticks);
+}
+
+static void a_stop_hurries_to_its_exit_and_stands_sooner(void**) {
+  // wave_slow at 8 s exits only at TP0: a stop at 0.6 walks 0.4 cycle = 3.2 s to it, or hurries.
+  int ticks[2] = {0, 0};
+  for (int hurry = 0; hurry < 2; ++hurry) {
+    firmware::ControllerConfig cfg;
+    cfg.hurry = hurry == 1;
+    ControllerHarness b(cfg);
+    b.to_cycle("wave_slow", 8.0);
+    b.run_until([&] { return b.c.phase() >= 0.6 - 1e-9; }, 1000);
+    assert_true(b.ok(CoreCommand::simple(CommandKind::stop)));
+    assert_true(b.c.state() == State::stopping);
+    assert_true(b.c.stage() == (hurry ? Stage::hurry : Stage::cycle));
+    double exit_phase = -1.0;
+    ticks[hurry] = b.run_until(
+        [&] {
+          if (b.c.stage() == Stage::exit && exit_phase < 0) exit_phase = b.c.phase();
+          return b.c.state() == State::standing && b.c.stage() == Stage::hold;
+        },
+        2000);
+    assert_true(ticks[hurry] > 0);
+    assert_near(exit_phase, 0.0, 1e-12);
+    assert_true(b.pose_is(b.f.set.stand, 0.0));
+  }
+  if (!(ticks[1] < ticks[0] - 20)) fail_msg("stop took %d ticks hurrying, %d walking on", ticks[1], ticks[0]);
+}
+
 static void a_switch_goes_through_the_stand_pose_when_that_is_sooner(void**) {
   Switches s(false);  // the transition points ahead only (rewinding to TP1 is sooner still)
   s.walk("wave", 2.0, 0.3);
@@ -574,6 +644,7 @@ struct StopRun {
 static StopRun stop_at(double phase, bool rewind) {
   firmware::ControllerConfig cfg;
   cfg.rewind = rewind;
+  cfg.hurry = false;
   ControllerHarness b(cfg);
   b.to_cycle("wave", 2.0);
   b.run_until([&] { return b.c.phase() >= phase - 1e-9; }, 200);
@@ -845,6 +916,7 @@ static void a_switch_runs_to_a_transition_point_with_an_exit_plays_it_then_the_n
   // (Without rewinding: back to TP0 would be sooner, see the rewind tests.)
   firmware::ControllerConfig cfg;
   cfg.rewind = false;
+  cfg.hurry = false;
   ControllerHarness b(cfg);
   b.to_cycle("wave_slow", 4.0);
   for (int i = 0; i < 20; ++i) b.c.step(kDt);
@@ -971,6 +1043,8 @@ int main() {
       cmocka_unit_test(set_period_eases_the_phase_rate_without_a_jump),
       cmocka_unit_test(a_switch_plays_the_direct_sequence_when_it_starts_the_new_gait_soonest),
       cmocka_unit_test(a_switch_between_coinciding_stances_needs_no_move),
+      cmocka_unit_test(a_switch_hurries_to_the_transition_point_ahead_when_walking_on_is_slower),
+      cmocka_unit_test(a_stop_hurries_to_its_exit_and_stands_sooner),
       cmocka_unit_test(a_switch_goes_through_the_stand_pose_when_that_is_sooner),
       cmocka_unit_test(a_stop_during_a_switch_stops_the_new_gait),
       cmocka_unit_test(a_stop_rewinds_only_when_the_transition_point_just_passed_stands_sooner),

@@ -37,10 +37,12 @@ struct SwitchFixture {
   }
 };
 
-host_sim::SwitchMatrixOptions options(bool rewind = true) {
+// The cases time walking on exactly: hurry only where asked.
+host_sim::SwitchMatrixOptions options(bool rewind = true, bool hurry = false) {
   host_sim::SwitchMatrixOptions o;
   o.phases = kPhases;
   o.controller.rewind = rewind;
+  o.controller.hurry = hurry;
   return o;
 }
 
@@ -138,6 +140,27 @@ static void rewinding_is_never_slower_and_sooner_where_it_happens(void**) {
   assert_true(seen);
 }
 
+static void hurrying_is_never_slower_and_sooner_somewhere(void**) {
+  // Against walking on at the gait's period, both with rewinding: the same choice or a sooner one.
+  SwitchFixture s;
+  const host_sim::SwitchMatrix on = host_sim::compute_switch_matrix(s.set, options(true, true));
+  const host_sim::SwitchMatrix off = host_sim::compute_switch_matrix(s.set, options(true, false));
+  assert_int_equal(static_cast<int>(on.runs.size()), static_cast<int>(off.runs.size()));
+  int sooner = 0;
+  for (std::size_t i = 0; i < on.runs.size(); ++i) {
+    const host_sim::SwitchRun& a = on.runs[i];
+    const host_sim::SwitchRun& b = off.runs[i];
+    assert_true(a.from == b.from && a.to == b.to && a.phase == b.phase);
+    assert_true(a.ok && b.ok);
+    // Each way's estimate is exact up to the 20 ms tick at each join.
+    if (a.seconds > b.seconds + 2 * kTick + 1e-9)
+      fail_msg("%d -> %d at %g: %g s hurrying, %g s not", a.from, a.to, a.phase, a.seconds, b.seconds);
+    if (a.seconds < b.seconds - 0.1) ++sooner;
+  }
+  // wave_slow (8 s) walks to its transition points at a pace between 4 and 8 s a cycle.
+  assert_true(sooner > 0);
+}
+
 static void the_csv_has_one_line_a_run(void**) {
   test::WaveFixture f;
   test::TempDir dir;
@@ -161,6 +184,7 @@ int main(void) {
       cmocka_unit_test(every_pair_and_phase_is_timed_and_none_beats_the_sequences_it_plays),
       cmocka_unit_test(a_stop_runs_to_the_transition_point_with_an_exit_then_plays_it),
       cmocka_unit_test(rewinding_is_never_slower_and_sooner_where_it_happens),
+      cmocka_unit_test(hurrying_is_never_slower_and_sooner_somewhere),
       cmocka_unit_test(the_csv_has_one_line_a_run),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);

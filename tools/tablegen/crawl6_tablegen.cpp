@@ -111,6 +111,9 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   sel->add_flag("--no-calibration-check", no_calibration_check, "skip that check (the tables may then not start)")
       ->excludes("--calibration");
+  bool no_switches = false;
+  sel->add_flag("--no-switches", no_switches,
+                "leave the direct switches out (quicker; plan them later with `switches`)");
   sel->add_option("--spin-starts", gopt.spin_starts, "starts of each spin's off-grid refinement")
       ->check(CLI::Range(1, 1000))->capture_default_str();
 
@@ -145,7 +148,7 @@ int main(int argc, char** argv) {
         check = [&cal](const tg::GeneratedSet& set, std::string* why) { return tg::fits_calibration(set, cal, why); };
       }
       StageProgress progress;
-      const tg::Selection s = tg::select_gaits(kin, table, wanted, k, threads, gopt, &notes, check, std::ref(progress));
+      const tg::Selection s = tg::select_gaits(kin, table, wanted, k, threads, gopt, &notes, check, std::ref(progress), !no_switches);
       for (const auto& n : notes) std::cerr << "crawl6-tablegen: " << n << "\n";
       for (const auto& g : s.gaits) {
         std::cerr << "  " << g.name << " (ranked " << crawl6::gait::search::ranking_name(g.ranking)

@@ -109,6 +109,13 @@ struct GaitRequest {
   // Candidate order for this gait; unset = GenerateOptions::ranking (select --ranking).
   bool has_ranking = false;
   search::PathRanking ranking = search::PathRanking::robust;
+  // select: of the ranking's usable candidates with a route to every transition point (up to
+  // select's route tries), false takes the first, true the one whose longest route (entry and
+  // exits, at the sequences' pace) is shortest: request key "choose": "first" | "quickest_routes".
+  bool quickest_routes = false;
+  // select: > 0 keeps the ranking's candidate of this rank (1 = first) and no other, e.g. one
+  // chosen by simulation; it must be feasible, have an entry route and pass the check. Key "candidate".
+  int candidate = 0;
 };
 
 // Generation parameters. Changing any of them changes the search hash of the output.

@@ -97,6 +97,12 @@ void plan_routes(const gait::Kinematics& kin, const search::ConfigTable* table,
 // Feet (contact points, W) of gait g at its transition point k (k steps from initial_feet_m).
 std::array<search::Vec2, search::kFeet> transition_layout(const GaitSpec& g, int k);
 
+// Paced seconds of each transition point's route of g from the stance `home` (entry; its exit,
+// the same poses reversed, lasts as long), kNoRouteS where it has none or its replay fails.
+constexpr double kNoRouteS = 1e300;
+std::array<double, 4> route_seconds(const gait::Kinematics& kin, const gait::IkResult& home, const GaitSpec& g,
+                                    const GenerateOptions& opt);
+
 // Direct switches between every ordered pair of the selection's gaits (Selection::switches): from
 // each transition point of one, of direct_route's and timed_switch_route's routes to each transition
 // point of the other (lift-off at the start stance needs opt.route_edge_margin_m too), the one of

@@ -19,10 +19,10 @@ double rigid_mismatch_m(const std::array<search::Vec2, 4>& a, const std::array<s
   return worst;
 }
 
-constexpr double kNone = 1e300;
+constexpr double kNone = kNoRouteS;
 
-// Paced seconds of each transition point's route of g (entry; its exit, the same poses reversed,
-// lasts as long), kNone where it has none.
+}  // namespace
+
 std::array<double, 4> route_seconds(const gait::Kinematics& kin, const gait::IkResult& home, const GaitSpec& g,
                                     const GenerateOptions& opt) {
   std::array<double, 4> out;
@@ -33,8 +33,6 @@ std::array<double, 4> route_seconds(const gait::Kinematics& kin, const gait::IkR
   }
   return out;
 }
-
-}  // namespace
 
 std::array<search::Vec2, search::kFeet> transition_layout(const GaitSpec& g, int k) {
   const search::CycleMotion motion = motion_of(g);

@@ -176,7 +176,7 @@ bool passes_check(const Kinematics& kin, const Selection& sel, const GaitSpec& g
 
 Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, const std::vector<GaitRequest>& requests,
                        int k, int threads, const GenerateOptions& opt, std::vector<std::string>* notes,
-                       const CandidateCheck& check, const Progress& progress) {
+                       const CandidateCheck& check, const Progress& progress, bool with_switches) {
   Selection sel;
   sel.robot_hash = kin.description().content_hash;
   {
@@ -184,6 +184,7 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
     centre.fill(table.id.grid.n / 2);
     sel.home_feet_m = table.id.grid.feet_xy_m(centre);
   }
+  const gait::IkResult home = stance_of(kin, sel.home_feet_m, "home_feet_m");
   for (const GaitRequest& r : requests) {
     if (progress) progress("gaits", static_cast<std::size_t>(&r - requests.data()), requests.size());
     GenerateOptions gopt = opt;
@@ -212,9 +213,11 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
     std::size_t chosen_index = 0;
     bool chosen_any = false;
     std::vector<std::string> route_notes;
+    double chosen_longest_s = 0.0;
     GaitSpec chosen;
     search::PathResult chosen_path;
     for (std::size_t c = 0; c < paths.size() && usable < kRouteTries; ++c) {
+      if (r.candidate > 0 && c + 1 != static_cast<std::size_t>(r.candidate)) continue;
       if (!paths[c].feasible) continue;
       ++feasible;
       const search::PathResult best =
@@ -235,17 +238,33 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
         continue;
       }
       ++usable;
-      if (!chosen_any || why.empty()) {
+      // quickest_routes: the longest of the candidate's routes at the sequences' pace (one with
+      // a missing route never displaces one with all of them).
+      double longest_s = 0.0;
+      if (r.quickest_routes && why.empty()) {
+        const std::array<double, 4> secs = route_seconds(kin, home, g, gopt);
+        longest_s = *std::max_element(secs.begin(), secs.end());
+        char buf[160];
+        std::snprintf(buf, sizeof buf, " has routes to all four transition points, the longest %.2f s", longest_s);
+        note(notes, which + buf);
+      }
+      const bool better = !chosen_any || (why.empty() && !route_notes.empty()) ||
+                          (r.quickest_routes && why.empty() && route_notes.empty() && longest_s < chosen_longest_s);
+      if (better) {
         chosen = g;
         chosen_path = best;
         chosen_index = c;
         chosen_any = true;
         route_notes = why;
+        chosen_longest_s = longest_s;
       }
-      if (why.empty()) break;  // every transition point has a route
+      if (why.empty() && !r.quickest_routes) break;  // every transition point has a route
     }
     if (!chosen_any) {
-      if (feasible == 0)
+      if (r.candidate > 0)
+        note(notes, r.name + ": left out, its candidate " + std::to_string(r.candidate) + " of the " +
+                        std::to_string(paths.size()) + " is not usable (infeasible, no entry route or refused)");
+      else if (feasible == 0)
         note(notes, r.name + ": no feasible path among the " + std::to_string(paths.size()) + " best candidates");
       else
         note(notes, r.name + ": left out, none of its " + std::to_string(feasible) + " feasible candidates is usable (" +
@@ -270,7 +289,7 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
     sel.gaits.push_back(chosen);
   }
   if (progress) progress("gaits", requests.size(), requests.size());
-  sel.switches = plan_switches(kin, sel, opt, notes, threads, progress);
+  if (with_switches) sel.switches = plan_switches(kin, sel, opt, notes, threads, progress);
   return sel;
 }
 

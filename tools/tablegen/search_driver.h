@@ -23,9 +23,11 @@ using CandidateCheck = std::function<bool(const GeneratedSet& candidate, std::st
 // set); each skipped one is reported in *notes with the reason. A request without such a
 // candidate is left out and reported too. progress (when set) is called with ("gaits", requests
 // done, requests) before each request and after the last, then as plan_switches calls it.
+// A request's quickest_routes or candidate changes which usable candidate it keeps (GaitRequest).
+// with_switches false: the selection's switches stay empty (plan them later: plan_switches).
 Selection select_gaits(const gait::Kinematics& kin, const search::ConfigTable& table,
                        const std::vector<GaitRequest>& requests, int k, int threads,
                        const GenerateOptions& opt, std::vector<std::string>* notes,
-                       const CandidateCheck& check = {}, const Progress& progress = {});
+                       const CandidateCheck& check = {}, const Progress& progress = {}, bool with_switches = true);
 
 }  // namespace crawl6::tools::tablegen

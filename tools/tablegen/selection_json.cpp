@@ -198,9 +198,21 @@ GaitRequest request_from_json(const json& e, const std::string& w) {
       throw std::runtime_error(w + ".ranking: \"robust\" or \"nominal\"");
     r.has_ranking = true;
   }
+  if (e.contains("choose")) {
+    const std::string c = e["choose"].is_string() ? e["choose"].get<std::string>() : std::string();
+    if (c != "first" && c != "quickest_routes")
+      throw std::runtime_error(w + ".choose: \"first\" or \"quickest_routes\"");
+    r.quickest_routes = c == "quickest_routes";
+  }
+  if (e.contains("candidate")) {
+    if (!e["candidate"].is_number_integer() || e["candidate"].get<int>() < 1 || e["candidate"].get<int>() > 10000)
+      throw std::runtime_error(w + ".candidate: the rank (1 = first) of the candidate to keep, an integer in [1, 10000]");
+    if (e.contains("choose")) throw std::runtime_error(w + ".candidate: give either candidate or choose, not both");
+    r.candidate = e["candidate"].get<int>();
+  }
   if (r.arc) {
     only_known_keys(e, {"name", "description", "kind", "sequence", "step", "turn_deg", "lift_slides", "lift_height_m", "ranking",
-                        "note"}, w);
+                        "choose", "candidate", "note"}, w);
     const std::string sw = w + ".step: [mx, 0] in grid steps along the body's x axis, mx a non-zero integer";
     if (!e.contains("step") || !e["step"].is_array() || e["step"].size() != 2 || !e["step"][0].is_number_integer() ||
         !e["step"][1].is_number_integer() || e["step"][0].get<int>() == 0 || e["step"][1].get<int>() != 0)
@@ -216,7 +228,7 @@ GaitRequest request_from_json(const json& e, const std::string& w) {
     return r;
   }
   if (!r.spin) {
-    only_known_keys(e, {"name", "description", "kind", "sequence", "step", "lift_height_m", "ranking", "note"}, w);
+    only_known_keys(e, {"name", "description", "kind", "sequence", "step", "lift_height_m", "ranking", "choose", "candidate", "note"}, w);
     const std::string sw = w + ".step: [mx, my] in grid steps, integers, not both 0";
     if (!e.contains("step") || !e["step"].is_array() || e["step"].size() != 2 || !e["step"][0].is_number_integer() ||
         !e["step"][1].is_number_integer())
@@ -227,7 +239,7 @@ GaitRequest request_from_json(const json& e, const std::string& w) {
     return r;
   }
   only_known_keys(e, {"name", "description", "kind", "sequence", "beta_deg", "lift_slides", "lift_slide_target_mm", "lift_height_m", "objective",
-                      "ranking", "note"}, w);
+                      "ranking", "choose", "candidate", "note"}, w);
   r.beta_deg = number(e, "beta_deg", w);
   if (r.beta_deg == 0.0 || std::fabs(r.beta_deg) > 45.0) throw std::runtime_error(w + ".beta_deg: must be in (0, 45] in magnitude");
   // The grid's turning sense of a spin sequence (search::refine_spin): the sign must agree.
