@@ -771,11 +771,15 @@ void Controller::begin_park(double budget_s) {
     } else if (stage_ == Stage::cycle) {
       // Like stop: a transition point with an exit, so the pose it is powered off in is one
       // the tables can leave (one without may be nearer, but has no route to stand).
+      // Either way it hurries there where that is sooner (ahead_s), as a stop does.
       state_ = State::stopping;
       stop_progress_ = next_stop_progress(&stop_transition_, true, false);
-      if ((stop_progress_ - progress_) * period_s_ > budget_s) {
+      bool hurry = false;
+      if (ahead_s(stop_progress_, &hurry) > budget_s) {
         stop_progress_ = next_stop_progress(&stop_transition_, false);
+        ahead_s(stop_progress_, &hurry);
       }
+      if (hurry) start_hurry(stop_progress_, stop_transition_);
     }
     // Stage::exit finishes its sequence; Stage::hold means already at a transition point.
     if (stage_ == Stage::hold) parked_ = true;

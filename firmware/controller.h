@@ -115,7 +115,7 @@ class Controller {
   // sequence first) and hold there; parked() tells when the robot is in a pose that may be
   // powered off. When that point is more than budget_s away at the present period, the
   // nearest transition point instead: all four feet down without a route out beats being
-  // powered off mid-step when the budget runs out.
+  // powered off mid-step when the budget runs out. It hurries there where that is sooner.
   void begin_park(double budget_s = 1e300);
   bool parked() const;
 

@@ -883,6 +883,18 @@ static void parking_runs_on_past_transition_points_without_an_exit(void**) {
   b5.run_until([&] { return b5.c.parked(); }, 400);
   assert_near(b5.c.phase(), 0.25, 1e-12);
   assert_true(b5.pose_is(b5.f.keyframes[6]));
+  // At 8 s (twice its shortest period) it hurries to that transition point: sooner than the
+  // 0.9 cycle x 8 s = 7.2 s (360 ticks) walking on, and on the same pose.
+  ControllerHarness b6;
+  b6.to_cycle("wave_slow", 8.0);
+  for (int i = 0; i < 40; ++i) b6.c.step(kDt);  // phase 0.1
+  b6.c.begin_park();
+  assert_true(b6.c.stage() == Stage::hurry);
+  const int t6 = b6.run_until([&] { return b6.c.parked(); }, 400);
+  if (!(t6 > 0 && t6 < 330)) fail_msg("hurried park took %d ticks, walking on 360", t6);
+  assert_near(b6.c.phase(), 0.0, 1e-12);
+  assert_int_equal(b6.c.cycle(), 1);
+  assert_true(b6.pose_is(b6.f.keyframes[0]));
   // Standing parks at once.
   ControllerHarness b3;
   b3.to_standing();
