@@ -111,6 +111,11 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   sel->add_flag("--no-calibration-check", no_calibration_check, "skip that check (the tables may then not start)")
       ->excludes("--calibration");
+  sel->add_option("--route-goal-s", gopt.route_goal_s,
+                  "a transition point whose quickest route lasts longer than this at the sequences' pace gets the "
+                  "slower, wider timed search too")
+      ->check(CLI::Range(0.5, 60.0))
+      ->capture_default_str();
   bool no_switches = false;
   sel->add_flag("--no-switches", no_switches,
                 "leave the direct switches out (quicker; plan them later with `switches`)");

@@ -133,7 +133,9 @@ struct GenerateOptions {
   // select: a transition point whose quickest route lasts longer than this (at the sequences'
   // pace) gets the slower, wider timed search too (timed_route's `wide`). Not part of the search
   // hash: generate does not read it.
-  double route_goal_s = 8.0;
+  // 4 s: half the stop goal, since a switch out of a gait is its exit plus an entry, and
+  // switches have 10 s for that and the wait for a transition point (docs/measurements.md).
+  double route_goal_s = 4.0;
   // Spins: a foot whose lift-off margin is below the target slides up to max_lift_slide_m first
   // (search::choose_lift_slides). 4 mm / 35 mm turned the anticlockwise spin most in crawl6-sim
   // of the targets and limits tried (docs/measurements.md).
