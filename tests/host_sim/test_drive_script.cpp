@@ -106,6 +106,23 @@ void the_shipped_square_parses(void**) {
   assert_true(d.steps[8].parsed.drive_v == 0 && d.steps[8].parsed.drive_w == 0);
 }
 
+// Every other shipped script parses too, each with the steps its lines give.
+void the_shipped_scripts_parse(void**) {
+  const struct {
+    const char* file;
+    std::size_t steps;
+  } scripts[] = {{"square_arcs.txt", 9}, {"rewind_switch.txt", 4}, {"hurry_switch.txt", 5}};
+  control::ProtocolLimits all = limits();  // and the other gaits those scripts name
+  all.gaits.push_back({"crawl_backward", "", 20, 8, 60, -0.06, 0, 0, true});
+  all.gaits.push_back({"spin_clockwise", "", 20, 8, 60, 0, 0, -10, true});
+  all.gaits.push_back({"arc_forward_left", "", 20, 8, 60, 0.06, 0, 10, true});
+  for (const auto& k : scripts) {
+    const host_sim::DriveScript d =
+        host_sim::load_drive_script(test::source_dir() + "/host_sim/scripts/" + k.file, all);
+    if (d.steps.size() != k.steps) fail_msg("%s: %zu steps, want %zu", k.file, d.steps.size(), k.steps);
+  }
+}
+
 }  // namespace
 
 int main() {
@@ -113,6 +130,7 @@ int main() {
       cmocka_unit_test(lines_times_durations_and_repeats),
       cmocka_unit_test(bad_lines_name_file_and_line),
       cmocka_unit_test(the_shipped_square_parses),
+      cmocka_unit_test(the_shipped_scripts_parse),
   };
   return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
