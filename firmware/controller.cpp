@@ -403,12 +403,6 @@ double Controller::rewind_duration_s(double cycles) const {
   return kSmoothstepPeak * cycles * std::min(period, period_s_);
 }
 
-void Controller::start_rewind(double p, std::size_t which) {
-  stage_ = Stage::rewind;
-  stop_progress_ = -1.0;
-  rewind_ = {progress_, p, which, 0.0, rewind_duration_s(progress_ - p), 0.0};
-}
-
 // Forwards every pose is one the cycle passes anyway, at the pace the rewind has (its peak rate
 // at most the gait's at its shortest period). The hurry starts at the cycle's rate, so unlike the
 // rewind no joint's velocity steps at its start: a cubic Hermite from (from_p, 1 / period_s_) to
@@ -426,15 +420,16 @@ double Controller::ahead_s(double p, bool* hurry) const {
   return walk_s;
 }
 
-void Controller::start_hurry(double p, std::size_t which) {
-  stage_ = Stage::hurry;
+void Controller::start_seek(Stage way, double p, std::size_t which) {
+  stage_ = way;
   stop_progress_ = -1.0;
-  rewind_ = {progress_, p, which, 0.0, rewind_duration_s(p - progress_), 1.0 / period_s_};
+  const double start_rate = way == Stage::hurry ? 1.0 / period_s_ : 0.0;  // a rewind reverses: from rest
+  seek_ = {progress_, p, which, 0.0, rewind_duration_s(std::fabs(p - progress_)), start_rate};
 }
 
-void Controller::finish_rewind(double over_s) {
-  progress_ = rewind_.to_p;
-  const std::size_t k = rewind_.tp;
+void Controller::finish_seek(double over_s) {
+  progress_ = seek_.to_p;
+  const std::size_t k = seek_.tp;
   const bool to_switch = switch_.valid && !parking_ && switch_.sw->from_tp == k;
   const bool to_stop = state_ == State::stopping && (parking_ || gait_table().exit[k] != nullptr);
   if (to_switch || to_stop) {
@@ -462,11 +457,11 @@ void Controller::switch_gait(int gait, double period_s, std::int64_t cycles) {
   pending_.valid = false;
   if (seeking()) {  // the rewind's (hurry's) transition point, now towards this gait
     const tables::GaitSwitch* sw =
-        tables::find_switch(tables_, static_cast<std::size_t>(gait_), rewind_.tp, static_cast<std::size_t>(gait));
+        tables::find_switch(tables_, static_cast<std::size_t>(gait_), seek_.tp, static_cast<std::size_t>(gait));
     if (sw != nullptr) {
       state_ = State::walking;
       switch_ = {true, sw, gait, period_s, cycles};
-    } else {  // its exit (or, without one, the next point with one: finish_rewind), then the entry
+    } else {  // its exit (or, without one, the next point with one: finish_seek), then the entry
       state_ = State::stopping;
       pending_ = {true, gait, period_s, cycles};
     }
@@ -476,7 +471,7 @@ void Controller::switch_gait(int gait, double period_s, std::int64_t cycles) {
     // Of the next four transition points and both ways from each, the soonest first step.
     double best_s = 1e300, best_p = -1.0;
     std::size_t best_k = 0;
-    bool best_hurry = false;
+    Stage best_way = Stage::cycle;  // walk on there, or Stage::hurry / Stage::rewind
     const tables::GaitSwitch* best_sw = nullptr;
     double ps[kTransitionPoints];
     std::size_t ks[kTransitionPoints];
@@ -492,11 +487,10 @@ void Controller::switch_gait(int gait, double period_s, std::int64_t cycles) {
         best_p = p;
         best_k = k;
         best_sw = sw;
-        best_hurry = hurry;
+        best_way = hurry ? Stage::hurry : Stage::cycle;
       }
     }
     // ... or back to the transition point just passed, when the route from there starts sooner.
-    bool rewind = false;
     double rp = 0.0;
     std::size_t rk = 0;
     if (previous_transition_point(&rp, &rk)) {
@@ -505,8 +499,7 @@ void Controller::switch_gait(int gait, double period_s, std::int64_t cycles) {
         best_p = rp;
         best_k = rk;
         best_sw = sw;
-        rewind = true;
-        best_hurry = false;
+        best_way = Stage::rewind;
       }
     }
     if (best_sw != nullptr) {
@@ -514,8 +507,7 @@ void Controller::switch_gait(int gait, double period_s, std::int64_t cycles) {
       stop_progress_ = best_p;
       stop_transition_ = best_k;
       switch_ = {true, best_sw, gait, period_s, cycles};
-      if (rewind) start_rewind(best_p, best_k);
-      if (best_hurry) start_hurry(best_p, best_k);
+      if (best_way != Stage::cycle) start_seek(best_way, best_p, best_k);
       return;
     }
     if (best_p >= 0) {
@@ -524,8 +516,7 @@ void Controller::switch_gait(int gait, double period_s, std::int64_t cycles) {
       stop_progress_ = best_p;
       stop_transition_ = best_k;
       pending_ = {true, gait, period_s, cycles};
-      if (rewind) start_rewind(best_p, best_k);
-      if (best_hurry) start_hurry(best_p, best_k);
+      if (best_way != Stage::cycle) start_seek(best_way, best_p, best_k);
       return;
     }
   }
@@ -710,21 +701,19 @@ void Controller::begin_stop() {
   } else {
     state_ = State::stopping;
     stop_progress_ = next_stop_progress(&stop_transition_);
+    if (stage_ != Stage::cycle) return;
+    // On to that point (walking or hurrying) and its exit, or back to the one just passed and its.
+    const tables::GaitTable& gt = gait_table();
+    auto exit_s = [&](std::size_t k) { return gt.exit[k] ? sequence_duration_s(*gt.exit[k]) * seq_scale() : 0.0; };
+    bool hurry = false;
+    const double ahead_total_s = ahead_s(stop_progress_, &hurry) + exit_s(stop_transition_);
     double rp = 0.0;
     std::size_t rk = 0;
-    const tables::GaitTable& gt = gait_table();
-    bool hurry = false;
-    const double ahead_total_s =
-        stage_ == Stage::cycle && stop_progress_ >= 0
-            ? ahead_s(stop_progress_, &hurry) +
-                  (gt.exit[stop_transition_] ? sequence_duration_s(*gt.exit[stop_transition_]) * seq_scale() : 0.0)
-            : 1e300;
-    if (stage_ == Stage::cycle && previous_transition_point(&rp, &rk) && gt.exit[rk] != nullptr &&
-        rewind_duration_s(progress_ - rp) + sequence_duration_s(*gt.exit[rk]) * seq_scale() <
-            ahead_total_s - kMinRewindGainS) {
-      start_rewind(rp, rk);
+    if (previous_transition_point(&rp, &rk) && gt.exit[rk] != nullptr &&
+        rewind_duration_s(progress_ - rp) + exit_s(rk) < ahead_total_s - kMinRewindGainS) {
+      start_seek(Stage::rewind, rp, rk);
     } else if (hurry) {
-      start_hurry(stop_progress_, stop_transition_);
+      start_seek(Stage::hurry, stop_progress_, stop_transition_);
     }
   }
 }
@@ -779,7 +768,7 @@ void Controller::begin_park(double budget_s) {
         stop_progress_ = next_stop_progress(&stop_transition_, false);
         ahead_s(stop_progress_, &hurry);
       }
-      if (hurry) start_hurry(stop_progress_, stop_transition_);
+      if (hurry) start_seek(Stage::hurry, stop_progress_, stop_transition_);
     }
     // Stage::exit finishes its sequence; Stage::hold means already at a transition point.
     if (stage_ == Stage::hold) parked_ = true;
@@ -1021,15 +1010,15 @@ void Controller::compute_target(double dt_s) {
       return;
     case Stage::rewind:
     case Stage::hurry: {
-      rewind_.t_s += dt_s;
-      if (rewind_.t_s >= rewind_.duration_s) {
-        finish_rewind(rewind_.t_s - rewind_.duration_s);
+      seek_.t_s += dt_s;
+      if (seek_.t_s >= seek_.duration_s) {
+        finish_seek(seek_.t_s - seek_.duration_s);
         return;
       }
       // Cubic Hermite: from_p at start_rate to to_p at rest (a rewind: smoothstep, from rest).
-      const double u = rewind_.t_s / rewind_.duration_s;
+      const double u = seek_.t_s / seek_.duration_s;
       const double h = u * u * (3.0 - 2.0 * u), g = u * (1.0 - u) * (1.0 - u);
-      progress_ = rewind_.from_p + (rewind_.to_p - rewind_.from_p) * h + rewind_.start_rate * rewind_.duration_s * g;
+      progress_ = seek_.from_p + (seek_.to_p - seek_.from_p) * h + seek_.start_rate * seek_.duration_s * g;
       sample_cycle_target();
       return;
     }

@@ -183,18 +183,17 @@ class Controller {
   bool previous_transition_point(double* progress, std::size_t* which) const;
   // Seconds a rewind over `cycles` of the table takes (its pace: controller.cpp).
   double rewind_duration_s(double cycles) const;
-  // Play the cycle backwards from progress_ to transition point `which` at progress p.
-  void start_rewind(double p, std::size_t which);
   // Seconds to transition point progress p >= progress_ ahead: walking on at the gait's period,
   // or hurrying there (*hurry true) when config_.hurry and that is sooner by kMinRewindGainS.
   double ahead_s(double p, bool* hurry) const;
-  // Play the cycle forwards from progress_ to transition point `which` at progress p, from the
-  // cycle's present rate to rest, in rewind_duration_s of the distance.
-  void start_hurry(double p, std::size_t which);
+  // Play the cycle from progress_ to transition point `which` at progress p in rewind_duration_s
+  // of the distance, ending at rest: way Stage::rewind backwards from rest, Stage::hurry forwards
+  // from the cycle's present rate.
+  void start_seek(Stage way, double p, std::size_t which);
   // At the rewind's (or hurry's) transition point with over_s of this tick left over: the switch
   // or stop it was for, from rest; or walking on forward when that was called off.
-  void finish_rewind(double over_s);
-  // Stage rewind or hurry: on the way to rewind_.tp.
+  void finish_seek(double over_s);
+  // Stage rewind or hurry: on the way to seek_.tp.
   bool seeking() const { return stage_ == Stage::rewind || stage_ == Stage::hurry; }
   // At the direct switch's transition point with over_s of this tick left over.
   void start_transfer(double over_s);
@@ -281,12 +280,12 @@ class Controller {
   const tables::PoseSequence* seq_ = nullptr;
   double seq_t_s_ = 0.0;  // table seconds into seq_
   bool seq_from_rest_ = false;  // seq_ (an exit or transfer) starts at rest, after a rewind
-  struct Rewind {
+  struct Seek {
     double from_p = 0.0, to_p = 0.0;  // progress at the start and at the transition point
     std::size_t tp = 0;               // that transition point
     double t_s = 0.0, duration_s = 0.0;
     double start_rate = 0.0;          // cycles per second at the start (hurry; a rewind starts at rest)
-  } rewind_;  // Stage::rewind and Stage::hurry
+  } seek_;  // Stage::rewind and Stage::hurry
 
   double target_[tables::kJoints] = {};
   double cmd_[tables::kJoints] = {};

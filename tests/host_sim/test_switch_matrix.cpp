@@ -107,16 +107,28 @@ static void a_stop_runs_to_the_transition_point_with_an_exit_then_plays_it(void*
   }
 }
 
-static void rewinding_is_never_slower_and_sooner_where_it_happens(void**) {
-  SwitchFixture s;
-  const host_sim::SwitchMatrix on = host_sim::compute_switch_matrix(s.set, options(true));
-  const host_sim::SwitchMatrix off = host_sim::compute_switch_matrix(s.set, options(false));
+namespace {
+
+// Calls f(a, b) for each run of `on` and the same run (pair and phase) of `off`.
+template <typename F>
+void for_each_paired_run(const host_sim::SwitchMatrix& on, const host_sim::SwitchMatrix& off, F f) {
   assert_int_equal(static_cast<int>(on.runs.size()), static_cast<int>(off.runs.size()));
-  int rewound = 0;
   for (std::size_t i = 0; i < on.runs.size(); ++i) {
     const host_sim::SwitchRun& a = on.runs[i];
     const host_sim::SwitchRun& b = off.runs[i];
     assert_true(a.from == b.from && a.to == b.to && a.phase == b.phase);
+    f(a, b);
+  }
+}
+
+}  // namespace
+
+static void rewinding_is_never_slower_and_sooner_where_it_happens(void**) {
+  SwitchFixture s;
+  const host_sim::SwitchMatrix on = host_sim::compute_switch_matrix(s.set, options(true));
+  const host_sim::SwitchMatrix off = host_sim::compute_switch_matrix(s.set, options(false));
+  int rewound = 0;
+  for_each_paired_run(on, off, [&](const host_sim::SwitchRun& a, const host_sim::SwitchRun& b) {
     assert_false(b.rewound);
     if (a.rewound) {
       ++rewound;
@@ -124,7 +136,7 @@ static void rewinding_is_never_slower_and_sooner_where_it_happens(void**) {
     } else {
       assert_near(a.seconds, b.seconds, 1e-9);
     }
-  }
+  });
   // wave_slow stops at 0.125 (TP0 just passed, the only exit): back 1.5 x 0.125 cycle at a pace
   // between its shortest period (4 s) and its own (8 s), then the 1 s exit; not 7 s + 1 s ahead.
   assert_true(rewound > 0);
@@ -145,18 +157,14 @@ static void hurrying_is_never_slower_and_sooner_somewhere(void**) {
   SwitchFixture s;
   const host_sim::SwitchMatrix on = host_sim::compute_switch_matrix(s.set, options(true, true));
   const host_sim::SwitchMatrix off = host_sim::compute_switch_matrix(s.set, options(true, false));
-  assert_int_equal(static_cast<int>(on.runs.size()), static_cast<int>(off.runs.size()));
   int sooner = 0;
-  for (std::size_t i = 0; i < on.runs.size(); ++i) {
-    const host_sim::SwitchRun& a = on.runs[i];
-    const host_sim::SwitchRun& b = off.runs[i];
-    assert_true(a.from == b.from && a.to == b.to && a.phase == b.phase);
+  for_each_paired_run(on, off, [&](const host_sim::SwitchRun& a, const host_sim::SwitchRun& b) {
     assert_true(a.ok && b.ok);
     // Each way's estimate is exact up to the 20 ms tick at each join.
     if (a.seconds > b.seconds + 2 * kTick + 1e-9)
       fail_msg("%d -> %d at %g: %g s hurrying, %g s not", a.from, a.to, a.phase, a.seconds, b.seconds);
     if (a.seconds < b.seconds - 0.1) ++sooner;
-  }
+  });
   // wave_slow (8 s) walks to its transition points at a pace between 4 and 8 s a cycle.
   assert_true(sooner > 0);
 }

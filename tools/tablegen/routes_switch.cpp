@@ -19,8 +19,6 @@ double rigid_mismatch_m(const std::array<search::Vec2, 4>& a, const std::array<s
   return worst;
 }
 
-constexpr double kNone = kNoRouteS;
-
 }  // namespace
 
 std::array<double, 4> route_seconds(const gait::Kinematics& kin, const gait::IkResult& home, const GaitSpec& g,
@@ -29,7 +27,7 @@ std::array<double, 4> route_seconds(const gait::Kinematics& kin, const gait::IkR
   for (int k = 0; k < 4; ++k) {
     std::string why;
     const double s = g.routes[k].empty() ? -1 : paced_duration_s(kin, home, g.routes[k], g.lift_height_m, opt, &why);
-    out[k] = s < 0 ? kNone : s;
+    out[k] = s < 0 ? kNoRouteS : s;
   }
   return out;
 }
@@ -50,7 +48,7 @@ std::vector<SwitchSpec> plan_switches(const gait::Kinematics& kin, const Selecti
   const std::size_t n = sel.gaits.size();
   const gait::IkResult home = stance_of(kin, sel.home_feet_m, "home_feet_m");
   std::vector<std::array<double, 4>> stand_s(n);
-  std::vector<double> entry_s(n, kNone);
+  std::vector<double> entry_s(n, kNoRouteS);
   for (std::size_t g = 0; g < n; ++g) {
     stand_s[g] = route_seconds(kin, home, sel.gaits[g], opt);
     for (double s : stand_s[g]) entry_s[g] = std::fmin(entry_s[g], s);

@@ -213,6 +213,7 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
     std::size_t chosen_index = 0;
     bool chosen_any = false;
     std::vector<std::string> route_notes;
+    bool chosen_complete = false;  // the chosen one has a route to every transition point
     double chosen_longest_s = 0.0;
     GaitSpec chosen;
     search::PathResult chosen_path;
@@ -238,27 +239,27 @@ Selection select_gaits(const Kinematics& kin, const search::ConfigTable& table, 
         continue;
       }
       ++usable;
-      // quickest_routes: the longest of the candidate's routes at the sequences' pace (one with
-      // a missing route never displaces one with all of them).
+      // A complete candidate displaces an incomplete one; among complete ones, quickest_routes
+      // keeps the one whose longest route at the sequences' pace is shortest, else the first.
+      const bool complete = why.empty();
       double longest_s = 0.0;
-      if (r.quickest_routes && why.empty()) {
+      if (r.quickest_routes && complete) {
         const std::array<double, 4> secs = route_seconds(kin, home, g, gopt);
         longest_s = *std::max_element(secs.begin(), secs.end());
         char buf[160];
         std::snprintf(buf, sizeof buf, " has routes to all four transition points, the longest %.2f s", longest_s);
         note(notes, which + buf);
       }
-      const bool better = !chosen_any || (why.empty() && !route_notes.empty()) ||
-                          (r.quickest_routes && why.empty() && route_notes.empty() && longest_s < chosen_longest_s);
-      if (better) {
+      if (!chosen_any || (complete && (!chosen_complete || longest_s < chosen_longest_s))) {
         chosen = g;
         chosen_path = best;
         chosen_index = c;
         chosen_any = true;
+        chosen_complete = complete;
         route_notes = why;
         chosen_longest_s = longest_s;
       }
-      if (why.empty() && !r.quickest_routes) break;  // every transition point has a route
+      if (complete && !r.quickest_routes) break;
     }
     if (!chosen_any) {
       if (r.candidate > 0)
